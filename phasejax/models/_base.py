@@ -1,0 +1,150 @@
+"""What every phasejax model provides.
+
+A model is an `equinox.Module` whose fields are its *structure* (static: number
+of rods, rod angles) and whose methods are pure functions of `(t, y, params)`.
+The numbers that can be swept or batched live in a separate parameter pytree,
+so that one model object serves a whole grid of parameters.
+"""
+
+from __future__ import annotations
+
+import abc
+import dataclasses
+from typing import Callable, ClassVar
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+StateMap = Callable[[jnp.ndarray], jnp.ndarray]
+
+
+class ParameterError(ValueError):
+    """A parameter value outside what the model allows.
+
+    The message names the field, the value and the allowed range, e.g.
+    ``a = -1.0 is not allowed: a must be > 0``.
+    """
+
+    def __init__(self, field: str, value, allowed: str):
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field} = {value!r} is not allowed: {field} must be {allowed}")
+
+
+_COMPARE = {
+    ">0": (lambda v: v > 0, "> 0"),
+    ">=0": (lambda v: v >= 0, ">= 0"),
+    "any": (lambda v: np.ones_like(v, dtype=bool), "a finite number"),
+}
+
+
+class AbstractParams(eqx.Module):
+    """Parameters as a pytree of scalars (or broadcastable arrays, for batches).
+
+    Subclasses declare `constraints`: for each field, ``">0"``, ``">=0"`` or
+    ``"any"``; every field must also be finite.
+    """
+
+    constraints: ClassVar[dict[str, str]] = {}
+
+    def replace(self, **changes) -> "AbstractParams":
+        unknown = set(changes) - set(self.field_names())
+        if unknown:
+            name = sorted(unknown)[0]
+            raise ParameterError(name, changes[name], f"one of {', '.join(self.field_names())}")
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    def batch_shape(self) -> tuple[int, ...]:
+        """The broadcast shape of all fields."""
+        return np.broadcast_shapes(*(np.shape(getattr(self, n)) for n in self.field_names()))
+
+    def broadcast(self, shape: tuple[int, ...], dtype=float) -> "AbstractParams":
+        """Every field as a numpy array of `shape` (for `jax.vmap`)."""
+        return dataclasses.replace(
+            self, **{n: np.broadcast_to(np.asarray(getattr(self, n), dtype=dtype), shape) for n in self.field_names()}
+        )
+
+    def as_dict(self) -> dict[str, float | list]:
+        """Plain Python numbers (scalars) or nested lists (batched fields)."""
+        out = {}
+        for name in self.field_names():
+            value = np.asarray(getattr(self, name))
+            out[name] = value.item() if value.ndim == 0 else value.tolist()
+        return out
+
+    def validate(self) -> "AbstractParams":
+        """Raise `ParameterError` for the first field outside its allowed range."""
+        for name in self.field_names():
+            value = np.asarray(getattr(self, name), dtype=float)
+            check, allowed = _COMPARE[self.constraints.get(name, "any")]
+            bad = ~(np.isfinite(value) & check(value))
+            if np.any(bad):
+                shown = value.item() if value.ndim == 0 else value[bad].flat[0].item()
+                raise ParameterError(name, shown, allowed if allowed.startswith("a ") else f"finite and {allowed}")
+        return self
+
+
+class AbstractModel(eqx.Module):
+    """An autonomous ODE dy/dt = f(y; params) on a cylinder.
+
+    Subclasses provide the vector field, the names of the state coordinates
+    (in the order of the state vector), which of them are angles (they live on
+    a circle and are integrated unwrapped), the domain in which the model is
+    valid, and the symmetries of the flow.
+    """
+
+    name: ClassVar[str]
+    #: True for models whose barrel rolls (they define `velocity`).
+    rolls: ClassVar[bool] = False
+
+    @property
+    @abc.abstractmethod
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the state coordinates, in order."""
+
+    @property
+    def dim(self) -> int:
+        return len(self.state_names)
+
+    @property
+    def angle_indices(self) -> tuple[int, ...]:
+        """Indices of state coordinates that are angles (mod 2π)."""
+        return ()
+
+    @abc.abstractmethod
+    def default_params(self) -> AbstractParams:
+        """The paper's parameter values."""
+
+    @abc.abstractmethod
+    def vector_field(self, t, y, params):
+        """dy/dt at state `y` (shape `(dim,)`)."""
+
+    def outside_domain(self, y, params):
+        """True where the state has left the region where the model holds."""
+        return jnp.asarray(False)
+
+    def same_motion_maps(self) -> tuple[StateMap, ...]:
+        """Generators of the maps y ↦ y' under which y and y' are the same physical
+        state (e.g. the rod described from its other end). Attractors related by
+        them must be counted once."""
+        return ()
+
+    def mirror_maps(self) -> tuple[StateMap, ...]:
+        """Generators of the maps that send a motion to a *different* motion
+        related by a symmetry of the physics (e.g. the left–right mirror)."""
+        return ()
+
+    def velocity(self, y, params):
+        """The rolling velocity v_b; only for models with `rolls = True`."""
+        raise NotImplementedError(f"model {self.name!r} does not roll: it has no velocity v_b")
+
+    def mean_velocity(self, y_start, y_end, duration, params):
+        """⟨v_b⟩ over a window, from the unwrapped rolling angle at its two ends."""
+        raise NotImplementedError(f"model {self.name!r} does not roll: it has no mean velocity")
+

@@ -1,0 +1,249 @@
+"""Model B: a barrel rolling without slipping, with K rods through its axis.
+
+Coordinates: φ, the angle of rod 1 from the horizontal (counter-clockwise), and
+the ball positions x_k along rod k, which sits at θ_k = φ + α_k. The state is
+
+    (φ, φ', x_1, x_1', b_1, …, x_K, x_K', b_K),
+
+b_k being the threshold of the neuron of rod k. With the axis at X = −Rφ,
+
+    T = ½ (M R² + I_B) φ'² + Σ_k ½ m [x_k'² + (x_k² + R² + 2R x_k sin θ_k) φ'² − 2R cos θ_k x_k' φ']
+    V = Σ_k m g x_k sin θ_k
+
+and generalised forces Q_φ = −Ψ φ', Q_{x_k} = F_act,k. The Euler–Lagrange
+equations form an arrowhead system
+
+    A φ'' − Σ_k c_k x_k'' = r_φ,      −c_k φ'' + m x_k'' = r_k,      c_k = m R cos θ_k,
+
+which `vector_field` solves in closed form:
+
+    φ'' = (r_φ + Σ_k c_k r_k / m) / (A − Σ_k c_k² / m),    x_k'' = (r_k + c_k φ'') / m.
+
+`lagrangian_vector_field` derives the same accelerations from `lagrangian` by
+autodiff; the tests hold the two together.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import neuron
+from ._base import AbstractModel, AbstractParams
+from .fixed_rod import G
+
+
+class BarrelParams(AbstractParams):
+    """Parameters of the rolling barrel (SI units; defaults from the paper).
+
+    `inertia_factor` sets I_B = inertia_factor · M R² (½: solid homogeneous
+    cylinder; 1: thin-walled tube).
+    """
+
+    a: float = 1.9
+    eps: float = 0.25
+    omega2: float = 200.0
+    gamma: float = 2.0 * 200.0**0.5
+    m: float = 1.0
+    M: float = 1.0
+    R: float = 1.0
+    psi: float = 0.3
+    inertia_factor: float = 0.5
+    g: float = G
+
+    constraints: ClassVar[dict[str, str]] = {
+        "a": ">0", "eps": ">=0", "omega2": ">0", "gamma": ">=0", "m": ">0", "M": ">0",
+        "R": ">0", "psi": ">=0", "inertia_factor": ">=0", "g": ">=0",
+    }
+
+
+def _mod_2pi_close(angle: float, target: float) -> bool:
+    return abs(math.remainder(angle - target, 2 * math.pi)) < 1e-12
+
+
+class Barrel(AbstractModel):
+    """The rolling barrel with rods at angles `rod_angles` (α_1 = 0) relative to rod 1."""
+
+    rod_angles: tuple[float, ...] = eqx.field(static=True, default=(0.0,))
+
+    name: ClassVar[str] = "barrel"
+    rolls: ClassVar[bool] = True
+
+    def __check_init__(self):
+        if len(self.rod_angles) < 1 or self.rod_angles[0] != 0.0:
+            raise ValueError(f"rod_angles = {self.rod_angles!r} is not allowed: it must start with 0.0 (rod 1)")
+
+    @property
+    def n_rods(self) -> int:
+        return len(self.rod_angles)
+
+    @property
+    def state_names(self):
+        names = ["phi", "dphi"]
+        for k in range(1, self.n_rods + 1):
+            names += [f"x{k}", f"dx{k}", f"b{k}"]
+        if self.n_rods == 1:
+            names[2:] = ["x", "dx", "b"]
+        return tuple(names)
+
+    @property
+    def angle_indices(self):
+        return (0,)
+
+    def default_params(self) -> BarrelParams:
+        return BarrelParams()
+
+    # -- state layout --------------------------------------------------------
+
+    def split(self, y):
+        """(φ, φ', x, x', b) with x, x', b of shape (K,)."""
+        rods = y[2:].reshape(self.n_rods, 3)
+        return y[0], y[1], rods[:, 0], rods[:, 1], rods[:, 2]
+
+    def join(self, phi, dphi, x, dx, b):
+        rods = jnp.stack([x, dx, b], axis=-1).reshape(-1)
+        return jnp.concatenate([jnp.stack([phi, dphi]), rods])
+
+    def rod_positions(self, y):
+        return y[2:].reshape(self.n_rods, 3)[:, 0]
+
+    # -- dynamics ------------------------------------------------------------
+
+    def _controller(self, x, dx, b, p):
+        """Threshold rates db_k/dt and actuator forces F_act,k."""
+        rate = neuron.firing_rate(x, b, p.a)
+        db = neuron.threshold_rate(rate, p.a, p.eps)
+        force = p.m * neuron.actuator_acceleration(x, dx, rate, db, p.a, p.R, p.omega2, p.gamma)
+        return db, force
+
+    def vector_field(self, t, y, p):
+        phi, dphi, x, dx, b = self.split(y)
+        theta = phi + jnp.asarray(self.rod_angles, dtype=y.dtype)
+        cos, sin = jnp.cos(theta), jnp.sin(theta)
+        db, force = self._controller(x, dx, b, p)
+
+        inertia = (1.0 + p.inertia_factor) * p.M * p.R**2
+        A = inertia + jnp.sum(p.m * (p.R**2 + x**2 + 2.0 * p.R * x * sin))
+        r_phi = -jnp.sum(
+            2.0 * p.m * (x + p.R * sin) * dx * dphi + p.m * p.R * x * dphi**2 * cos + p.m * p.g * x * cos
+        ) - p.psi * dphi
+        r_x = force + p.m * x * dphi**2 - p.m * p.g * sin
+        c = p.m * p.R * cos
+        ddphi = (r_phi + jnp.sum(c * r_x) / p.m) / (A - jnp.sum(c**2) / p.m)
+        ddx = (r_x + c * ddphi) / p.m
+        return self.join(dphi, ddphi, dx, ddx, db)
+
+    def kinetic_energy(self, q, dq, p):
+        """T for generalised coordinates q = (φ, x_1..x_K) and velocities dq."""
+        x, dphi, dx = q[1:], dq[0], dq[1:]
+        theta = q[0] + jnp.asarray(self.rod_angles, dtype=q.dtype)
+        barrel = 0.5 * (1.0 + p.inertia_factor) * p.M * p.R**2 * dphi**2
+        balls = 0.5 * p.m * jnp.sum(
+            dx**2 + (x**2 + p.R**2 + 2.0 * p.R * x * jnp.sin(theta)) * dphi**2
+            - 2.0 * p.R * jnp.cos(theta) * dx * dphi
+        )
+        return barrel + balls
+
+    def potential_energy(self, q, p):
+        """V = Σ_k m g x_k sin θ_k (the balls' height above the axis)."""
+        theta = q[0] + jnp.asarray(self.rod_angles, dtype=q.dtype)
+        return p.m * p.g * jnp.sum(q[1:] * jnp.sin(theta))
+
+    def lagrangian(self, q, dq, p):
+        """L = T − V."""
+        return self.kinetic_energy(q, dq, p) - self.potential_energy(q, p)
+
+    def lagrangian_vector_field(self, t, y, p):
+        """The vector field from the Euler–Lagrange equations of `lagrangian`, by
+        autodiff: H(q, q') q'' = ∂L/∂q − (∂²L/∂q'∂q) q' + Q, with H = ∂²L/∂q'²."""
+        phi, dphi, x, dx, b = self.split(y)
+        q = jnp.concatenate([phi[None], x])
+        dq = jnp.concatenate([dphi[None], dx])
+        db, force = self._controller(x, dx, b, p)
+        generalised_force = jnp.concatenate([(-p.psi * dphi)[None], force])
+
+        dL_ddq = jax.grad(self.lagrangian, argnums=1)
+        mass = jax.jacfwd(dL_ddq, argnums=1)(q, dq, p)
+        mixed = jax.jacfwd(dL_ddq, argnums=0)(q, dq, p)
+        rhs = jax.grad(self.lagrangian, argnums=0)(q, dq, p) - mixed @ dq + generalised_force
+        ddq = jnp.linalg.solve(mass, rhs)
+        return self.join(dphi, ddq[0], dx, ddq[1:], db)
+
+    def energy(self, y, p):
+        """T + V + Σ_k m U(x_k). Conserved when Ψ = Γ = ε = 0 (b frozen)."""
+        phi, dphi, x, dx, b = self.split(y)
+        q = jnp.concatenate([phi[None], x])
+        dq = jnp.concatenate([dphi[None], dx])
+        actuator = p.m * jnp.sum(neuron.actuator_potential(x, b, p.a, p.R, p.omega2))
+        return self.kinetic_energy(q, dq, p) + self.potential_energy(q, p) + actuator
+
+    def outside_domain(self, y, p):
+        return jnp.any(jnp.abs(self.rod_positions(y)) > p.R)
+
+    # -- observables ---------------------------------------------------------
+
+    def velocity(self, y, p):
+        """v_b = R φ' (the sign is a convention: the axis moves at −R φ')."""
+        return p.R * y[..., 1]
+
+    def mean_velocity(self, y_start, y_end, duration, p):
+        """⟨v_b⟩ = R (φ(t_end) − φ(t_start)) / duration, φ unwrapped."""
+        return p.R * (y_end[..., 0] - y_start[..., 0]) / duration
+
+    # -- symmetries ----------------------------------------------------------
+
+    def rod_flip(self, y):
+        """S: every rod described from its other end — the same physical state."""
+        phi, dphi, x, dx, b = self.split(y)
+        return self.join(phi + math.pi, dphi, -x, -dx, -b)
+
+    def _mirror_flips(self) -> np.ndarray | None:
+        """Which rods change end under φ ↦ π − φ, or None if the mirror is no symmetry.
+
+        Rod k maps onto itself iff 2α_k ≡ 0, and onto itself reversed iff
+        2α_k ≡ π (mod 2π)."""
+        flips = []
+        for alpha in self.rod_angles:
+            if _mod_2pi_close(2 * alpha, 0.0):
+                flips.append(1.0)
+            elif _mod_2pi_close(2 * alpha, math.pi):
+                flips.append(-1.0)
+            else:
+                return None
+        return np.asarray(flips)
+
+    def mirror(self, y):
+        """P: the left–right mirror image, φ ↦ π − φ, φ' ↦ −φ', so v_b ↦ −v_b.
+
+        Rods at α_k = π/2 (mod π) come out reversed: for the two-rod barrel P is
+        (π − φ, −φ', x_1, x_1', b_1, −x_2, −x_2', −b_2)."""
+        flips = self._mirror_flips()
+        if flips is None:
+            raise ValueError(f"rod_angles = {self.rod_angles!r}: the mirror φ ↦ π − φ is not a symmetry")
+        phi, dphi, x, dx, b = self.split(y)
+        return self.join(math.pi - phi, -dphi, flips * x, flips * dx, flips * b)
+
+    def _equally_spaced(self) -> bool:
+        K = self.n_rods
+        return all(_mod_2pi_close(alpha, k * math.pi / K) for k, alpha in enumerate(self.rod_angles))
+
+    def relabel_rods(self, y):
+        """Rods spaced by π/K: φ ↦ φ + π/K, rod k ↦ rod k+1, the last rod ↦ rod 1
+        reversed. For K = 2: (φ + π/2, x_2, −x_1, b_2, −b_1). Same physical state."""
+        if not self._equally_spaced():
+            raise ValueError(f"rod_angles = {self.rod_angles!r}: rods are not spaced by π/K, no relabelling symmetry")
+        phi, dphi, x, dx, b = self.split(y)
+        shift = lambda u: jnp.concatenate([u[1:], -u[:1]])  # noqa: E731
+        return self.join(phi + math.pi / self.n_rods, dphi, shift(x), shift(dx), shift(b))
+
+    def same_motion_maps(self):
+        # For equally spaced rods the relabelling generates the flip (its K-th power).
+        return (self.relabel_rods,) if self.n_rods > 1 and self._equally_spaced() else (self.rod_flip,)
+
+    def mirror_maps(self):
+        return (self.mirror,) if self._mirror_flips() is not None else ()

@@ -1,0 +1,68 @@
+"""Model A: the barrel clamped, one rod at a fixed angle φ0 ("self-coupled actuator").
+
+State (x, v, b)::
+
+    dx/dt = v
+    dv/dt = −Ω² (x − x_t) − Γ (v − dx_t/dt) − g sin φ0
+    db/dt = ε a (2y − 1)
+
+Gravity only shifts x and b by δ = g sin φ0 / Ω² (`gravity_shift`): if (x, v, b)
+solves the model with φ0 = 0, then (x − δ, v, b − δ) solves it with φ0. The
+trivial fixpoint x = b = −δ, v = 0 is the off mode; its Hopf bifurcation gives
+the 0:1 on mode.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import jax.numpy as jnp
+
+from . import neuron
+from ._base import AbstractModel, AbstractParams
+
+G = 9.81
+
+
+class FixedRodParams(AbstractParams):
+    """Parameters of model A (per unit ball mass; defaults from the paper)."""
+
+    a: float = 1.9
+    eps: float = 0.25
+    omega2: float = 200.0
+    gamma: float = 2.0 * 200.0**0.5
+    R: float = 1.0
+    phi0: float = 0.0
+    g: float = G
+
+    constraints: ClassVar[dict[str, str]] = {
+        "a": ">0", "eps": ">=0", "omega2": ">0", "gamma": ">=0", "R": ">0", "phi0": "any", "g": ">=0",
+    }
+
+
+class FixedRod(AbstractModel):
+    """Model A, state (x, v, b)."""
+
+    name: ClassVar[str] = "fixed_rod"
+
+    @property
+    def state_names(self):
+        return ("x", "v", "b")
+
+    def default_params(self) -> FixedRodParams:
+        return FixedRodParams()
+
+    def vector_field(self, t, y, p):
+        x, v, b = y[0], y[1], y[2]
+        rate = neuron.firing_rate(x, b, p.a)
+        db = neuron.threshold_rate(rate, p.a, p.eps)
+        dv = neuron.actuator_acceleration(x, v, rate, db, p.a, p.R, p.omega2, p.gamma) - p.g * jnp.sin(p.phi0)
+        return jnp.stack([v, dv, db])
+
+    def outside_domain(self, y, p):
+        return jnp.abs(y[0]) > p.R
+
+    @staticmethod
+    def gravity_shift(p):
+        """δ = g sin φ0 / Ω²: the off-mode fixpoint sits at x = b = −δ."""
+        return p.g * jnp.sin(p.phi0) / p.omega2

@@ -1,0 +1,74 @@
+"""The `phasejax` command line as a user runs it."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from phasejax.cli import main
+
+
+def run_cli(capsys, *args):
+    with pytest.raises(SystemExit) as exit_info:
+        main(list(args))
+    out, err = capsys.readouterr()
+    return exit_info.value.code, out, err
+
+
+BAD_INPUT = [
+    (["--model", "barrel3", "--y0", "0"], "--model = 'barrel3'", "one of fixed_rod, barrel1, barrel2"),
+    (["--model", "barrel1", "--y0", "0,1,0"], "--y0 = '0,1,0'", "needs 5 numbers"),
+    (["--model", "barrel2", "--y0", "0,1,0,0,0"], "--y0 = '0,1,0,0,0'", "needs 8 numbers"),
+    (["--model", "barrel1", "--y0", "0,1,a,0,0"], "--y0 = '0,1,a,0,0'", "comma-separated numbers"),
+    (["--model", "barrel1", "--y0", "0,1,0,0,nan"], "--y0 = nan", "finite"),
+    (["--model", "barrel1", "--y0", "0,1,0,0,0", "--t1", "0"], "--t1 = 0.0", "> t0"),
+    (["--model", "barrel1", "--y0", "0,1,0,0,0", "--t1", "-5"], "--t1 = -5.0", "> t0"),
+    (["--model", "barrel1", "--y0", "0,1,0,0,0", "--a", "inf"], "--a = inf", "finite and > 0"),
+    (["--model", "barrel1", "--y0", "0,1,0,0,0", "--eps", "-0.1"], "--eps = -0.1", ">= 0"),
+    (["--model", "barrel1", "--y0", "0,1,0,0,0", "--a", "big"], "'big'", "not a valid float"),
+    (["--model", "barrel1", "--y0", "0,1,0,0,0", "--window", "700"], "--window = 700.0", "<= t1 - t0"),
+    (["--model", "barrel1", "--y0", "0,1,0,0,0", "--set", "psi=-1"], "--set psi = -1.0", ">= 0"),
+    (["--model", "barrel1", "--y0", "0,1,0,0,0", "--set", "phi0=1"], "--set phi0 = 1.0", "one of a, eps"),
+    (["--model", "barrel1"], "Missing option '--y0'", ""),
+]
+
+
+@pytest.mark.parametrize("args,named,allowed", BAD_INPUT, ids=[" ".join(c[0][2:]) for c in BAD_INPUT])
+def test_bad_input_exits_2_with_one_line(capsys, args, named, allowed):
+    code, out, err = run_cli(capsys, "simulate", *args)
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1 and err.startswith("phasejax: error: ")
+    assert named in err and allowed in err
+
+
+def test_simulate_json_and_plot(capsys, tmp_path):
+    png = tmp_path / "mode.png"
+    code, out, err = run_cli(capsys, "simulate", "--model", "barrel1", "--y0", "0,4,0,0,0", "--t1", "20",
+                             "--window", "10", "--json", "--plot", str(png))
+    assert code == 0
+    result = json.loads(out)
+    assert set(result) >= {"model", "params", "t1", "final_state", "status", "mean_velocity", "window"}
+    assert result["status"] == "ok" and result["params"]["a"] == 1.9 and result["params"]["psi"] == 0.3
+    assert len(result["final_state"]) == 5
+    # ⟨v_b⟩ is R (φ(t1) − φ(t1 − window)) / window: check it against φ(t1) of a shorter run
+    code, out10, _ = run_cli(capsys, "simulate", "--model", "barrel1", "--y0", "0,4,0,0,0", "--t1", "10",
+                             "--window", "10", "--json")
+    phi10 = json.loads(out10)["final_state"][0]
+    assert result["mean_velocity"] == pytest.approx((result["final_state"][0] - phi10) / 10.0, abs=1e-6)
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_fixed_rod_has_no_mean_velocity(capsys):
+    code, out, _ = run_cli(capsys, "simulate", "--model", "fixed_rod", "--y0", "0.1,0,0", "--t1", "5",
+                           "--window", "1", "--json")
+    assert code == 0 and json.loads(out)["mean_velocity"] is None
+
+
+def test_console_script_runs():
+    out = subprocess.run([sys.executable, "-m", "phasejax.cli", "simulate", "--model", "barrel2",
+                          "--y0", "0,1,0.1,0,0,0,0,0", "--t1", "2", "--window", "1"],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "status ok" in out.stdout and "mean velocity" in out.stdout

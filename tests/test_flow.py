@@ -1,0 +1,201 @@
+"""Batched integration against conserved quantities, symmetries and itself
+(chunked vs unchunked), and its per-trajectory statuses."""
+
+import math
+import subprocess
+import sys
+from typing import ClassVar
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from phasejax import Solver, Status, integrate
+from phasejax.models import AbstractModel, AbstractParams, BarrelParams, FixedRodParams, ParameterError
+from helpers import random_states
+
+TIGHT = Solver(rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize("name", ["barrel1", "barrel2"])
+def test_energy_is_conserved_without_dissipation(name, request):
+    """Ψ = Γ = ε = 0: T + V + Σ m U(x_k) is a constant of motion (MODEL.md §5).
+
+    Tsit5 keeps each step's local error below 1e-10 (relative and absolute);
+    over the ~10³ steps of t = 20 such errors add up to ≲ 1e-7 in the state and,
+    with energies of order 10 J, to ≲ 1e-6 J in E. A sign error in any force
+    term changes E at order 1 within a second."""
+    model = request.getfixturevalue(name)
+    # At a = 1.9 the undamped actuator is soft near its centre (stiffness
+    # Ω²(1 − aR/2)) and gravity throws the ball off the rod; a = 0.5 keeps it on.
+    params = BarrelParams(psi=0.0, gamma=0.0, eps=0.0, a=0.5)
+    y0 = random_states(model, 6, seed=5, scale=0.3)
+    y0[:, 1] = np.linspace(-2.0, 2.0, 6)  # rolling, so that the Coriolis and centrifugal terms matter
+    result = integrate(model, params, y0, t1=20.0, window=20.0, save_dt=0.5, solver=TIGHT)
+    assert np.all(result.status == Status.OK)
+    energy = jax.vmap(jax.vmap(lambda y: model.energy(y, params)))(result.window)
+    drift = np.max(np.abs(energy - energy[:, :1]))
+    assert drift < 1e-6, drift
+    # the same flow with dissipation on loses energy: the check can fail
+    lossy = integrate(model, params.replace(psi=0.3), y0, t1=20.0, window=20.0, save_dt=0.5, solver=TIGHT)
+    lossy_energy = jax.vmap(jax.vmap(lambda y: model.energy(y, params)))(lossy.window)
+    assert np.all(lossy_energy[:, -1] < lossy_energy[:, 0] - 1e-3)
+
+
+def _map_batch(state_map, ys):
+    return np.asarray(jax.vmap(state_map)(jnp.asarray(ys)))
+
+
+@pytest.mark.parametrize("name,maps", [("barrel1", ["rod_flip", "mirror"]),
+                                       ("barrel2", ["mirror", "relabel_rods"])])
+def test_symmetries_map_solutions_onto_solutions(name, maps, request):
+    """Integrate y0 and S(y0) side by side: S(y(t)) must equal the solution from S(y0)."""
+    model = request.getfixturevalue(name)
+    params = model.default_params()
+    y0 = random_states(model, 4, seed=6)
+    batch = np.concatenate([y0] + [_map_batch(getattr(model, m), y0) for m in maps])
+    result = integrate(model, params, batch, t1=5.0, solver=TIGHT)
+    assert np.all(result.status == Status.OK)
+    final = result.final_state.reshape(len(maps) + 1, len(y0), model.dim)
+    for k, m in enumerate(maps, start=1):
+        np.testing.assert_allclose(final[k], _map_batch(getattr(model, m), final[0]), atol=1e-7, err_msg=m)
+
+
+def test_fixed_rod_gravity_shift(fixed_rod):
+    """If (x, v, b) solves φ0 = 0, then (x − δ, v, b − δ) solves φ0, δ = g sin φ0 / Ω²."""
+    phi0 = 0.7
+    delta = 9.81 * math.sin(phi0) / 200.0
+    y0 = np.array([[0.1, 0.5, -0.05], [0.3, -1.0, 0.2]])
+    shifted = y0 - np.array([delta, 0.0, delta])
+    params = FixedRodParams(phi0=np.array([[0.0], [phi0]]))  # batch (2 angles, 2 states)
+    result = integrate(fixed_rod, params, np.stack([y0, shifted]), t1=30.0, solver=TIGHT)
+    assert np.all(result.status == Status.OK)
+    np.testing.assert_allclose(result.final_state[1], result.final_state[0] - [delta, 0.0, delta], atol=1e-7)
+    # without the shift the tilted rod ends elsewhere
+    assert np.max(np.abs(result.final_state[1] - result.final_state[0])) > 0.5 * delta
+
+
+def test_chunked_equals_unchunked_and_broadcasting(barrel1):
+    a = np.array([1.5, 1.9, 2.3])[:, None, None]
+    eps = np.array([0.1, 0.25])[None, :, None]
+    y0 = random_states(barrel1, 5, seed=7)
+    params = barrel1.default_params().replace(a=a, eps=eps)
+    kwargs = dict(t1=8.0, window=2.0, save_dt=0.5)
+    whole = integrate(barrel1, params, y0, chunk_size=1000, **kwargs)
+    chunked = integrate(barrel1, params, y0, chunk_size=10, **kwargs)
+    assert whole.batch_shape == (3, 2, 5) and whole.window.shape == (3, 2, 5, 5, 5)
+    np.testing.assert_array_equal(whole.status, chunked.status)
+    np.testing.assert_array_equal(whole.n_steps, chunked.n_steps)
+    # Different chunk shapes compile to different vector code, whose round-off
+    # (~1e-14 per step) the step-size control amplifies to ~1e-8 by t = 8 on
+    # these transients: equal to 1e-7, not bitwise. A mix-up of trajectories
+    # between chunks would differ at order 1.
+    np.testing.assert_allclose(whole.final_state, chunked.final_state, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(whole.window, chunked.window, rtol=0, atol=1e-7)
+    # With the same chunk size, a chunk computed alone is bitwise the same as
+    # inside the big batch, and a rerun is bitwise the same (determinism).
+    first = integrate(barrel1, params.replace(a=1.5, eps=np.array([[0.1], [0.25]])), y0, chunk_size=10, **kwargs)
+    np.testing.assert_array_equal(first.final_state, chunked.final_state[0])
+    again = integrate(barrel1, params, y0, chunk_size=10, **kwargs)
+    np.testing.assert_array_equal(again.final_state, chunked.final_state)
+    # one element of the grid equals the same trajectory run alone
+    alone = integrate(barrel1, params.replace(a=1.9, eps=0.1), y0[3], **kwargs)
+    np.testing.assert_allclose(alone.final_state, whole.final_state[1, 0, 3], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(alone.window_t, [6.0, 6.5, 7.0, 7.5, 8.0])
+
+
+class _BlowupParams(AbstractParams):
+    c: float = 1.0
+
+
+class _Blowup(AbstractModel):
+    """du/dt = c u²: from u(0) = 1 the solution 1/(1 − ct) blows up at t = 1/c."""
+
+    name: ClassVar[str] = "blowup"
+
+    @property
+    def state_names(self):
+        return ("u",)
+
+    def default_params(self):
+        return _BlowupParams()
+
+    def vector_field(self, t, y, p):
+        return p.c * y**2
+
+
+def test_statuses_blowup_max_steps_off_rod_ok(barrel1):
+    blowup = integrate(_Blowup(), _BlowupParams(c=np.array([1.0, -1.0])), np.array([1.0]), t1=2.0)
+    assert blowup.status.tolist() == [Status.NON_FINITE, Status.OK]
+    assert abs(blowup.t_final[0] - 1.0) < 1e-3 and blowup.t_final[1] == 2.0
+    np.testing.assert_allclose(blowup.final_state[1], 1.0 / 3.0, rtol=1e-7)  # 1 / (1 + t)
+
+    y0 = np.array([[0.0, 0.0, 0.0, 40.0, 0.0],   # thrown along the rod: leaves it
+                   [0.0, 1.0, 0.1, 0.0, 0.0]])   # an ordinary start
+    result = integrate(barrel1, barrel1.default_params(), y0, t1=5.0, window=1.0, save_dt=0.25)
+    assert result.status.tolist() == [Status.OFF_ROD, Status.OK]
+    assert result.t_final[0] < 0.1 and 1.0 < abs(result.final_state[0, 2]) < 1.1
+    assert np.all(np.isnan(result.window[0])) and np.all(np.isfinite(result.window[1]))
+    assert result.status_counts() == {"ok": 1, "max_steps": 0, "non_finite": 0, "off_rod": 1, "solver_failed": 0}
+
+    short = integrate(barrel1, barrel1.default_params(), y0[1], t1=5.0, solver=Solver(max_steps=10))
+    assert short.status == Status.MAX_STEPS and short.t_final < 5.0
+
+
+def test_fixed_step_rk4_agrees_with_adaptive(barrel1):
+    y0 = random_states(barrel1, 3, seed=8)
+    params = barrel1.default_params()
+    ref = integrate(barrel1, params, y0, t1=4.0, solver=TIGHT)
+    rk4 = integrate(barrel1, params, y0, t1=4.0, solver=Solver(method="rk4", adaptive=False, dt0=0.005))
+    assert np.all(rk4.n_steps == 800)
+    np.testing.assert_allclose(rk4.final_state, ref.final_state, atol=1e-6)
+
+
+def test_float32_is_a_per_call_choice(barrel1):
+    y0 = random_states(barrel1, 2, seed=9)
+    params = barrel1.default_params()
+    r64 = integrate(barrel1, params, y0, t1=3.0)
+    r32 = integrate(barrel1, params, y0, t1=3.0, dtype=jnp.float32, solver=Solver(rtol=1e-5, atol=1e-6))
+    assert r64.final_state.dtype == np.float64 and r32.final_state.dtype == np.float32
+    np.testing.assert_allclose(r32.final_state, r64.final_state, atol=1e-3)
+
+
+def test_bad_input_is_refused_by_name(barrel1):
+    p = barrel1.default_params()
+    cases = [
+        (dict(y0=np.zeros(4), t1=1.0), "y0"),
+        (dict(y0=np.array([0, np.inf, 0, 0, 0.0]), t1=1.0), "y0 = inf"),
+        (dict(y0=np.zeros(5), t1=0.0), "t1 = 0.0"),
+        (dict(y0=np.zeros(5), t1=1.0, window=2.0), "window = 2.0"),
+        (dict(y0=np.zeros(5), t1=1.0, chunk_size=0), "chunk_size"),
+    ]
+    for kwargs, message in cases:
+        with pytest.raises(ParameterError, match=message.replace("(", r"\(")):
+            integrate(barrel1, p, **kwargs)
+    with pytest.raises(ParameterError, match="eps = -1.0"):
+        integrate(barrel1, p.replace(eps=-1.0), np.zeros(5), 1.0)
+    with pytest.raises(ParameterError, match="method = 'rk4'"):
+        Solver(method="rk4")
+    with pytest.raises(ParameterError, match="rtol"):
+        Solver(rtol=0.0)
+
+
+_MEMORY_SCRIPT = """
+import resource, numpy as np, phasejax
+from phasejax.models import get_model
+m = get_model("barrel1")
+rng = np.random.default_rng(0)
+y0 = rng.uniform(-0.4, 0.4, size=(100_000, 5))
+r = phasejax.integrate(m, m.default_params(), y0, t1=2.0)
+assert r.final_state.shape == (100_000, 5)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024, r.status_counts()["ok"])
+"""
+
+
+def test_100k_trajectories_fit_in_2gb():
+    """The batch is chunked: peak resident memory stays far below 2 GB."""
+    out = subprocess.run([sys.executable, "-c", _MEMORY_SCRIPT], capture_output=True, text=True, check=True)
+    peak_mb, n_ok = map(int, out.stdout.split())
+    assert n_ok == 100_000
+    assert peak_mb < 2048, peak_mb

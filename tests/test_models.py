@@ -1,0 +1,104 @@
+"""The vector fields against independent references: the Lagrangian by
+autodiff, the symmetries of MODEL.md section 5, and parameter validation."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from phasejax.models import Barrel, BarrelParams, FixedRodParams, ParameterError, get_model
+
+from helpers import random_states
+
+
+@pytest.mark.parametrize("name", ["barrel1", "barrel2"])
+def test_closed_form_matches_lagrangian(name):
+    model = get_model(name)
+    ys = jnp.asarray(random_states(model, 64, seed=1, scale=0.9)) * jnp.where(
+        jnp.arange(model.dim) == 1, 3.0, 1.0)  # faster rotation too
+    rng = np.random.default_rng(2)
+    params = BarrelParams(a=rng.uniform(0.5, 3, 64), eps=rng.uniform(0, 1.5, 64), psi=rng.uniform(0, 1, 64),
+                          M=rng.uniform(0.5, 2, 64), inertia_factor=rng.uniform(0, 1, 64)).broadcast((64,))
+    closed = jax.vmap(lambda y, p: model.vector_field(0.0, y, p))(ys, params)
+    derived = jax.vmap(lambda y, p: model.lagrangian_vector_field(0.0, y, p))(ys, params)
+    np.testing.assert_allclose(closed, derived, rtol=1e-12, atol=1e-11)
+
+
+def test_other_rod_angles_match_lagrangian():
+    model = Barrel(rod_angles=(0.0, 1.0, 2.5))
+    ys = jnp.asarray(random_states(model, 16, seed=3))
+    p = model.default_params()
+    closed = jax.vmap(lambda y: model.vector_field(0.0, y, p))(ys)
+    derived = jax.vmap(lambda y: model.lagrangian_vector_field(0.0, y, p))(ys)
+    np.testing.assert_allclose(closed, derived, rtol=1e-12, atol=1e-11)
+
+
+def _equivariance_error(model, state_map, n=32):
+    """max |f(S y) − DS f(y)|: S maps solutions onto solutions iff it is zero."""
+    p = model.default_params()
+    ys = jnp.asarray(random_states(model, n, seed=4))
+    f = lambda y: model.vector_field(0.0, y, p)  # noqa: E731
+    lhs = jax.vmap(lambda y: f(state_map(y)))(ys)
+    rhs = jax.vmap(lambda y: jax.jvp(state_map, (y,), (f(y),))[1])(ys)
+    return float(jnp.max(jnp.abs(lhs - rhs)))
+
+
+@pytest.mark.parametrize("name,maps", [("barrel1", ["rod_flip", "mirror"]),
+                                       ("barrel2", ["rod_flip", "mirror", "relabel_rods"])])
+def test_symmetries_are_equivariances_of_the_vector_field(name, maps):
+    model = get_model(name)
+    for m in maps:
+        assert _equivariance_error(model, getattr(model, m)) < 1e-12, m
+
+
+def test_symmetry_sets_declared(barrel1, barrel2):
+    assert barrel1.same_motion_maps() == (barrel1.rod_flip,)
+    assert barrel2.same_motion_maps() == (barrel2.relabel_rods,)
+    assert len(barrel1.mirror_maps()) == len(barrel2.mirror_maps()) == 1
+    # relabelling twice is the rod flip for two perpendicular rods
+    y = jnp.asarray(random_states(barrel2, 1)[0])
+    np.testing.assert_allclose(barrel2.relabel_rods(barrel2.relabel_rods(y)), barrel2.rod_flip(y), atol=1e-15)
+    # the mirror is an involution up to φ → φ (exactly) and flips v_b
+    np.testing.assert_allclose(barrel2.mirror(barrel2.mirror(y)), y, atol=1e-15)
+    p = barrel2.default_params()
+    assert float(barrel2.velocity(barrel2.mirror(y), p)) == -float(barrel2.velocity(y, p))
+
+
+def test_a_non_symmetric_rod_geometry_has_no_mirror():
+    model = Barrel(rod_angles=(0.0, 1.0))
+    assert model.mirror_maps() == ()
+    assert model.same_motion_maps() == (model.rod_flip,)
+    with pytest.raises(ValueError, match="not a symmetry"):
+        model.mirror(jnp.zeros(model.dim))
+    assert _equivariance_error(model, model.rod_flip) < 1e-12
+
+
+def test_off_mode_equilibria():
+    """Fixed rod: x = b = −g sin φ0 / Ω², v = 0 is a fixpoint. Barrel: rod vertical,
+    ball below the axis at the same sag, is a fixpoint."""
+    rod = get_model("fixed_rod")
+    p = FixedRodParams(phi0=0.7)
+    d = float(rod.gravity_shift(p))
+    np.testing.assert_allclose(rod.vector_field(0, jnp.array([-d, 0.0, -d]), p), 0.0, atol=1e-14)
+    barrel = get_model("barrel1")
+    q = barrel.default_params()
+    sag = q.g / q.omega2
+    np.testing.assert_allclose(barrel.vector_field(0, jnp.array([math.pi / 2, 0, -sag, 0, -sag]), q), 0, atol=1e-13)
+
+
+def test_parameter_validation_names_field_value_and_range():
+    with pytest.raises(ParameterError, match=r"a = -1.0 is not allowed: a must be finite and > 0"):
+        BarrelParams(a=-1.0).validate()
+    with pytest.raises(ParameterError, match=r"eps = nan"):
+        BarrelParams(eps=float("nan")).validate()
+    with pytest.raises(ParameterError, match="psi"):
+        BarrelParams(psi=np.array([0.1, -0.2])).validate()
+    with pytest.raises(ParameterError, match="one of a, eps"):
+        BarrelParams().replace(alpha=1.0)
+    with pytest.raises(ParameterError, match="model = 'barrel3'"):
+        get_model("barrel3")
+    with pytest.raises(ValueError, match="rod_angles"):
+        Barrel(rod_angles=(0.5,))
+    assert BarrelParams().validate().as_dict()["gamma"] == pytest.approx(2 * math.sqrt(200))
