@@ -1,0 +1,11 @@
+"""Attractors at one parameter point: mapping initial conditions to outcomes
+(`mapping`), reading a trajectory's window (`detect`), naming what it found
+(`classify`), grouping into distinct attractors modulo symmetries (`group`),
+and the catalogue that puts it together (`catalogue`)."""
+
+from .catalogue import Attractor, Catalogue, catalogue
+from .classify import KINDS
+from .mapping import MappingOptions
+from .sampling import default_box, sample_box
+
+__all__ = ["Attractor", "Catalogue", "catalogue", "KINDS", "MappingOptions", "default_box", "sample_box"]

@@ -1,0 +1,137 @@
+"""The attractor catalogue of one parameter point: every attractor reached
+from a set of initial conditions, classified, deduplicated modulo symmetries,
+with basin fractions."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from ..models import AbstractModel
+from .classify import Outcome
+from .group import group_outcomes, symmetry_classes
+from .mapping import MappingOptions, map_initial_conditions
+from .sampling import default_box, sample_box
+
+
+@dataclasses.dataclass
+class Attractor:
+    """One attractor (or, for kinds ``unresolved``/``diverged``, one bin of
+    initial conditions that reached none)."""
+
+    kind: str
+    label: str | None
+    p: int | None
+    q: int | None
+    direction: int
+    mean_velocity: float | None
+    period: float | None
+    amplitude: float | None
+    count: int
+    basin_fraction: float
+    basin_fraction_se: float
+    symmetry_class: int
+    state: list[float]
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass
+class Catalogue:
+    model: str
+    params: dict
+    n_ic: int
+    seed: int | None
+    attractors: list[Attractor]
+    labels: np.ndarray  # attractor index of each initial condition
+    stats: dict
+
+    def _classes(self, kinds) -> int:
+        return len({a.symmetry_class for a in self.attractors if a.kind in kinds})
+
+    @property
+    def n_r(self) -> int:
+        """Distinct stable rolling limit cycles, a mode and its mirror image once."""
+        return self._classes(("rolling",))
+
+    @property
+    def n_backforth(self) -> int:
+        return self._classes(("backforth_stationary", "backforth_drifting"))
+
+    @property
+    def n_nonrolling(self) -> int:
+        return self._classes(("fixpoint", "cycle"))
+
+    def _count(self, kind) -> int:
+        return sum(a.count for a in self.attractors if a.kind == kind)
+
+    def as_dict(self) -> dict:
+        return {
+            "model": self.model, "params": self.params, "n_ic": self.n_ic, "seed": self.seed,
+            "n_r": self.n_r, "n_backforth": self.n_backforth, "n_nonrolling": self.n_nonrolling,
+            "n_unresolved": self._count("unresolved"), "n_diverged": self._count("diverged"),
+            "attractors": [a.as_dict() for a in self.attractors], "stats": self.stats,
+        }
+
+
+def _wrap_state(model: AbstractModel, state) -> list[float]:
+    state = np.array(state, dtype=float)
+    for i in model.angle_indices:
+        state[i] = np.mod(state[i], 2 * math.pi)
+    return [float(v) for v in state]
+
+
+def _attractor(model, rep: Outcome, count: int, n: int, symmetry_class: int) -> Attractor:
+    f = rep.features
+    settled = rep.p is not None
+    irregular = rep.kind in ("quasiperiodic", "chaotic")
+    fraction = count / n
+    return Attractor(
+        kind=rep.kind, label=rep.label, p=None if rep.p is None else abs(rep.p), q=rep.q,
+        direction=rep.direction,
+        mean_velocity=float(f.mean_velocity) if (settled or irregular) and model.rolls else None,
+        period=float(f.period) if settled else None,
+        amplitude=float(f.amplitude) if settled or irregular else None,
+        count=count, basin_fraction=fraction, basin_fraction_se=math.sqrt(fraction * (1 - fraction) / n),
+        symmetry_class=symmetry_class, state=_wrap_state(model, f.state) if f.state is not None else [],
+    )
+
+
+def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: int = 256, seed: int = 0,
+              box=None, options: MappingOptions = MappingOptions()) -> Catalogue:
+    """Every attractor reached from `initial_conditions` (or from `n_ic` samples
+    of `box`, default `sampling.default_box`, with `seed`) at one parameter point."""
+    params = params.validate()
+    if initial_conditions is None:
+        y0 = sample_box(model, box if box is not None else default_box(model, params), n_ic, seed)
+    else:
+        y0 = np.asarray(initial_conditions, dtype=float).reshape(-1, model.dim)
+        seed = None
+    start = time.perf_counter()
+    mapped = map_initial_conditions(model, params, y0, options)
+    clusters, reps = group_outcomes(model, mapped.outcomes)
+    classes = symmetry_classes(model, reps)
+    order = sorted(range(len(reps)), key=lambda c: (reps[c].kind in ("unresolved", "diverged"), -len(clusters[c])))
+    n = len(y0)
+    attractors, labels = [], np.empty(n, dtype=int)
+    for new, c in enumerate(order):
+        attractors.append(_attractor(model, reps[c], len(clusters[c]), n, classes[c]))
+        labels[clusters[c]] = new
+    class_ids: dict[int, int] = {}
+    for a in attractors:  # classes numbered in order of appearance in the sorted list
+        a.symmetry_class = class_ids.setdefault(a.symmetry_class, len(class_ids))
+    stats = {
+        "wall_s": round(time.perf_counter() - start, 3), "rounds": mapped.rounds,
+        "integrated_time": round(mapped.integrated_time, 1), "budget_time": mapped.budget_time,
+        "early_stop_saving": round(1 - mapped.integrated_time / mapped.budget_time, 4),
+    }
+    return Catalogue(model.name if not model.rolls else _model_name(model), params.as_dict(), n, seed,
+                     attractors, labels, stats)
+
+
+def _model_name(model) -> str:
+    return f"barrel{model.n_rods}"

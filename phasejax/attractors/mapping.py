@@ -1,0 +1,141 @@
+"""Map initial conditions to outcomes: integrate, look, and keep integrating
+only the trajectories that have not settled.
+
+Round r integrates every still-active trajectory for `t_transient` and then
+records a `window`; those whose window shows a fixpoint or a periodic orbit
+(`detect.describe_window`) are done, the rest go on from where they stopped,
+until `max_time` of integration per trajectory is spent. Trajectories still
+unsettled then get a largest-Lyapunov-exponent estimate (two nearby copies,
+renormalised every `lyapunov_segment` s, Benettin-style) to tell chaos from a
+torus.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import equinox as eqx
+import jax
+import numpy as np
+
+from ..flow import Solver, Status, integrate
+from ..models import AbstractModel, ParameterError
+from .classify import Outcome, classify_settled, classify_unsettled, from_status
+from .detect import Features, describe_window
+
+
+@dataclasses.dataclass(frozen=True)
+class MappingOptions:
+    """Time budgets (s) and tolerances of the attractor search."""
+
+    t_transient: float = 300.0
+    window: float = 100.0
+    save_dt: float = 0.02
+    max_time: float = 1600.0
+    settle_tol: float = 1e-3
+    k_max: int = 32
+    hysteresis: float = 0.25
+    lyapunov_time: float = 200.0
+    lyapunov_segment: float = 10.0
+    lyapunov_tol: float = 0.02
+    solver: Solver = Solver()
+    chunk_size: int = 4096
+
+    def __post_init__(self):
+        for name in ("t_transient", "window", "save_dt", "max_time", "settle_tol", "hysteresis",
+                     "lyapunov_time", "lyapunov_segment", "lyapunov_tol"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ParameterError(name, value, "a finite number > 0")
+        if self.t_transient + self.window > self.max_time:
+            raise ParameterError("max_time", self.max_time,
+                                 f">= t_transient + window = {self.t_transient + self.window}")
+        if self.window < 4 * self.save_dt:
+            raise ParameterError("window", self.window, f">= 4 save_dt = {4 * self.save_dt}")
+        if not 0 < self.hysteresis < 1:
+            raise ParameterError("hysteresis", self.hysteresis, "between 0 and 1")
+
+
+@dataclasses.dataclass
+class MappingResult:
+    outcomes: list[Outcome]
+    integrated_time: float  # trajectory-seconds actually integrated
+    budget_time: float  # what integrating every trajectory to max_time would cost
+    rounds: int
+
+
+@eqx.filter_jit
+def _vector_field_on(model, params, ys):
+    flat = ys.reshape(-1, ys.shape[-1])
+    return jax.vmap(lambda y: model.vector_field(0.0, y, params))(flat).reshape(ys.shape)
+
+
+def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: MappingOptions) -> MappingResult:
+    n = len(y0)
+    outcomes: list[Outcome | None] = [None] * n
+    state = np.array(y0, dtype=float)
+    elapsed = np.zeros(n)
+    active = np.arange(n)
+    unsettled: list[int] = []
+    round_length = opts.t_transient + opts.window
+    rounds = 0
+    while active.size:
+        rounds += 1
+        result = integrate(model, params, state[active], round_length, window=opts.window, save_dt=opts.save_dt,
+                           solver=opts.solver, chunk_size=opts.chunk_size)
+        elapsed[active] += result.t_final
+        state[active] = result.final_state
+        ok = result.status == Status.OK
+        derivatives = np.full_like(result.window, np.nan)
+        if ok.any():
+            derivatives[ok] = np.asarray(_vector_field_on(model, params, result.window[ok]))
+        last_round = elapsed[active[0]] + round_length > opts.max_time + 1e-9
+        still = []
+        for j, i in enumerate(active):
+            if not ok[j]:
+                outcomes[i] = from_status(int(result.status[j]), Features("unsettled", state=result.final_state[j]))
+                continue
+            features = describe_window(model, params, result.window_t, result.window[j], derivatives[j],
+                                       settle_tol=opts.settle_tol, k_max=opts.k_max, hysteresis=opts.hysteresis)
+            if features.kind != "unsettled":
+                outcomes[i] = classify_settled(features)
+            elif last_round:
+                outcomes[i] = Outcome("unresolved", features)  # refined below
+                unsettled.append(i)
+            else:
+                still.append(i)
+        active = np.asarray(still, dtype=int)
+
+    if unsettled:
+        exponents = largest_lyapunov(model, params, state[unsettled], opts)
+        for i, lam in zip(unsettled, exponents):
+            outcomes[i] = classify_unsettled(outcomes[i].features, float(lam), opts.lyapunov_tol)
+    return MappingResult(outcomes, float(elapsed.sum()), n * opts.max_time, rounds)
+
+
+def largest_lyapunov(model: AbstractModel, params, states: np.ndarray, opts: MappingOptions,
+                     d0: float = 1e-7) -> np.ndarray:
+    """Largest Lyapunov exponent (1/s) of each state's orbit, from the growth of
+    a copy displaced by d0, renormalised back to d0 every `lyapunov_segment`.
+    NaN where either copy failed to integrate."""
+    n = len(states)
+    direction = np.random.default_rng(0).normal(size=model.dim)
+    direction /= np.linalg.norm(direction)
+    base = np.array(states, dtype=float)
+    other = base + d0 * direction
+    log_growth = np.zeros(n)
+    n_segments = max(1, int(round(opts.lyapunov_time / opts.lyapunov_segment)))
+    failed = np.zeros(n, dtype=bool)
+    for _ in range(n_segments):
+        result = integrate(model, params, np.concatenate([base, other]), opts.lyapunov_segment,
+                           solver=opts.solver, chunk_size=opts.chunk_size)
+        failed |= (result.status[:n] != Status.OK) | (result.status[n:] != Status.OK)
+        base, moved = result.final_state[:n], result.final_state[n:]
+        gap = moved - base
+        distance = np.linalg.norm(gap, axis=1)
+        distance = np.where(distance > 0, distance, d0)
+        log_growth += np.log(distance / d0)
+        other = base + d0 * gap / distance[:, None]
+    exponents = log_growth / (n_segments * opts.lyapunov_segment)
+    return np.where(failed, np.nan, exponents)
