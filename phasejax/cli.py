@@ -21,7 +21,8 @@ def app():
 
 # ParameterError fields that are set by an option of their own; the rest by --set.
 _OPTION_OF_FIELD = {"a": "--a", "eps": "--eps", "y0": "--y0", "t1": "--t1", "window": "--window",
-                    "save_dt": "--save-dt", "model": "--model", "rtol": "--rtol", "atol": "--atol"}
+                    "save_dt": "--save-dt", "model": "--model", "rtol": "--rtol", "atol": "--atol",
+                    "n_ic": "--n-ic", "t_transient": "--t-transient", "max_time": "--max-time"}
 
 
 class CliError(Exception):
@@ -68,13 +69,10 @@ def simulate(model, y0, a, eps, t1, window, save_dt, rtol, atol, set_, plot, jso
     from . import flow
     from .plotting import plot_window
 
-    m = get_model(model)
+    m, params = _model_and_params(model, a, eps, set_)
     state = _parse_floats("--y0", y0)
     if len(state) != m.dim:
         raise CliError(f"--y0 = {y0!r} is not allowed: {model} needs {m.dim} numbers ({','.join(m.state_names)})")
-    changes = _parse_settings(set_)
-    changes.update({k: v for k, v in (("a", a), ("eps", eps)) if v is not None})
-    params = m.default_params().replace(**changes).validate()
     solver = flow.Solver(rtol=rtol, atol=atol)
     result = flow.integrate(m, params, state, t1, window=window, save_dt=save_dt, solver=solver)
 
@@ -106,6 +104,54 @@ def simulate(model, y0, a, eps, t1, window, save_dt, rtol, atol, set_, plot, jso
         print("final state: " + ", ".join(f"{n}={v:.6g}" for n, v in zip(m.state_names, out["final_state"])))
         if mean_velocity is not None:
             print(f"mean velocity over the last {window:g} s: {mean_velocity:.6g} m/s")
+
+
+def _model_and_params(model: str, a, eps, set_):
+    m = get_model(model)
+    changes = _parse_settings(set_)
+    changes.update({k: v for k, v in (("a", a), ("eps", eps)) if v is not None})
+    return m, m.default_params().replace(**changes).validate()
+
+
+@app.command()
+@click.option("--model", required=True, help=f"Model: {', '.join(MODEL_NAMES)}.")
+@click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9).")
+@click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25).")
+@click.option("--n-ic", type=int, default=256, show_default=True, help="Initial conditions sampled from the default box.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the initial-condition sampler.")
+@click.option("--t-transient", type=float, default=300.0, show_default=True,
+              help="Integration time before each recorded window (s).")
+@click.option("--window", type=float, default=100.0, show_default=True, help="Recorded window per round (s).")
+@click.option("--max-time", type=float, default=1600.0, show_default=True,
+              help="Integration budget per trajectory (s); unsettled ones are integrated up to it.")
+@click.option("--set", "set_", multiple=True, metavar="NAME=VALUE", help="Any other parameter (repeatable).")
+@click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
+def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, json_output):
+    """Catalogue every attractor reached from random initial conditions at one (a, ε)."""
+    from .attractors import MappingOptions, catalogue
+
+    m, params = _model_and_params(model, a, eps, set_)
+    options = MappingOptions(t_transient=t_transient, window=window, max_time=max_time)
+    cat = catalogue(m, params, n_ic=n_ic, seed=seed, options=options)
+    out = cat.as_dict()
+    out["model"] = model
+    if json_output:
+        print(json.dumps(out))
+        return
+    print(f"{model} at a = {params.a:g}, eps = {params.eps:g}: {n_ic} initial conditions, seed {seed}")
+    print(f"n_r = {out['n_r']}  n_backforth = {out['n_backforth']}  n_nonrolling = {out['n_nonrolling']}  "
+          f"unresolved = {out['n_unresolved']}  diverged = {out['n_diverged']}")
+    header = f"{'class':>5} {'kind':<21} {'label':>6} {'dir':>4} {'<v_b> m/s':>10} {'period s':>9} {'ampl m':>7} {'basin':>14}"
+    print(header)
+    fmt = lambda v, spec: "-" if v is None else format(v, spec)  # noqa: E731
+    for att in out["attractors"]:
+        basin = f"{att['basin_fraction']:.3f} ± {att['basin_fraction_se']:.3f}"
+        print(f"{att['symmetry_class']:>5} {att['kind']:<21} {fmt(att['label'], '>6')} {att['direction']:>4} "
+              f"{fmt(att['mean_velocity'], '>10.4f')} {fmt(att['period'], '>9.3f')} {fmt(att['amplitude'], '>7.3f')} "
+              f"{basin:>14}")
+    stats = out["stats"]
+    print(f"{stats['rounds']} round(s), {stats['wall_s']:.1f} s; early stopping saved "
+          f"{100 * stats['early_stop_saving']:.0f} % of the integration budget", file=sys.stderr)
 
 
 def _one_line(prog: str, message: str) -> None:

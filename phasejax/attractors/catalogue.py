@@ -115,7 +115,9 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
     mapped = map_initial_conditions(model, params, y0, options)
     clusters, reps = group_outcomes(model, mapped.outcomes)
     classes = symmetry_classes(model, reps)
-    order = sorted(range(len(reps)), key=lambda c: (reps[c].kind in ("unresolved", "diverged"), -len(clusters[c])))
+    class_size = {k: sum(len(clusters[c]) for c in range(len(reps)) if classes[c] == k) for k in set(classes)}
+    order = sorted(range(len(reps)), key=lambda c: (reps[c].kind in ("unresolved", "diverged"),
+                                                     -class_size[classes[c]], classes[c], -reps[c].direction))
     n = len(y0)
     attractors, labels = [], np.empty(n, dtype=int)
     for new, c in enumerate(order):
@@ -129,9 +131,4 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
         "integrated_time": round(mapped.integrated_time, 1), "budget_time": mapped.budget_time,
         "early_stop_saving": round(1 - mapped.integrated_time / mapped.budget_time, 4),
     }
-    return Catalogue(model.name if not model.rolls else _model_name(model), params.as_dict(), n, seed,
-                     attractors, labels, stats)
-
-
-def _model_name(model) -> str:
-    return f"barrel{model.n_rods}"
+    return Catalogue(model.name, params.as_dict(), n, seed, attractors, labels, stats)

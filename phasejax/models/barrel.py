@@ -71,8 +71,11 @@ class Barrel(AbstractModel):
 
     rod_angles: tuple[float, ...] = eqx.field(static=True, default=(0.0,))
 
-    name: ClassVar[str] = "barrel"
     rolls: ClassVar[bool] = True
+
+    @property
+    def name(self) -> str:
+        return f"barrel{self.n_rods}"
 
     def __check_init__(self):
         if len(self.rod_angles) < 1 or self.rod_angles[0] != 0.0:

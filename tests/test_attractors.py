@@ -1,0 +1,105 @@
+"""The attractor catalogue on systems with known answers, and on the barrel's
+symmetries."""
+
+import math
+
+import jax
+import numpy as np
+import pytest
+
+from phasejax.attractors import MappingOptions, catalogue
+from phasejax.attractors.detect import count_swings
+from toy_models import Lorenz, LorenzParams, OscillatorParams, QuasiPeriodic, Roller, RollerParams, StuartLandau
+
+SHORT = MappingOptions(t_transient=40.0, window=40.0, max_time=80.0, lyapunov_time=100.0)
+
+
+def test_count_swings_ignores_wiggles():
+    # five periods; reversals are counted over the last four (the first one sets
+    # the filter's direction): 2 per actuator cycle
+    t = np.linspace(0, 5 * 2 * np.pi, 5001)
+    wiggly = np.cos(t) + 0.2 * np.cos(5 * t)  # extra local extrema, shallow
+    assert count_swings(wiggly, 0.25, count_from=1000) == 8  # 1 cycle per 2π
+    assert count_swings(wiggly, 0.01, count_from=1000) == 40  # a tiny hysteresis sees the wiggle
+    assert count_swings(np.cos(3 * t) + 0.4 * np.cos(t), 0.25, count_from=1000) == 24  # 3 per 2π
+
+
+def test_fixpoint():
+    cat = catalogue(StuartLandau(), OscillatorParams(mu=-0.5), [[1.0, 0.5], [-2.0, 1.0]], options=SHORT)
+    assert [a.kind for a in cat.attractors] == ["fixpoint"]
+    np.testing.assert_allclose(cat.attractors[0].state, [0.0, 0.0], atol=1e-6)
+    assert cat.n_nonrolling == 1 and cat.n_r == 0
+
+
+def test_limit_cycle_of_known_period():
+    p = OscillatorParams(mu=1.0, omega=2.0)
+    cat = catalogue(StuartLandau(), p, [[0.1, 0.0], [2.0, -1.0], [0.0, 0.3]], options=SHORT)
+    (cycle,) = cat.attractors
+    assert (cycle.kind, cycle.label, cycle.count) == ("cycle", "0:1", 3)
+    assert cycle.period == pytest.approx(math.pi, rel=1e-6)
+    assert cycle.amplitude == pytest.approx(1.0, rel=1e-3)  # radius √μ
+    assert cycle.basin_fraction == 1.0 and cycle.basin_fraction_se == 0.0
+
+
+@pytest.mark.parametrize("harmonic,wiggle,label", [(3.0, 0.0, "1:3"), (1.0, 0.1, "1:1"), (5.0, 0.0, "1:5")])
+def test_rotation_with_known_p_q(harmonic, wiggle, label):
+    p = RollerParams(harmonic=harmonic, wiggle=wiggle)
+    y0 = [[0.0, 0.0, 0.0, 0.0], [1.0, 3.0, 0.5, 0.0]]
+    cat = catalogue(Roller(), p, y0, options=SHORT)
+    (rot,) = cat.attractors
+    assert (rot.kind, rot.label, rot.direction) == ("rolling", label, 1)
+    assert rot.period == pytest.approx(math.pi, rel=1e-6)  # one revolution at φ' = 2
+    assert rot.mean_velocity == pytest.approx(2.0, rel=1e-6)
+    assert cat.n_r == 1
+
+
+def test_reverse_rotation_has_negative_direction():
+    cat = catalogue(Roller(), RollerParams(speed=-2.0, harmonic=1.0), [[0.0, 0.0, 0.0, 0.0]], options=SHORT)
+    (rot,) = cat.attractors
+    assert (rot.kind, rot.label, rot.direction) == ("rolling", "1:1", -1)
+    assert rot.mean_velocity == pytest.approx(-2.0, rel=1e-6)
+
+
+def test_quasiperiodic_orbit_is_not_a_cycle():
+    cat = catalogue(QuasiPeriodic(), OscillatorParams(mu=1.0, omega=1.0), [[1.0, 0.0, 0.5, 0.5]], options=SHORT)
+    (torus,) = cat.attractors
+    assert torus.kind == "quasiperiodic" and torus.label is None and torus.period is None
+    assert cat.n_nonrolling == 0
+
+
+def test_lorenz_is_chaotic():
+    opts = MappingOptions(t_transient=20.0, window=20.0, max_time=40.0, lyapunov_time=40.0, save_dt=0.005)
+    cat = catalogue(Lorenz(), LorenzParams(), [[1.0, 1.0, 20.0]], options=opts)
+    assert [a.kind for a in cat.attractors] == ["chaotic"]
+
+
+# --- the one-rod barrel at the paper's parameters ----------------------------
+
+KNOWN_STARTS = {"1:1": [0.0, 4.0, 0.0, 0.0, 0.0], "1:3": [0.0, 2.0, 0.0, 0.0, 0.0], "0:1": [1.4, 0.0, -0.05, 0.0, 0.0]}
+
+
+@pytest.fixture(scope="module")
+def barrel_symmetry_catalogue(barrel1):
+    """Each known start, its rod-flip image S(y0) and its mirror image P(y0)."""
+    starts = np.array(list(KNOWN_STARTS.values()))
+    flipped = np.asarray(jax.vmap(barrel1.rod_flip)(starts))
+    mirrored = np.asarray(jax.vmap(barrel1.mirror)(starts))
+    cat = catalogue(barrel1, barrel1.default_params(), np.concatenate([starts, flipped, mirrored]))
+    return cat, len(starts)
+
+
+def test_barrel_symmetry_related_starts(barrel_symmetry_catalogue):
+    cat, n = barrel_symmetry_catalogue
+    labels = cat.labels
+    own, flipped, mirrored = labels[:n], labels[n:2 * n], labels[2 * n:]
+    assert np.array_equal(own, flipped), "S-related starts must reach the same attractor"
+    by_label = {cat.attractors[i].label: cat.attractors[i] for i in own}
+    assert set(by_label) == set(KNOWN_STARTS)
+    for i, j in zip(own, mirrored):
+        a, b = cat.attractors[i], cat.attractors[j]
+        assert a.symmetry_class == b.symmetry_class
+        assert b.direction == -a.direction
+    # the 0:1 mode is one attractor (rod vertical up or down is the same motion)
+    assert sum(a.kind == "cycle" for a in cat.attractors) == 1
+    assert cat.n_r == 2 and cat.n_nonrolling == 1 and cat.n_backforth == 0
+    assert len(cat.attractors) == 5  # 1:1 ±, 1:3 ±, 0:1

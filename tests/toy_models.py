@@ -1,0 +1,116 @@
+"""Small systems with known attractors, for testing the attractor machinery."""
+
+import math
+from typing import ClassVar
+
+import jax.numpy as jnp
+
+from phasejax.models import AbstractModel, AbstractParams
+
+
+class OscillatorParams(AbstractParams):
+    mu: float = 1.0
+    omega: float = 2.0
+    omega2: float = 2.0 ** 0.5  # second oscillator (QuasiPeriodic only)
+
+
+class StuartLandau(AbstractModel):
+    """ż = (μ + iω) z − |z|² z, z = x + i y: for μ > 0 a circular limit cycle of
+    radius √μ and period 2π/ω; for μ < 0 a stable focus at 0."""
+
+    name: ClassVar[str] = "stuart_landau"
+
+    @property
+    def state_names(self):
+        return ("x", "y")
+
+    def default_params(self):
+        return OscillatorParams()
+
+    def vector_field(self, t, s, p):
+        x, y = s[0], s[1]
+        r2 = x * x + y * y
+        return jnp.stack([(p.mu - r2) * x - p.omega * y, (p.mu - r2) * y + p.omega * x])
+
+
+class QuasiPeriodic(AbstractModel):
+    """Two uncoupled Stuart–Landau oscillators at frequencies ω and ω2 = √2 ω:
+    a stable 2-torus with an irrational rotation number, no periodic orbit."""
+
+    name: ClassVar[str] = "two_oscillators"
+
+    @property
+    def state_names(self):
+        return ("x", "y", "u", "w")
+
+    def default_params(self):
+        return OscillatorParams()
+
+    def vector_field(self, t, s, p):
+        first = StuartLandau().vector_field(t, s[:2], p)
+        second = StuartLandau().vector_field(t, s[2:], p.replace(omega=p.omega2))
+        return jnp.concatenate([first, second])
+
+
+class LorenzParams(AbstractParams):
+    sigma: float = 10.0
+    rho: float = 28.0
+    beta: float = 8.0 / 3.0
+
+
+class Lorenz(AbstractModel):
+    """The Lorenz system at its classical chaotic parameters (λ_max ≈ 0.9 /s)."""
+
+    name: ClassVar[str] = "lorenz"
+
+    @property
+    def state_names(self):
+        return ("x", "y", "z")
+
+    def default_params(self):
+        return LorenzParams()
+
+    def vector_field(self, t, s, p):
+        x, y, z = s[0], s[1], s[2]
+        return jnp.stack([p.sigma * (y - x), x * (p.rho - z) - y, x * y - p.beta * z])
+
+
+class RollerParams(AbstractParams):
+    R: float = 1.0
+    speed: float = 2.0  # the angular velocity φ' relaxes to
+    harmonic: float = 3.0  # the ball follows cos(harmonic · φ) ...
+    wiggle: float = 0.0  # ... plus wiggle · cos(5 φ)
+
+
+class Roller(AbstractModel):
+    """A wheel whose angular velocity relaxes to `speed` and a ball driven, through
+    a stiff damped spring, towards cos(n φ) + wiggle · cos(5φ): a rotation with
+    p = 1 and q = n per revolution; period 2π / |speed|."""
+
+    name: ClassVar[str] = "roller"
+    rolls: ClassVar[bool] = True
+
+    @property
+    def state_names(self):
+        return ("phi", "dphi", "x", "dx")
+
+    @property
+    def angle_indices(self):
+        return (0,)
+
+    def default_params(self):
+        return RollerParams()
+
+    def vector_field(self, t, s, p):
+        phi, dphi, x, dx = s[0], s[1], s[2], s[3]
+        target = jnp.cos(p.harmonic * phi) + p.wiggle * jnp.cos(5 * phi)
+        return jnp.stack([dphi, p.speed - dphi, dx, -400.0 * (x - target) - 40.0 * dx])
+
+    def velocity(self, y, p):
+        return p.R * y[..., 1]
+
+    def mean_velocity(self, y_start, y_end, duration, p):
+        return p.R * (y_end[..., 0] - y_start[..., 0]) / duration
+
+
+PERIOD_OF_ROLLER = lambda p: 2 * math.pi / abs(p.speed)  # noqa: E731
