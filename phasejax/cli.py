@@ -135,6 +135,9 @@ def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, j
     cat = catalogue(m, params, n_ic=n_ic, seed=seed, options=options)
     out = cat.as_dict()
     out["model"] = model
+    stats = out["stats"]
+    print(f"{stats['rounds']} round(s), {stats['wall_s']:.1f} s; early stopping saved "
+          f"{100 * stats['early_stop_saving']:.0f} % of the integration budget", file=sys.stderr)
     if json_output:
         print(json.dumps(out))
         return
@@ -149,9 +152,6 @@ def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, j
         print(f"{att['symmetry_class']:>5} {att['kind']:<21} {fmt(att['label'], '>6')} {att['direction']:>4} "
               f"{fmt(att['mean_velocity'], '>10.4f')} {fmt(att['period'], '>9.3f')} {fmt(att['amplitude'], '>7.3f')} "
               f"{basin:>14}")
-    stats = out["stats"]
-    print(f"{stats['rounds']} round(s), {stats['wall_s']:.1f} s; early stopping saved "
-          f"{100 * stats['early_stop_saving']:.0f} % of the integration budget", file=sys.stderr)
 
 
 def _one_line(prog: str, message: str) -> None:

@@ -103,3 +103,20 @@ def test_barrel_symmetry_related_starts(barrel_symmetry_catalogue):
     assert sum(a.kind == "cycle" for a in cat.attractors) == 1
     assert cat.n_r == 2 and cat.n_nonrolling == 1 and cat.n_backforth == 0
     assert len(cat.attractors) == 5  # 1:1 ±, 1:3 ±, 0:1
+
+
+@pytest.mark.parametrize("eps,expected", [
+    (0.25, {("rolling", "1:1"), ("rolling", "1:3"), ("cycle", "0:1")}),          # MODEL.md §7.2
+    (0.017, {("backforth_stationary", "0:3"), ("fixpoint", "0:0")}),             # §7.4
+    (0.015, {("backforth_drifting", "1:1"), ("fixpoint", "0:0")}),               # §7.4
+])
+def test_paper_cases(barrel1, eps, expected):
+    cat = catalogue(barrel1, barrel1.default_params().replace(eps=eps), n_ic=64, seed=3)
+    found = {(a.kind, a.label) for a in cat.attractors if a.kind not in ("diverged", "unresolved")}
+    assert found == expected
+    for a in cat.attractors:  # every directed mode has its mirror twin in the same class
+        if a.direction != 0 and a.count >= 3:
+            twins = [b for b in cat.attractors if b.symmetry_class == a.symmetry_class and b is not a]
+            assert [b.direction for b in twins] == [-a.direction]
+            assert twins[0].mean_velocity == pytest.approx(-a.mean_velocity, rel=1e-3)
+    assert sum(a.basin_fraction for a in cat.attractors) == pytest.approx(1.0)

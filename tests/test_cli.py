@@ -72,3 +72,30 @@ def test_console_script_runs():
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert "status ok" in out.stdout and "mean velocity" in out.stdout
+
+
+def test_attractors_json(capsys):
+    code, out, err = run_cli(capsys, "attractors", "--model", "barrel1", "--n-ic", "8", "--seed", "2",
+                             "--t-transient", "200", "--window", "60", "--max-time", "260", "--json")
+    assert code == 0
+    result = json.loads(out)
+    assert {"model", "params", "n_ic", "seed", "n_r", "n_backforth", "n_nonrolling", "n_unresolved",
+            "n_diverged", "attractors"} <= set(result)
+    assert result["n_ic"] == 8 and result["seed"] == 2
+    assert sum(a["count"] for a in result["attractors"]) == 8
+    keys = {"kind", "label", "p", "q", "direction", "mean_velocity", "period", "amplitude", "basin_fraction",
+            "basin_fraction_se", "count", "symmetry_class", "state"}
+    assert all(keys <= set(a) for a in result["attractors"])
+    assert "early stopping" in err
+
+
+@pytest.mark.parametrize("args,named", [
+    (["--model", "barrel1", "--n-ic", "0"], "--n-ic = 0"),
+    (["--model", "barrel1", "--eps", "-1"], "--eps = -1.0"),
+    (["--model", "barrel1", "--window", "0"], "--window = 0.0"),
+    (["--model", "barrel1", "--t-transient", "500", "--max-time", "100"], "--max-time = 100.0"),
+    (["--model", "nope"], "--model = 'nope'"),
+])
+def test_attractors_bad_input(capsys, args, named):
+    code, out, err = run_cli(capsys, "attractors", *args)
+    assert code == 2 and out == "" and err.count("\n") == 1 and named in err
