@@ -8,6 +8,7 @@ one-line message naming the argument, the value and what is allowed.
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -84,7 +85,8 @@ def simulate(model, y0, a, eps, t1, window, save_dt, rtol, atol, set_, plot, jso
         "model": model,
         "params": params.as_dict(),
         "t1": t1,
-        "final_state": [float(v) for v in result.final_state],
+        # a trajectory stopped as non_finite may hold inf/nan: JSON gets null there
+        "final_state": [float(v) if math.isfinite(v) else None for v in result.final_state],
         "status": status,
         "mean_velocity": mean_velocity,
         "window": window,

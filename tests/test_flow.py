@@ -22,10 +22,11 @@ TIGHT = Solver(rtol=1e-10, atol=1e-10)
 def test_energy_is_conserved_without_dissipation(name, request):
     """Ψ = Γ = ε = 0: T + V + Σ m U(x_k) is a constant of motion (MODEL.md §5).
 
-    Tsit5 keeps each step's local error below 1e-10 (relative and absolute);
-    over the ~10³ steps of t = 20 such errors add up to ≲ 1e-7 in the state and,
-    with energies of order 10 J, to ≲ 1e-6 J in E. A sign error in any force
-    term changes E at order 1 within a second."""
+    Tsit5 keeps each step's local error below 1e-10 relative to the state; E is
+    of order 10³ J here (the actuator potential dominates), so ~10³ steps of
+    such errors move E by ~1e-7 J (measured: 8e-8 J for one rod, 1.2e-7 J for
+    two); we allow 1e-6 J. A sign error in any force term changes E at order 1
+    within a second, and the same run with Ψ = 0.3 must lose energy."""
     model = request.getfixturevalue(name)
     # At a = 1.9 the undamped actuator is soft near its centre (stiffness
     # Ω²(1 − aR/2)) and gravity throws the ball off the rod; a = 0.5 keeps it on.

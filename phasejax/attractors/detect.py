@@ -13,12 +13,13 @@ f(y_j) there) is read in three steps:
    (φ mod 2π), to `settle_tol` over the later half of the returns; the
    smallest such k wins. The orbit's period is T = mean(t_{i+k} − t_i), and
    p = (φ_{i+k} − φ_i) / 2π is its winding.
-3. **Actuator cycles.** One ball: q counts the swings of x_1 larger than
-   `hysteresis` × its peak-to-peak range (a zig-zag filter), two per cycle, per
-   period. A small wiggle in x — a local extremum pair less than that deep — is
+3. **Actuator cycles.** One ball, or a barrel that does not turn (p = 0): q
+   counts the swings of the most moving ball's x larger than `hysteresis` × its
+   peak-to-peak range (a zig-zag filter), two per cycle, per period. A small wiggle in x — a local extremum pair less than that deep — is
    no cycle, so a 1:1 mode with a wiggle stays 1:1, while the 1:3 mode's
-   intermediate swings (about half the range) count. Several balls: q is the
-   winding number of (x_1, x_2) about the origin per period.
+   intermediate swings (about half the range) count. Several balls on a
+   turning barrel: q is the winding number of (x_1, x_2) about the origin per
+   period.
 
 The kind follows from p and the sign of v_b over a period: rolling if p ≠ 0
 and v_b never changes sign; back-and-forth if v_b changes sign (stationary if
@@ -178,8 +179,11 @@ def describe_window(model: AbstractModel, params, t, ys, fs, *, settle_tol=1e-3,
     start = np.searchsorted(t, times[-1] - n_periods * period)
     stop = np.searchsorted(t, times[-1])
     segment = ys[start:stop + 1]
-    if len(rods) == 1:
-        swings = count_swings(ys[lead:stop + 1, coord], hysteresis, count_from=start - lead)
+    if len(rods) == 1 or p == 0:
+        # the rod that moves most; the (x_1, x_2) winding means nothing for a
+        # barrel at rest, where the curve may pass through the origin
+        widest = rods[int(np.argmax(np.ptp(segment[:, rods], axis=0)))]
+        swings = count_swings(ys[lead:stop + 1, widest], hysteresis, count_from=start - lead)
         q = int(np.round(swings / (2 * n_periods)))
     else:
         angle = np.unwrap(np.arctan2(segment[:, rods[1]], segment[:, rods[0]]))
