@@ -119,7 +119,8 @@ def _model_and_params(model: str, a, eps, set_):
 @click.option("--model", required=True, help=f"Model: {', '.join(MODEL_NAMES)}.")
 @click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9).")
 @click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25).")
-@click.option("--n-ic", type=int, default=256, show_default=True, help="Initial conditions sampled from the default box.")
+@click.option("--n-ic", type=int, default=256, show_default=True,
+              help="Initial conditions sampled from the default box.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the initial-condition sampler.")
 @click.option("--t-transient", type=float, default=300.0, show_default=True,
               help="Integration time before each recorded window (s).")
@@ -146,8 +147,8 @@ def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, j
     print(f"{model} at a = {params.a:g}, eps = {params.eps:g}: {n_ic} initial conditions, seed {seed}")
     print(f"n_r = {out['n_r']}  n_backforth = {out['n_backforth']}  n_nonrolling = {out['n_nonrolling']}  "
           f"unresolved = {out['n_unresolved']}  diverged = {out['n_diverged']}")
-    header = f"{'class':>5} {'kind':<21} {'label':>6} {'dir':>4} {'<v_b> m/s':>10} {'period s':>9} {'ampl m':>7} {'basin':>14}"
-    print(header)
+    print(f"{'class':>5} {'kind':<21} {'label':>6} {'dir':>4} {'<v_b> m/s':>10} {'period s':>9} {'ampl m':>7} "
+          f"{'basin':>14}")
     fmt = lambda v, spec: "-" if v is None else format(v, spec)  # noqa: E731
     for att in out["attractors"]:
         basin = f"{att['basin_fraction']:.3f} ± {att['basin_fraction_se']:.3f}"

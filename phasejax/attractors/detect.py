@@ -15,9 +15,10 @@ f(y_j) there) is read in three steps:
    p = (φ_{i+k} − φ_i) / 2π is its winding.
 3. **Actuator cycles.** One ball, or a barrel that does not turn (p = 0): q
    counts the swings of the most moving ball's x larger than `hysteresis` × its
-   peak-to-peak range (a zig-zag filter), two per cycle, per period. A small wiggle in x — a local extremum pair less than that deep — is
-   no cycle, so a 1:1 mode with a wiggle stays 1:1, while the 1:3 mode's
-   intermediate swings (about half the range) count. Several balls on a
+   peak-to-peak range (a zig-zag filter), two per cycle, per period. A small
+   wiggle in x — a local extremum pair less than that deep — is no cycle, so
+   a 1:1 mode with a wiggle stays 1:1, while the 1:3 mode's intermediate
+   swings (about half the range) count. Several balls on a
    turning barrel: q is the winding number of (x_1, x_2) about the origin per
    period.
 

@@ -33,7 +33,7 @@ def same_motion_group(model: AbstractModel):
     maps = [lambda y: y]
     for generator in model.same_motion_maps():
         power = generator
-        for order in range(1, 9):
+        for _ in range(8):
             probe = np.linspace(0.1, 0.9, model.dim)
             if np.allclose(embed(model, np.asarray(power(probe))), embed(model, probe)):
                 break
@@ -78,30 +78,31 @@ def _features_match(a: Outcome, b: Outcome, rel: float) -> bool:
             and _close(fa.amplitude, fb.amplitude, rel, 1.0))
 
 
+def _same_attractor(model, maps, rep: Outcome, outcome: Outcome) -> bool:
+    if (rep.kind, rep.label, rep.direction) != (outcome.kind, outcome.label, outcome.direction):
+        return False
+    if outcome.kind in ("unresolved", "diverged"):
+        return True
+    if outcome.kind in ("quasiperiodic", "chaotic"):
+        return _features_match(rep, outcome, 0.05)
+    if not _features_match(rep, outcome, 0.02):
+        return False
+    orbit, rep_orbit = outcome.features.orbit, rep.features.orbit
+    return orbit_distance(model, orbit, rep_orbit, maps) <= ORBIT_TOL + _spacing(model, rep_orbit)
+
+
 def group_outcomes(model: AbstractModel, outcomes: list[Outcome]) -> tuple[list[list[int]], list[Outcome]]:
-    """Clusters of outcome indices, and a representative outcome per cluster."""
+    """Clusters of outcome indices, and a representative (the first member) per cluster."""
     maps = same_motion_group(model)
     clusters: list[list[int]] = []
     reps: list[Outcome] = []
     for i, outcome in enumerate(outcomes):
-        for members, rep in zip(clusters, reps):
-            if (rep.kind, rep.label, rep.direction) != (outcome.kind, outcome.label, outcome.direction):
-                continue
-            if outcome.kind in ("unresolved", "diverged"):
-                break
-            if outcome.kind in ("quasiperiodic", "chaotic"):
-                if _features_match(rep, outcome, 0.05):
-                    break
-                continue
-            if _features_match(rep, outcome, 0.02):
-                a, b = outcome.features.orbit, rep.features.orbit
-                if orbit_distance(model, a, b, maps) <= ORBIT_TOL + _spacing(model, b):
-                    break
-        else:
-            clusters.append([])
+        match = next((c for c, rep in enumerate(reps) if _same_attractor(model, maps, rep, outcome)), None)
+        if match is None:
+            clusters.append([i])
             reps.append(outcome)
-            members = clusters[-1]
-        members.append(i)
+        else:
+            clusters[match].append(i)
     return clusters, reps
 
 
@@ -117,8 +118,8 @@ def symmetry_classes(model: AbstractModel, reps: list[Outcome]) -> list[int]:
                     continue
                 if a.kind in ("unresolved", "diverged", "quasiperiodic", "chaotic"):
                     continue
-                image = _apply(mirror, a.features.orbit)
-                if orbit_distance(model, image, b.features.orbit, maps) <= ORBIT_TOL + _spacing(model, b.features.orbit):
+                image, orbit = _apply(mirror, a.features.orbit), b.features.orbit
+                if orbit_distance(model, image, orbit, maps) <= ORBIT_TOL + _spacing(model, orbit):
                     classes[j] = classes[i]
     # renumber 0, 1, 2, ... in order of first appearance
     seen: dict[int, int] = {}
