@@ -1,12 +1,32 @@
 """phasejax: JAX-vectorised phase diagrams of sensorimotor barrel robots.
 
-Importing phasejax switches on JAX's 64-bit mode (``jax_enable_x64``): every
-computation defaults to float64. Float32 is a per-call choice (the `dtype`
-argument of `phasejax.flow.integrate`), since float64 must be enabled for it
-to be available at all.
+Importing phasejax
+
+- switches on JAX's 64-bit mode (``jax_enable_x64``): every computation
+  defaults to float64; float32 is a per-call choice (the `dtype` argument of
+  `phasejax.flow.integrate`), since float64 must be enabled for it to be
+  available at all;
+- if jax has not started yet, asks XLA for one CPU device per core
+  (``--xla_force_host_platform_device_count``; override the count with the
+  environment variable ``PHASEJAX_HOST_DEVICES``), because XLA does not spread
+  the small operations of an ensemble integration over cores by itself: the
+  RK4 engine splits each batch over these devices.
 """
 
-import jax
+import os as _os
+
+
+def _request_host_devices() -> None:
+    flags = _os.environ.get("XLA_FLAGS", "")
+    if "xla_force_host_platform_device_count" in flags:
+        return
+    count = _os.environ.get("PHASEJAX_HOST_DEVICES") or str(len(_os.sched_getaffinity(0)))
+    _os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={int(count)}".strip()
+
+
+_request_host_devices()
+
+import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 

@@ -74,13 +74,14 @@ def simulate(model, y0, a, eps, t1, window, save_dt, rtol, atol, set_, plot, jso
     state = _parse_floats("--y0", y0)
     if len(state) != m.dim:
         raise CliError(f"--y0 = {y0!r} is not allowed: {model} needs {m.dim} numbers ({','.join(m.state_names)})")
-    solver = flow.Solver(rtol=rtol, atol=atol)
+    solver = flow.Solver(method="tsit5", rtol=rtol, atol=atol)
     result = flow.integrate(m, params, state, t1, window=window, save_dt=save_dt, solver=solver)
 
     status = flow.Status(int(result.status)).label
     mean_velocity = None
     if m.rolls and status == "ok":
-        mean_velocity = float(m.mean_velocity(result.window[0], result.window[-1], window, params))
+        duration = result.window_t[-1] - result.window_t[0]
+        mean_velocity = float(m.mean_velocity(result.window[0], result.window[-1], duration, params))
     out = {
         "model": model,
         "params": params.as_dict(),

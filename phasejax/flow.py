@@ -8,15 +8,26 @@ set × N states, or an (a, ε) grid × M states, is one call::
     params = model.default_params().replace(a=a_grid[:, None, None], eps=eps_grid[None, :, None])
     result = integrate(model, params, y0_samples[None, None], t1=600.0)   # batch (n_a, n_eps, M)
 
-The batch is cut into chunks of `chunk_size` trajectories, each solved by one
-compiled, vmapped `diffrax.diffeqsolve` (the last chunk is padded, so every
-chunk reuses the same compiled function); memory is bounded by the chunk size,
-not by the batch.
+Two engines share this interface:
+
+- ``Solver(method="rk4", dt=0.01)`` (the default, the production path): the
+  classical fixed-step RK4 written as one `lax.fori_loop` over a
+  structure-of-arrays batch (state (dim, n)), in the model's integration
+  coordinates (`model.to_integration`: the barrel carries cos φ, sin φ, which
+  removes all trigonometry from the vector field; they are renormalised every
+  `renorm_every` steps), split over one XLA host device per core with
+  `shard_map`. See docs/performance.md for what each choice bought.
+- ``Solver(method="tsit5" | "dopri5" | "dopri8", rtol=…, atol=…)``: adaptive
+  diffrax solvers, vmapped `diffrax.diffeqsolve` with a terminating event.
+
+The batch is cut into chunks of `chunk_size` trajectories (the last chunk is
+padded, so every chunk reuses the same compiled function); memory is bounded
+by the chunk size, not by the batch.
 
 Every trajectory ends with a `Status`:
 
 - ``ok``: reached t1;
-- ``max_steps``: ran out of solver steps before t1;
+- ``max_steps``: ran out of solver steps before t1 (adaptive solvers only);
 - ``non_finite``: the state became non-finite, or a non-angle coordinate
   exceeded `Solver.divergence_bound` (the trajectory is stopped there);
 - ``off_rod``: a ball left its rod (|x_k| > R, `model.outside_domain`). The
@@ -33,6 +44,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import math
 from typing import Literal
 
@@ -57,52 +69,42 @@ class Status(enum.IntEnum):
         return self.name.lower()
 
 
-class RK4(diffrax.AbstractERK):
-    """The classical fourth-order Runge–Kutta method (fixed step only: it has
-    no embedded error estimate)."""
-
-    tableau = diffrax.ButcherTableau(
-        c=np.array([0.5, 0.5, 1.0]),
-        b_sol=np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]),
-        b_error=np.zeros(4),
-        a_lower=(np.array([0.5]), np.array([0.0, 0.5]), np.array([0.0, 0.0, 1.0])),
-    )
-    interpolation_cls = diffrax.ThirdOrderHermitePolynomialInterpolation.from_k
-
-    def order(self, terms):
-        return 4
-
-
-_METHODS = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8, "rk4": RK4}
+_ADAPTIVE = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8}
+_METHODS = ("rk4",) + tuple(_ADAPTIVE)
 
 
 @dataclasses.dataclass(frozen=True)
 class Solver:
     """How to integrate.
 
-    Adaptive (default): error per step below ``atol + rtol·|y|``, starting at
-    step `dt0`. Fixed-step (``adaptive=False``): every step is `dt0`.
+    ``rk4`` (default): fixed steps of `dt`; `rtol`, `atol`, `max_steps` unused.
+    Its accuracy at dt = 0.01 s on the barrel is measured in
+    docs/performance.md. ``tsit5``, ``dopri5``, ``dopri8``: adaptive, error per
+    step below ``atol + rtol·|y|``, first step `dt`, at most `max_steps`.
     """
 
-    method: Literal["tsit5", "dopri5", "dopri8", "rk4"] = "tsit5"
+    method: Literal["rk4", "tsit5", "dopri5", "dopri8"] = "rk4"
+    dt: float = 0.01
     rtol: float = 1e-8
     atol: float = 1e-8
-    dt0: float = 0.01
-    adaptive: bool = True
     max_steps: int = 200_000
     divergence_bound: float = 1e8
+    renorm_every: int = 1000
 
     def __post_init__(self):
         if self.method not in _METHODS:
             raise ParameterError("method", self.method, f"one of {', '.join(_METHODS)}")
-        if self.adaptive and self.method == "rk4":
-            raise ParameterError("method", self.method, "an adaptive method (tsit5, dopri5, dopri8) when adaptive=True")
-        for name in ("rtol", "atol", "dt0", "divergence_bound"):
+        for name in ("rtol", "atol", "dt", "divergence_bound"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ParameterError(name, value, "finite and > 0")
-        if self.max_steps < 1:
-            raise ParameterError("max_steps", self.max_steps, "an integer >= 1")
+        for name in ("max_steps", "renorm_every"):
+            if getattr(self, name) < 1:
+                raise ParameterError(name, getattr(self, name), "an integer >= 1")
+
+    @property
+    def adaptive(self) -> bool:
+        return self.method in _ADAPTIVE
 
 
 @dataclasses.dataclass(frozen=True)
@@ -137,8 +139,90 @@ def _check_finite_positive(name, value):
         raise ParameterError(name, value, "finite and > 0")
 
 
+def host_devices() -> list:
+    """The CPU devices the RK4 engine splits batches over (one per core when
+    `phasejax` was imported before jax initialised; see phasejax/__init__.py)."""
+    return jax.devices("cpu")
+
+
+def _rk4_kernel(model: AbstractModel, n_window: int, bound: float, renorm_every: int,
+                params, y0, dt, n_pre, save_every):
+    """RK4 on one device's share: y0 (dim, n), params leaves (n,). Returns the
+    final state (dim, n), status (n,), accepted steps (n,), window (n_window, dim, n)."""
+    u = model.to_integration(y0)
+    unbounded = np.array([i for i in range(u.shape[0]) if i not in model.angle_indices])
+
+    def f(u):
+        return model.integration_vector_field(0.0, u, params)
+
+    def step(_, carry):
+        u, status, steps = carry
+        k1 = f(u)
+        k2 = f(u + (0.5 * dt) * k1)
+        k3 = f(u + (0.5 * dt) * k2)
+        k4 = f(u + dt * k3)
+        new = u + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        alive = status == Status.OK
+        off = model.outside_domain(new, params)
+        bad = ~jnp.all(jnp.isfinite(new), axis=0) | (jnp.max(jnp.abs(new[unbounded]), axis=0) > bound)
+        status = jnp.where(alive & off, jnp.int8(Status.OFF_ROD),
+                           jnp.where(alive & bad, jnp.int8(Status.NON_FINITE), status))
+        return jnp.where(alive, new, u), status, steps + alive
+
+    def advance(carry, n_steps):
+        def segment(_, carry):
+            u, status, steps = jax.lax.fori_loop(0, renorm_every, step, carry)
+            return model.renormalise(u), status, steps
+
+        carry = jax.lax.fori_loop(0, n_steps // renorm_every, segment, carry)
+        u, status, steps = jax.lax.fori_loop(0, n_steps % renorm_every, step, carry)
+        return model.renormalise(u), status, steps
+
+    n = y0.shape[1]
+    carry = (u, jnp.zeros(n, dtype=jnp.int8), jnp.zeros(n, dtype=jnp.int32))
+    carry = advance(carry, n_pre)
+    window = None
+    if n_window:
+        window = jnp.zeros((n_window,) + y0.shape, dtype=y0.dtype).at[0].set(model.from_integration(carry[0]))
+
+        def sample(j, state):
+            carry, window = state
+            carry = advance(carry, save_every)
+            return carry, window.at[j].set(model.from_integration(carry[0]))
+
+        carry, window = jax.lax.fori_loop(1, n_window, sample, (carry, window))
+    u, status, steps = carry
+    return model.from_integration(u), status, steps, window
+
+
+@functools.lru_cache(maxsize=32)
+def _rk4_compiled(model: AbstractModel, n_window: int, bound: float, renorm_every: int, n_devices: int):
+    kernel = functools.partial(_rk4_kernel, model, n_window, bound, renorm_every)
+    if n_devices == 1:
+        return jax.jit(kernel)
+    mesh = jax.sharding.Mesh(np.array(host_devices()[:n_devices]), ("batch",))
+    batch = jax.sharding.PartitionSpec("batch")
+    columns = jax.sharding.PartitionSpec(None, "batch")
+    scalar = jax.sharding.PartitionSpec()
+    out_specs = (columns, batch, batch, jax.sharding.PartitionSpec(None, None, "batch") if n_window else None)
+    return jax.jit(jax.shard_map(kernel, mesh=mesh, in_specs=(batch, columns, scalar, scalar, scalar),
+                                 out_specs=out_specs, check_vma=False))
+
+
+def _rk4_chunk(model, solver, n_window, params, y0, dt, n_pre, save_every):
+    n_devices = min(len(host_devices()), y0.shape[0])
+    while y0.shape[0] % n_devices:
+        n_devices -= 1
+    run = _rk4_compiled(model, n_window, solver.divergence_bound, solver.renorm_every, n_devices)
+    final, status, steps, window = run(params, jnp.asarray(y0.T), dt, jnp.int32(n_pre), jnp.int32(save_every))
+    final, status, steps = np.asarray(final).T, np.asarray(status), np.asarray(steps)
+    if window is not None:
+        window = np.moveaxis(np.asarray(window), -1, 0)
+    return final, status, steps, window
+
+
 @eqx.filter_jit
-def _solve_chunk(model: AbstractModel, solver: Solver, n_window: int, params, y0, t0, t1, window_start):
+def _diffrax_chunk(model: AbstractModel, solver: Solver, n_window: int, params, y0, t0, t1, window_start):
     non_angles = np.array([i for i in range(model.dim) if i not in model.angle_indices])
 
     def outside(t, y, args, **kwargs):
@@ -151,13 +235,11 @@ def _solve_chunk(model: AbstractModel, solver: Solver, n_window: int, params, y0
         saveat = diffrax.SaveAt(ts=window_start + (t1 - window_start) * jnp.linspace(0.0, 1.0, n_window), t1=True)
     else:
         saveat = diffrax.SaveAt(t1=True)
-    controller = (
-        diffrax.PIDController(rtol=solver.rtol, atol=solver.atol) if solver.adaptive else diffrax.ConstantStepSize()
-    )
+    controller = diffrax.PIDController(rtol=solver.rtol, atol=solver.atol)
 
     def one(p, y):
         sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(model.vector_field), _METHODS[solver.method](), t0, t1, solver.dt0, y, args=p,
+            diffrax.ODETerm(model.vector_field), _ADAPTIVE[solver.method](), t0, t1, solver.dt, y, args=p,
             saveat=saveat, stepsize_controller=controller, max_steps=solver.max_steps,
             event=diffrax.Event((outside, diverged)), throw=False,
         )
@@ -199,7 +281,8 @@ def integrate(
 
     `y0` has shape (..., model.dim); each parameter field is a scalar or an
     array; all leading shapes broadcast to the batch shape. With `window`, the
-    states on [t1 − window, t1] are saved every `save_dt`. `dtype` (float64 by
+    states on [t1 − window, t1] are saved every `save_dt` (for RK4: rounded to
+    a whole number of steps; `FlowResult.window_t` has the sample times). `dtype` (float64 by
     default, or float32) is the precision of the whole computation.
     """
     params = params.validate()
@@ -231,23 +314,43 @@ def integrate(
     status = np.empty(n, dtype=np.int8)
     n_steps = np.empty(n, dtype=np.int64)
     saved = np.empty((n, n_window, model.dim), dtype=dtype) if n_window else None
-    times = [jnp.asarray(t, dtype=dtype) for t in (t0, t1, t1 - (window or 0.0))]
+
+    if solver.adaptive:
+        times = [jnp.asarray(t, dtype=dtype) for t in (t0, t1, t1 - (window or 0.0))]
+        window_t = np.linspace(t1 - (window or 0.0), t1, n_window) if n_window else None
+    else:
+        # fixed steps: t1 − t0 in a whole number of steps, the window sampled every
+        # `save_every` of them (save_dt rounded to a multiple of the step)
+        total = max(1, int(round((t1 - t0) / solver.dt)))
+        dt = (t1 - t0) / total
+        save_every = max(1, int(round(save_dt / dt))) if n_window else 1
+        n_pre = total - (n_window - 1) * save_every if n_window else total
+        if n_pre < 0:
+            raise ParameterError("window", window, f"<= t1 - t0 = {t1 - t0} at save_dt = {save_every * dt}")
+        window_t = t1 - dt * save_every * np.arange(n_window - 1, -1, -1) if n_window else None
+        fixed_args = (jnp.asarray(dt, dtype=dtype), n_pre, save_every)
 
     size = min(chunk_size, n)
     for start in range(0, n, size):
         stop = min(start + size, n)
         take = np.minimum(np.arange(start, start + size), n - 1)  # pad by repeating the last one
         chunk_params = jax.tree_util.tree_map(lambda leaf: leaf[take], flat_params)  # noqa: B023
-        out = _solve_chunk(model, solver, n_window, chunk_params, flat_y0[take], *times)
-        out = jax.device_get(out)
         m = stop - start
-        final[start:stop], t_final[start:stop], status[start:stop], n_steps[start:stop] = (o[:m] for o in out[:4])
+        if solver.adaptive:
+            out = jax.device_get(_diffrax_chunk(model, solver, n_window, chunk_params, flat_y0[take], *times))
+            final[start:stop], t_final[start:stop], status[start:stop], n_steps[start:stop] = (o[:m] for o in out[:4])
+            chunk_window = out[4]
+        else:
+            chunk_final, chunk_status, chunk_steps, chunk_window = _rk4_chunk(
+                model, solver, n_window, chunk_params, flat_y0[take], *fixed_args)
+            final[start:stop], status[start:stop], n_steps[start:stop] = chunk_final[:m], chunk_status[:m], chunk_steps[:m]
+            t_final[start:stop] = t0 + chunk_steps[:m] * dt
         if n_window:
-            saved[start:stop] = out[4][:m]
+            saved[start:stop] = chunk_window[:m]
 
-    window_t = None
     if n_window:
-        window_t = np.asarray(times[2] + (times[1] - times[2]) * np.linspace(0.0, 1.0, n_window))
+        if not solver.adaptive:  # samples after a trajectory was stopped are not states
+            saved[window_t[None, :] > t_final[:, None] + 0.5 * dt] = np.nan
         saved = saved.reshape(batch_shape + (n_window, model.dim))
     return FlowResult(
         final_state=final.reshape(batch_shape + (model.dim,)),

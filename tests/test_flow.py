@@ -15,7 +15,7 @@ from phasejax import Solver, Status, integrate
 from phasejax.models import AbstractModel, AbstractParams, BarrelParams, FixedRodParams, ParameterError
 from helpers import random_states
 
-TIGHT = Solver(rtol=1e-10, atol=1e-10)
+TIGHT = Solver(method="tsit5", rtol=1e-10, atol=1e-10)
 
 
 @pytest.mark.parametrize("name", ["barrel1", "barrel2"])
@@ -126,21 +126,29 @@ class _Blowup(AbstractModel):
         return p.c * y**2
 
 
-def test_statuses_blowup_max_steps_off_rod_ok(barrel1):
-    blowup = integrate(_Blowup(), _BlowupParams(c=np.array([1.0, -1.0])), np.array([1.0]), t1=2.0)
+@pytest.mark.parametrize("solver,time_tol", [(Solver(), 0.0101), (Solver(method="tsit5"), 1e-3)],
+                         ids=["rk4", "tsit5"])
+def test_statuses_blowup_off_rod_ok(barrel1, solver, time_tol):
+    """Both engines stop a blow-up (at the singularity, to within a step) and a
+    ball leaving its rod, flag them, and leave the others alone."""
+    blowup = integrate(_Blowup(), _BlowupParams(c=np.array([1.0, -1.0])), np.array([1.0]), t1=2.0, solver=solver)
     assert blowup.status.tolist() == [Status.NON_FINITE, Status.OK]
-    assert abs(blowup.t_final[0] - 1.0) < 1e-3 and blowup.t_final[1] == 2.0
+    assert abs(blowup.t_final[0] - 1.0) < time_tol and blowup.t_final[1] == 2.0
     np.testing.assert_allclose(blowup.final_state[1], 1.0 / 3.0, rtol=1e-7)  # 1 / (1 + t)
 
     y0 = np.array([[0.0, 0.0, 0.0, 40.0, 0.0],   # thrown along the rod: leaves it
                    [0.0, 1.0, 0.1, 0.0, 0.0]])   # an ordinary start
-    result = integrate(barrel1, barrel1.default_params(), y0, t1=5.0, window=1.0, save_dt=0.25)
+    result = integrate(barrel1, barrel1.default_params(), y0, t1=5.0, window=1.0, save_dt=0.25, solver=solver)
     assert result.status.tolist() == [Status.OFF_ROD, Status.OK]
     assert result.t_final[0] < 0.1 and 1.0 < abs(result.final_state[0, 2]) < 1.1
     assert np.all(np.isnan(result.window[0])) and np.all(np.isfinite(result.window[1]))
     assert result.status_counts() == {"ok": 1, "max_steps": 0, "non_finite": 0, "off_rod": 1, "solver_failed": 0}
 
-    short = integrate(barrel1, barrel1.default_params(), y0[1], t1=5.0, solver=Solver(max_steps=10))
+
+
+def test_adaptive_solver_reports_max_steps(barrel1):
+    short = integrate(barrel1, barrel1.default_params(), np.array([0.0, 1.0, 0.1, 0.0, 0.0]), t1=5.0,
+                      solver=Solver(method="tsit5", max_steps=10))
     assert short.status == Status.MAX_STEPS and short.t_final < 5.0
 
 
@@ -148,7 +156,7 @@ def test_fixed_step_rk4_agrees_with_adaptive(barrel1):
     y0 = random_states(barrel1, 3, seed=8)
     params = barrel1.default_params()
     ref = integrate(barrel1, params, y0, t1=4.0, solver=TIGHT)
-    rk4 = integrate(barrel1, params, y0, t1=4.0, solver=Solver(method="rk4", adaptive=False, dt0=0.005))
+    rk4 = integrate(barrel1, params, y0, t1=4.0, solver=Solver(method="rk4", dt=0.005))
     assert np.all(rk4.n_steps == 800)
     np.testing.assert_allclose(rk4.final_state, ref.final_state, atol=1e-6)
 
@@ -157,9 +165,10 @@ def test_float32_is_a_per_call_choice(barrel1):
     y0 = random_states(barrel1, 2, seed=9)
     params = barrel1.default_params()
     r64 = integrate(barrel1, params, y0, t1=3.0)
-    r32 = integrate(barrel1, params, y0, t1=3.0, dtype=jnp.float32, solver=Solver(rtol=1e-5, atol=1e-6))
-    assert r64.final_state.dtype == np.float64 and r32.final_state.dtype == np.float32
-    np.testing.assert_allclose(r32.final_state, r64.final_state, atol=1e-3)
+    for solver in (Solver(), Solver(method="tsit5", rtol=1e-5, atol=1e-6)):
+        r32 = integrate(barrel1, params, y0, t1=3.0, dtype=jnp.float32, solver=solver)
+        assert r64.final_state.dtype == np.float64 and r32.final_state.dtype == np.float32
+        np.testing.assert_allclose(r32.final_state, r64.final_state, atol=1e-3)
 
 
 def test_bad_input_is_refused_by_name(barrel1):
@@ -176,8 +185,8 @@ def test_bad_input_is_refused_by_name(barrel1):
             integrate(barrel1, p, **kwargs)
     with pytest.raises(ParameterError, match="eps = -1.0"):
         integrate(barrel1, p.replace(eps=-1.0), np.zeros(5), 1.0)
-    with pytest.raises(ParameterError, match="method = 'rk4'"):
-        Solver(method="rk4")
+    with pytest.raises(ParameterError, match="method = 'rk5'"):
+        Solver(method="rk5")
     with pytest.raises(ParameterError, match="rtol"):
         Solver(rtol=0.0)
 

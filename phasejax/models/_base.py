@@ -123,11 +123,33 @@ class AbstractModel(eqx.Module):
 
     @abc.abstractmethod
     def vector_field(self, t, y, params):
-        """dy/dt at state `y` (shape `(dim,)`)."""
+        """dy/dt at state `y`, of shape (dim, *batch) — the coordinate axis first,
+        so that one call can evaluate a structure-of-arrays batch; parameter
+        fields are scalars or broadcast against the batch axes."""
 
     def outside_domain(self, y, params):
         """True where the state has left the region where the model holds."""
-        return jnp.asarray(False)
+        return jnp.zeros(jnp.shape(y)[1:], dtype=bool)
+
+    # Integration coordinates: a model may integrate in other coordinates u
+    # than its state y (e.g. with cos φ, sin φ carried along). u has the same
+    # leading entries as y; the defaults are the identity.
+
+    def to_integration(self, y):
+        """u from y, shape (dim_u, *batch)."""
+        return y
+
+    def from_integration(self, u):
+        """y from u."""
+        return u
+
+    def renormalise(self, u):
+        """Project u back onto its constraint surface (called between segments)."""
+        return u
+
+    def integration_vector_field(self, t, u, params):
+        """du/dt; by default the vector field itself."""
+        return self.vector_field(t, u, params)
 
     def same_motion_maps(self) -> tuple[StateMap, ...]:
         """Generators of the maps y ↦ y' under which y and y' are the same physical

@@ -102,18 +102,29 @@ class Barrel(AbstractModel):
         return BarrelParams()
 
     # -- state layout --------------------------------------------------------
+    # States have the coordinate axis first and any batch axes after it,
+    # (dim, *batch): one call evaluates a whole structure-of-arrays batch.
 
     def split(self, y):
-        """(φ, φ', x, x', b) with x, x', b of shape (K,)."""
-        rods = y[2:].reshape(self.n_rods, 3)
+        """(φ, φ', x, x', b) with x, x', b of shape (K, *batch)."""
+        K = self.n_rods
+        rods = y[2:2 + 3 * K].reshape((K, 3) + y.shape[1:])
         return y[0], y[1], rods[:, 0], rods[:, 1], rods[:, 2]
 
     def join(self, phi, dphi, x, dx, b):
-        rods = jnp.stack([x, dx, b], axis=-1).reshape(-1)
-        return jnp.concatenate([jnp.stack([phi, dphi]), rods])
+        rods = jnp.stack([x, dx, b], axis=1).reshape((3 * self.n_rods,) + x.shape[1:])
+        return jnp.concatenate([jnp.stack([phi, dphi]), rods], axis=0)
 
     def rod_positions(self, y):
-        return y[2:].reshape(self.n_rods, 3)[:, 0]
+        return self.split(y)[2]
+
+    def _rod_trig(self, cos_phi, sin_phi):
+        """cos θ_k, sin θ_k, shape (K, *batch), from cos φ and sin φ."""
+        shape = (self.n_rods,) + (1,) * jnp.ndim(cos_phi)
+        dtype = jnp.result_type(cos_phi)
+        ca = jnp.asarray(np.cos(self.rod_angles).reshape(shape), dtype=dtype)
+        sa = jnp.asarray(np.sin(self.rod_angles).reshape(shape), dtype=dtype)
+        return cos_phi * ca - sin_phi * sa, sin_phi * ca + cos_phi * sa
 
     # -- dynamics ------------------------------------------------------------
 
@@ -124,22 +135,47 @@ class Barrel(AbstractModel):
         force = p.m * neuron.actuator_acceleration(x, dx, rate, db, p.a, p.R, p.omega2, p.gamma)
         return db, force
 
-    def vector_field(self, t, y, p):
-        phi, dphi, x, dx, b = self.split(y)
-        theta = phi + jnp.asarray(self.rod_angles, dtype=y.dtype)
-        cos, sin = jnp.cos(theta), jnp.sin(theta)
+    def _accelerations(self, cos, sin, dphi, x, dx, b, p):
+        """φ'', x_k'' and b_k' from the closed form, given cos θ_k and sin θ_k."""
         db, force = self._controller(x, dx, b, p)
-
         inertia = (1.0 + p.inertia_factor) * p.M * p.R**2
-        A = inertia + jnp.sum(p.m * (p.R**2 + x**2 + 2.0 * p.R * x * sin))
+        A = inertia + jnp.sum(p.m * (p.R**2 + x**2 + 2.0 * p.R * x * sin), axis=0)
         r_phi = -jnp.sum(
-            2.0 * p.m * (x + p.R * sin) * dx * dphi + p.m * p.R * x * dphi**2 * cos + p.m * p.g * x * cos
+            2.0 * p.m * (x + p.R * sin) * dx * dphi + p.m * p.R * x * dphi**2 * cos + p.m * p.g * x * cos, axis=0
         ) - p.psi * dphi
         r_x = force + p.m * x * dphi**2 - p.m * p.g * sin
         c = p.m * p.R * cos
-        ddphi = (r_phi + jnp.sum(c * r_x) / p.m) / (A - jnp.sum(c**2) / p.m)
+        ddphi = (r_phi + jnp.sum(c * r_x, axis=0) / p.m) / (A - jnp.sum(c**2, axis=0) / p.m)
         ddx = (r_x + c * ddphi) / p.m
+        return ddphi, ddx, db
+
+    def vector_field(self, t, y, p):
+        phi, dphi, x, dx, b = self.split(y)
+        cos, sin = self._rod_trig(jnp.cos(phi), jnp.sin(phi))
+        ddphi, ddx, db = self._accelerations(cos, sin, dphi, x, dx, b, p)
         return self.join(dphi, ddphi, dx, ddx, db)
+
+    # The integration coordinates append (cos φ, sin φ) to the state, with
+    # d(cos φ)/dt = −sin φ · φ', d(sin φ)/dt = cos φ · φ': the vector field then
+    # needs no trigonometry, which dominates its cost on CPU (DESIGN.md).
+
+    def to_integration(self, y):
+        return jnp.concatenate([y, jnp.cos(y[:1]), jnp.sin(y[:1])], axis=0)
+
+    def from_integration(self, u):
+        return u[:self.dim]
+
+    def renormalise(self, u):
+        norm = jnp.sqrt(u[-2] ** 2 + u[-1] ** 2)
+        return jnp.concatenate([u[:-2], (u[-2:] / norm)], axis=0)
+
+    def integration_vector_field(self, t, u, p):
+        cos_phi, sin_phi = u[-2], u[-1]
+        phi, dphi, x, dx, b = self.split(u)
+        cos, sin = self._rod_trig(cos_phi, sin_phi)
+        ddphi, ddx, db = self._accelerations(cos, sin, dphi, x, dx, b, p)
+        return jnp.concatenate([self.join(dphi, ddphi, dx, ddx, db), jnp.stack([-sin_phi * dphi, cos_phi * dphi])],
+                               axis=0)
 
     def kinetic_energy(self, q, dq, p):
         """T for generalised coordinates q = (φ, x_1..x_K) and velocities dq."""
@@ -186,7 +222,7 @@ class Barrel(AbstractModel):
         return self.kinetic_energy(q, dq, p) + self.potential_energy(q, p) + actuator
 
     def outside_domain(self, y, p):
-        return jnp.any(jnp.abs(self.rod_positions(y)) > p.R)
+        return jnp.any(jnp.abs(self.rod_positions(y)) > p.R, axis=0)
 
     # -- observables ---------------------------------------------------------
 
