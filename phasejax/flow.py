@@ -148,51 +148,62 @@ def host_devices() -> list:
 def _rk4_kernel(model: AbstractModel, n_window: int, bound: float, renorm_every: int,
                 params, y0, dt, n_pre, save_every):
     """RK4 on one device's share: y0 (dim, n), params leaves (n,). Returns the
-    final state (dim, n), status (n,), accepted steps (n,), window (n_window, dim, n)."""
-    u = model.to_integration(y0)
-    unbounded = np.array([i for i in range(u.shape[0]) if i not in model.angle_indices])
+    final state (dim, n), status (n,), accepted steps (n,), window (n_window, dim, n).
+
+    The state is carried as a tuple of rows, one (n,) array per coordinate
+    (structure of arrays), which XLA fuses far better than a stacked array."""
+    u = tuple(model.to_integration(y0))
+    unbounded = [i for i in range(len(u)) if i not in model.angle_indices]
+    tree_map = jax.tree_util.tree_map
 
     def f(u):
-        return model.integration_vector_field(0.0, u, params)
+        return model.integration_rates(u, params)
 
     def step(_, carry):
         u, status, steps = carry
         k1 = f(u)
-        k2 = f(u + (0.5 * dt) * k1)
-        k3 = f(u + (0.5 * dt) * k2)
-        k4 = f(u + dt * k3)
-        new = u + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        k2 = f(tree_map(lambda y, k: y + (0.5 * dt) * k, u, k1))
+        k3 = f(tree_map(lambda y, k: y + (0.5 * dt) * k, u, k2))
+        k4 = f(tree_map(lambda y, k: y + dt * k, u, k3))
+        new = tree_map(lambda y, a, b, c, d: y + (dt / 6.0) * (a + 2.0 * (b + c) + d), u, k1, k2, k3, k4)
         alive = status == Status.OK
-        off = model.outside_domain(new, params)
-        bad = ~jnp.all(jnp.isfinite(new), axis=0) | (jnp.max(jnp.abs(new[unbounded]), axis=0) > bound)
+        off = model.outside_domain_rows(new, params)
+        largest = functools.reduce(jnp.maximum, [jnp.abs(new[i]) for i in unbounded])
+        bad = ~(largest <= bound)  # NaN fails every comparison
         status = jnp.where(alive & off, jnp.int8(Status.OFF_ROD),
                            jnp.where(alive & bad, jnp.int8(Status.NON_FINITE), status))
-        return jnp.where(alive, new, u), status, steps + alive
+        return tree_map(lambda a, b: jnp.where(alive, a, b), new, u), status, steps + alive
+
+    def renormalise(u):
+        return tuple(model.renormalise(jnp.stack(u)))
 
     def advance(carry, n_steps):
         def segment(_, carry):
             u, status, steps = jax.lax.fori_loop(0, renorm_every, step, carry)
-            return model.renormalise(u), status, steps
+            return renormalise(u), status, steps
 
         carry = jax.lax.fori_loop(0, n_steps // renorm_every, segment, carry)
         u, status, steps = jax.lax.fori_loop(0, n_steps % renorm_every, step, carry)
-        return model.renormalise(u), status, steps
+        return renormalise(u), status, steps
+
+    def state(u):
+        return model.from_integration(jnp.stack(u))
 
     n = y0.shape[1]
     carry = (u, jnp.zeros(n, dtype=jnp.int8), jnp.zeros(n, dtype=jnp.int32))
     carry = advance(carry, n_pre)
     window = None
     if n_window:
-        window = jnp.zeros((n_window,) + y0.shape, dtype=y0.dtype).at[0].set(model.from_integration(carry[0]))
+        window = jnp.zeros((n_window,) + y0.shape, dtype=y0.dtype).at[0].set(state(carry[0]))
 
-        def sample(j, state):
-            carry, window = state
+        def sample(j, saved):
+            carry, window = saved
             carry = advance(carry, save_every)
-            return carry, window.at[j].set(model.from_integration(carry[0]))
+            return carry, window.at[j].set(state(carry[0]))
 
         carry, window = jax.lax.fori_loop(1, n_window, sample, (carry, window))
     u, status, steps = carry
-    return model.from_integration(u), status, steps, window
+    return state(u), status, steps, window
 
 
 @functools.lru_cache(maxsize=32)
@@ -330,7 +341,10 @@ def integrate(
         window_t = t1 - dt * save_every * np.arange(n_window - 1, -1, -1) if n_window else None
         fixed_args = (jnp.asarray(dt, dtype=dtype), n_pre, save_every)
 
-    size = min(chunk_size, n)
+    # Batches smaller than a chunk are padded to a power of two (at least 64), so
+    # that repeated calls on shrinking batches (the attractor search's later
+    # rounds) reuse a few compiled shapes instead of compiling one per size.
+    size = min(chunk_size, max(64, 1 << (n - 1).bit_length()))
     for start in range(0, n, size):
         stop = min(start + size, n)
         take = np.minimum(np.arange(start, start + size), n - 1)  # pad by repeating the last one
@@ -343,7 +357,8 @@ def integrate(
         else:
             chunk_final, chunk_status, chunk_steps, chunk_window = _rk4_chunk(
                 model, solver, n_window, chunk_params, flat_y0[take], *fixed_args)
-            final[start:stop], status[start:stop], n_steps[start:stop] = chunk_final[:m], chunk_status[:m], chunk_steps[:m]
+            final[start:stop], status[start:stop] = chunk_final[:m], chunk_status[:m]
+            n_steps[start:stop] = chunk_steps[:m]
             t_final[start:stop] = t0 + chunk_steps[:m] * dt
         if n_window:
             saved[start:stop] = chunk_window[:m]

@@ -120,3 +120,21 @@ def test_paper_cases(barrel1, eps, expected):
             assert [b.direction for b in twins] == [-a.direction]
             assert twins[0].mean_velocity == pytest.approx(-a.mean_velocity, rel=1e-3)
     assert sum(a.basin_fraction for a in cat.attractors) == pytest.approx(1.0)
+
+
+def test_catalogue_grid_matches_cell_by_cell(barrel1):
+    """One batch over a 1 × 2 grid gives each cell the catalogue computed alone
+    from the same initial conditions."""
+    from phasejax.attractors import catalogue_grid, default_box, sample_box
+
+    params = barrel1.default_params().replace(eps=np.array([[0.25, 0.017]]))
+    grid = catalogue_grid(barrel1, params, n_ic=12, seed=5)
+    assert grid.shape == (1, 2)
+    for c, eps in enumerate((0.25, 0.017)):
+        cell_params = barrel1.default_params().replace(eps=eps)
+        y0 = sample_box(barrel1, default_box(barrel1, cell_params), 12, [5, c])
+        alone = catalogue(barrel1, cell_params, y0)
+        got = grid[0, c]
+        assert got.params["eps"] == eps
+        assert [(a.kind, a.label, a.direction, a.count) for a in got.attractors] == \
+            [(a.kind, a.label, a.direction, a.count) for a in alone.attractors]

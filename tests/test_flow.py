@@ -209,3 +209,31 @@ def test_100k_trajectories_fit_in_2gb():
     peak_mb, n_ok = map(int, out.stdout.split())
     assert n_ok == 100_000
     assert peak_mb < 2048, peak_mb
+
+
+def test_rk4_split_over_devices_equals_one_device(barrel1):
+    """shard_map over the host devices gives bitwise the result of one device."""
+    from phasejax import flow
+
+    if len(flow.host_devices()) < 2:
+        pytest.skip("one host device only")
+    y0 = random_states(barrel1, 8, seed=10)
+    params = barrel1.default_params().replace(a=np.linspace(1.6, 2.2, 8)).broadcast((8,))
+    args = (params, jnp.asarray(y0.T), jnp.asarray(0.01), jnp.int32(300), jnp.int32(1))
+    split = flow._rk4_compiled(barrel1, 0, 1e8, 1000, 2)(*args)
+    single = flow._rk4_compiled(barrel1, 0, 1e8, 1000, 1)(*args)
+    np.testing.assert_array_equal(np.asarray(split[0]), np.asarray(single[0]))
+    np.testing.assert_array_equal(np.asarray(split[1]), np.asarray(single[1]))
+
+
+def test_cos_sin_formulation_matches_natural_state(barrel2):
+    """The barrel's integration coordinates (cos φ, sin φ carried) give the same
+    vector field as the natural state, and renormalisation keeps them on the circle."""
+    y = jnp.asarray(random_states(barrel2, 16, seed=11).T)  # (dim, batch)
+    p = barrel2.default_params()
+    u = barrel2.to_integration(y)
+    du = jnp.stack(barrel2.integration_rates(tuple(u), p))
+    np.testing.assert_allclose(du[:barrel2.dim], barrel2.vector_field(0.0, y, p), rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(du[-2:], jnp.stack([-jnp.sin(y[0]) * y[1], jnp.cos(y[0]) * y[1]]), atol=1e-14)
+    stretched = u.at[-2:].multiply(1.01)
+    np.testing.assert_allclose(barrel2.renormalise(stretched), u, atol=1e-14)

@@ -101,6 +101,32 @@ def _attractor(model, rep: Outcome, count: int, n: int, symmetry_class: int) -> 
     )
 
 
+def _assemble(model: AbstractModel, params_dict: dict, outcomes: list[Outcome], seed, stats: dict) -> Catalogue:
+    """Group one parameter point's outcomes into a catalogue."""
+    clusters, reps = group_outcomes(model, outcomes)
+    classes = symmetry_classes(model, reps)
+    class_size = {k: sum(len(clusters[c]) for c in range(len(reps)) if classes[c] == k) for k in set(classes)}
+    order = sorted(range(len(reps)), key=lambda c: (reps[c].kind in ("unresolved", "diverged"),
+                                                     -class_size[classes[c]], classes[c], -reps[c].direction))
+    n = len(outcomes)
+    attractors, labels = [], np.empty(n, dtype=int)
+    for new, c in enumerate(order):
+        attractors.append(_attractor(model, reps[c], len(clusters[c]), n, classes[c]))
+        labels[clusters[c]] = new
+    class_ids: dict[int, int] = {}
+    for a in attractors:  # classes numbered in order of appearance in the sorted list
+        a.symmetry_class = class_ids.setdefault(a.symmetry_class, len(class_ids))
+    return Catalogue(model.name, params_dict, n, seed, attractors, labels, stats)
+
+
+def _stats(mapped, wall: float) -> dict:
+    return {
+        "wall_s": round(wall, 3), "rounds": mapped.rounds,
+        "integrated_time": round(mapped.integrated_time, 1), "budget_time": mapped.budget_time,
+        "early_stop_saving": round(1 - mapped.integrated_time / mapped.budget_time, 4),
+    }
+
+
 def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: int = 256, seed: int = 0,
               box=None, options: MappingOptions = MappingOptions()) -> Catalogue:
     """Every attractor reached from `initial_conditions` (or from `n_ic` samples
@@ -113,22 +139,38 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
         seed = None
     start = time.perf_counter()
     mapped = map_initial_conditions(model, params, y0, options)
-    clusters, reps = group_outcomes(model, mapped.outcomes)
-    classes = symmetry_classes(model, reps)
-    class_size = {k: sum(len(clusters[c]) for c in range(len(reps)) if classes[c] == k) for k in set(classes)}
-    order = sorted(range(len(reps)), key=lambda c: (reps[c].kind in ("unresolved", "diverged"),
-                                                     -class_size[classes[c]], classes[c], -reps[c].direction))
-    n = len(y0)
-    attractors, labels = [], np.empty(n, dtype=int)
-    for new, c in enumerate(order):
-        attractors.append(_attractor(model, reps[c], len(clusters[c]), n, classes[c]))
-        labels[clusters[c]] = new
-    class_ids: dict[int, int] = {}
-    for a in attractors:  # classes numbered in order of appearance in the sorted list
-        a.symmetry_class = class_ids.setdefault(a.symmetry_class, len(class_ids))
-    stats = {
-        "wall_s": round(time.perf_counter() - start, 3), "rounds": mapped.rounds,
-        "integrated_time": round(mapped.integrated_time, 1), "budget_time": mapped.budget_time,
-        "early_stop_saving": round(1 - mapped.integrated_time / mapped.budget_time, 4),
-    }
-    return Catalogue(model.name, params.as_dict(), n, seed, attractors, labels, stats)
+    stats = _stats(mapped, 0.0)
+    cat = _assemble(model, params.as_dict(), mapped.outcomes, seed, stats)
+    stats["wall_s"] = round(time.perf_counter() - start, 3)
+    return cat
+
+
+def catalogue_grid(model: AbstractModel, params, *, n_ic: int = 64, seed: int = 0, box=None,
+                   options: MappingOptions = MappingOptions()) -> np.ndarray:
+    """A catalogue for every cell of a parameter grid, all cells integrated as one batch.
+
+    `params` fields broadcast to the grid's shape (e.g. a of shape (n_a, 1) and
+    eps of shape (1, n_eps)); cell c gets `n_ic` samples of `box` drawn with
+    the seed sequence (seed, c). Returns an object array of `Catalogue`s with
+    the grid's shape; each one's stats hold the whole grid's mapping figures.
+    """
+    params = params.validate()
+    shape = params.batch_shape()
+    cells = math.prod(shape)
+    names = params.field_names()
+    grid = params.broadcast(shape)
+    flat = params.replace(**{k: np.asarray(getattr(grid, k)).reshape(cells) for k in names})
+    per_cell = [params.replace(**{k: float(getattr(flat, k)[c]) for k in names}) for c in range(cells)]
+    y0 = np.concatenate([
+        sample_box(model, box if box is not None else default_box(model, p), n_ic, [seed, c])
+        for c, p in enumerate(per_cell)])
+    start = time.perf_counter()
+    trajectory_params = flat.replace(**{k: np.repeat(getattr(flat, k), n_ic) for k in names})
+    mapped = map_initial_conditions(model, trajectory_params, y0, options)
+    stats = _stats(mapped, 0.0)
+    out = np.empty(cells, dtype=object)
+    for c, p in enumerate(per_cell):
+        out[c] = _assemble(model, p.as_dict(), mapped.outcomes[c * n_ic:(c + 1) * n_ic], seed, stats)
+    stats["wall_s"] = round(time.perf_counter() - start, 3)
+    return out.reshape(shape)
+

@@ -175,7 +175,8 @@ def describe_window(model: AbstractModel, params, t, ys, fs, *, settle_tol=1e-3,
 
     # the last whole periods inside the window (after one to settle the zig-zag
     # filter's direction), for q and the sign of v_b
-    n_periods = max(1, int((times[-1] - t[0]) // period) - 1)
+    # (at most 4: the zig-zag filter is a Python loop, and the orbit repeats)
+    n_periods = min(4, max(1, int((times[-1] - t[0]) // period) - 1))
     lead = np.searchsorted(t, times[-1] - (n_periods + 1) * period)
     start = np.searchsorted(t, times[-1] - n_periods * period)
     stop = np.searchsorted(t, times[-1])

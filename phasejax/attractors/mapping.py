@@ -66,13 +66,20 @@ class MappingResult:
 
 
 @eqx.filter_jit
-def _vector_field_on(model, params, ys):
-    flat = ys.reshape(-1, ys.shape[-1])
-    return jax.vmap(lambda y: model.vector_field(0.0, y, params))(flat).reshape(ys.shape)
+def _vector_field_on(model, params, windows):
+    """f at every sample of windows (n, n_samples, dim), params leaves (n,)."""
+    return jax.vmap(lambda p, ys: model.vector_field(0.0, ys.T, p).T)(params, windows)
+
+
+def _take(params, index):
+    return jax.tree_util.tree_map(lambda leaf: leaf[index], params)
 
 
 def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: MappingOptions) -> MappingResult:
+    """Outcomes of the states y0 (n, dim); `params` is one parameter point or
+    one per initial condition (fields broadcastable to (n,))."""
     n = len(y0)
+    params = params.broadcast((n,))
     outcomes: list[Outcome | None] = [None] * n
     state = np.array(y0, dtype=float)
     elapsed = np.zeros(n)
@@ -82,21 +89,22 @@ def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: M
     rounds = 0
     while active.size:
         rounds += 1
-        result = integrate(model, params, state[active], round_length, window=opts.window, save_dt=opts.save_dt,
-                           solver=opts.solver, chunk_size=opts.chunk_size)
+        active_params = _take(params, active)
+        result = integrate(model, active_params, state[active], round_length, window=opts.window,
+                           save_dt=opts.save_dt, solver=opts.solver, chunk_size=opts.chunk_size)
         elapsed[active] += result.t_final
         state[active] = result.final_state
         ok = result.status == Status.OK
         derivatives = np.full_like(result.window, np.nan)
         if ok.any():
-            derivatives[ok] = np.asarray(_vector_field_on(model, params, result.window[ok]))
+            derivatives[ok] = np.asarray(_vector_field_on(model, _take(active_params, ok), result.window[ok]))
         last_round = elapsed[active[0]] + round_length > opts.max_time + 1e-9
         still = []
         for j, i in enumerate(active):
             if not ok[j]:
                 outcomes[i] = from_status(int(result.status[j]), Features("unsettled", state=result.final_state[j]))
                 continue
-            features = describe_window(model, params, result.window_t, result.window[j], derivatives[j],
+            features = describe_window(model, _take(params, i), result.window_t, result.window[j], derivatives[j],
                                        settle_tol=opts.settle_tol, k_max=opts.k_max, hysteresis=opts.hysteresis)
             if features.kind != "unsettled":
                 outcomes[i] = classify_settled(features)
@@ -108,7 +116,7 @@ def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: M
         active = np.asarray(still, dtype=int)
 
     if unsettled:
-        exponents = largest_lyapunov(model, params, state[unsettled], opts)
+        exponents = largest_lyapunov(model, _take(params, np.asarray(unsettled)), state[unsettled], opts)
         for i, lam in zip(unsettled, exponents):
             outcomes[i] = classify_unsettled(outcomes[i].features, float(lam), opts.lyapunov_tol)
     return MappingResult(outcomes, float(elapsed.sum()), n * opts.max_time, rounds)
@@ -118,8 +126,9 @@ def largest_lyapunov(model: AbstractModel, params, states: np.ndarray, opts: Map
                      d0: float = 1e-7) -> np.ndarray:
     """Largest Lyapunov exponent (1/s) of each state's orbit, from the growth of
     a copy displaced by d0, renormalised back to d0 every `lyapunov_segment`.
-    NaN where either copy failed to integrate."""
+    NaN where either copy failed to integrate. `params` leaves have shape (n,)."""
     n = len(states)
+    params = jax.tree_util.tree_map(lambda leaf: np.concatenate([leaf, leaf]), params.broadcast((n,)))
     direction = np.random.default_rng(0).normal(size=model.dim)
     direction /= np.linalg.norm(direction)
     base = np.array(states, dtype=float)

@@ -147,9 +147,15 @@ class AbstractModel(eqx.Module):
         """Project u back onto its constraint surface (called between segments)."""
         return u
 
-    def integration_vector_field(self, t, u, params):
-        """du/dt; by default the vector field itself."""
-        return self.vector_field(t, u, params)
+    def integration_rates(self, rows, params):
+        """du/dt as a tuple of rows, from u as a tuple of rows (each of the batch
+        shape). The RK4 engine calls this; the default stacks the rows and calls
+        `vector_field`, a model can do better by computing on rows directly."""
+        return tuple(self.vector_field(0.0, jnp.stack(rows), params))
+
+    def outside_domain_rows(self, rows, params):
+        """`outside_domain` on u as a tuple of rows."""
+        return self.outside_domain(jnp.stack(rows), params)
 
     def same_motion_maps(self) -> tuple[StateMap, ...]:
         """Generators of the maps y ↦ y' under which y and y' are the same physical

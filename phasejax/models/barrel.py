@@ -119,41 +119,65 @@ class Barrel(AbstractModel):
         return self.split(y)[2]
 
     def _rod_trig(self, cos_phi, sin_phi):
-        """cos θ_k, sin θ_k, shape (K, *batch), from cos φ and sin φ."""
-        shape = (self.n_rods,) + (1,) * jnp.ndim(cos_phi)
-        dtype = jnp.result_type(cos_phi)
-        ca = jnp.asarray(np.cos(self.rod_angles).reshape(shape), dtype=dtype)
-        sa = jnp.asarray(np.sin(self.rod_angles).reshape(shape), dtype=dtype)
-        return cos_phi * ca - sin_phi * sa, sin_phi * ca + cos_phi * sa
+        """[cos θ_k], [sin θ_k] from cos φ and sin φ (θ_k = φ + α_k)."""
+        cos, sin = [], []
+        for alpha in self.rod_angles:
+            if alpha == 0.0:  # rod 1: no arithmetic at all
+                cos.append(cos_phi)
+                sin.append(sin_phi)
+            else:
+                ca, sa = math.cos(alpha), math.sin(alpha)
+                cos.append(cos_phi * ca - sin_phi * sa)
+                sin.append(sin_phi * ca + cos_phi * sa)
+        return cos, sin
 
     # -- dynamics ------------------------------------------------------------
+    # The closed form is written over *rows*: φ' is one array and x, x', b are
+    # lists of K arrays (one per rod), each of any common shape. The same code
+    # serves one state (scalars) and a structure-of-arrays batch of them, where
+    # separate rows let XLA fuse each step into a few loops (2.4× faster than a
+    # stacked (dim, n) array on CPU; docs/performance.md).
 
     def _controller(self, x, dx, b, p):
-        """Threshold rates db_k/dt and actuator forces F_act,k."""
+        """Threshold rate db/dt and actuator force F_act of one rod."""
         rate = neuron.firing_rate(x, b, p.a)
         db = neuron.threshold_rate(rate, p.a, p.eps)
         force = p.m * neuron.actuator_acceleration(x, dx, rate, db, p.a, p.R, p.omega2, p.gamma)
         return db, force
 
-    def _accelerations(self, cos, sin, dphi, x, dx, b, p):
-        """φ'', x_k'' and b_k' from the closed form, given cos θ_k and sin θ_k."""
-        db, force = self._controller(x, dx, b, p)
-        inertia = (1.0 + p.inertia_factor) * p.M * p.R**2
-        A = inertia + jnp.sum(p.m * (p.R**2 + x**2 + 2.0 * p.R * x * sin), axis=0)
-        r_phi = -jnp.sum(
-            2.0 * p.m * (x + p.R * sin) * dx * dphi + p.m * p.R * x * dphi**2 * cos + p.m * p.g * x * cos, axis=0
-        ) - p.psi * dphi
-        r_x = force + p.m * x * dphi**2 - p.m * p.g * sin
-        c = p.m * p.R * cos
-        ddphi = (r_phi + jnp.sum(c * r_x, axis=0) / p.m) / (A - jnp.sum(c**2, axis=0) / p.m)
-        ddx = (r_x + c * ddphi) / p.m
-        return ddphi, ddx, db
+    def _rates(self, cos_phi, sin_phi, dphi, xs, dxs, bs, p):
+        """φ'', [x_k''], [b_k'] from the closed form."""
+        cos, sin = self._rod_trig(cos_phi, sin_phi)
+        A = (1.0 + p.inertia_factor) * p.M * p.R**2
+        r_phi = -p.psi * dphi
+        r_x, c, db = [], [], []
+        for x, dx, b, cos_k, sin_k in zip(xs, dxs, bs, cos, sin):
+            db_k, force = self._controller(x, dx, b, p)
+            A = A + p.m * (p.R**2 + x * x + 2.0 * p.R * x * sin_k)
+            r_phi = r_phi - (2.0 * p.m * (x + p.R * sin_k) * dx * dphi + p.m * p.R * x * dphi * dphi * cos_k
+                             + p.m * p.g * x * cos_k)
+            r_x.append(force + p.m * x * dphi * dphi - p.m * p.g * sin_k)
+            c.append(p.m * p.R * cos_k)
+            db.append(db_k)
+        numerator, denominator = r_phi, A
+        for r_k, c_k in zip(r_x, c):
+            numerator = numerator + c_k * r_k / p.m
+            denominator = denominator - c_k * c_k / p.m
+        ddphi = numerator / denominator
+        return ddphi, [(r_k + c_k * ddphi) / p.m for r_k, c_k in zip(r_x, c)], db
+
+    def _rods(self, rows):
+        K = self.n_rods
+        return [rows[2 + 3 * k] for k in range(K)], [rows[3 + 3 * k] for k in range(K)], \
+            [rows[4 + 3 * k] for k in range(K)]
 
     def vector_field(self, t, y, p):
-        phi, dphi, x, dx, b = self.split(y)
-        cos, sin = self._rod_trig(jnp.cos(phi), jnp.sin(phi))
-        ddphi, ddx, db = self._accelerations(cos, sin, dphi, x, dx, b, p)
-        return self.join(dphi, ddphi, dx, ddx, db)
+        xs, dxs, bs = self._rods(y)
+        ddphi, ddx, db = self._rates(jnp.cos(y[0]), jnp.sin(y[0]), y[1], xs, dxs, bs, p)
+        out = [y[1], ddphi]
+        for k in range(self.n_rods):
+            out += [dxs[k], ddx[k], db[k]]
+        return jnp.stack(out)
 
     # The integration coordinates append (cos φ, sin φ) to the state, with
     # d(cos φ)/dt = −sin φ · φ', d(sin φ)/dt = cos φ · φ': the vector field then
@@ -169,13 +193,20 @@ class Barrel(AbstractModel):
         norm = jnp.sqrt(u[-2] ** 2 + u[-1] ** 2)
         return jnp.concatenate([u[:-2], (u[-2:] / norm)], axis=0)
 
-    def integration_vector_field(self, t, u, p):
-        cos_phi, sin_phi = u[-2], u[-1]
-        phi, dphi, x, dx, b = self.split(u)
-        cos, sin = self._rod_trig(cos_phi, sin_phi)
-        ddphi, ddx, db = self._accelerations(cos, sin, dphi, x, dx, b, p)
-        return jnp.concatenate([self.join(dphi, ddphi, dx, ddx, db), jnp.stack([-sin_phi * dphi, cos_phi * dphi])],
-                               axis=0)
+    def integration_rates(self, rows, p):
+        cos_phi, sin_phi, dphi = rows[-2], rows[-1], rows[1]
+        xs, dxs, bs = self._rods(rows)
+        ddphi, ddx, db = self._rates(cos_phi, sin_phi, dphi, xs, dxs, bs, p)
+        out = [dphi, ddphi]
+        for k in range(self.n_rods):
+            out += [dxs[k], ddx[k], db[k]]
+        return tuple(out) + (-sin_phi * dphi, cos_phi * dphi)
+
+    def outside_domain_rows(self, rows, p):
+        off = None
+        for x in self._rods(rows)[0]:
+            off = jnp.abs(x) > p.R if off is None else off | (jnp.abs(x) > p.R)
+        return off
 
     def kinetic_energy(self, q, dq, p):
         """T for generalised coordinates q = (φ, x_1..x_K) and velocities dq."""

@@ -1,0 +1,275 @@
+"""`phasejax bench`: workload W1 integrated by phasejax and by the alternatives,
+one after the other in one process.
+
+W1: 4096 one-rod barrel trajectories at a = 1.9, ε = 0.25 from random states in
+the standard box (`attractors.default_box`, seed 0), integrated to t = 600 s,
+final states only, float64 (`--quick`: 512 trajectories to t = 60 s). Each
+method is warmed up first; its compile (or first-call) time is reported apart.
+
+- ``phasejax``: `phasejax.integrate` with its default solver (RK4, dt = 0.01).
+- ``vmap_diffrax``: `jax.vmap` over `diffrax.diffeqsolve`, Tsit5 adaptive,
+  rtol = atol = 1e-8, the model's natural state (what a new user writes).
+- ``numba_rk4``: a numba RK4 loop over trajectories, `prange` over all cores,
+  on the natural state (φ, φ', x, x', b), dt = 0.01 — phasejax's step, so the
+  same accuracy.
+- ``numba_rk4_same_formulation``: the same loop on phasejax's formulation
+  (cos φ, sin φ carried as state, renormalised every 1000 steps).
+- ``scipy_dop853``: `solve_ivp(method="DOP853", rtol=1e-8, atol=1e-8)` per
+  trajectory on a subset, its wall time scaled to the batch.
+
+Agreement: final states are compared on the cylinder (φ as cos φ, sin φ) with
+the scipy subset as reference; the tolerance is 1e-2 (RK4 at dt = 0.01
+accumulates a phase error along the limit cycle of ~1e-3 by t = 600 s). The
+full batches of the other methods are compared with phasejax's: the fraction
+within the tolerance is reported (trajectories from near a basin boundary can
+end on different attractors under any change of integrator).
+
+numba and scipy are benchmark extras (``pip install ".[bench]"``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import time
+
+import numpy as np
+
+TOLERANCE = 1e-2
+
+
+def _machine() -> dict:
+    model = platform.processor()
+    try:
+        with open("/proc/cpuinfo") as f:
+            model = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return {"cores": len(os.sched_getaffinity(0)), "cpu": model, "python": platform.python_version()}
+
+
+def _reset_peak_rss() -> None:
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+    except OSError:
+        pass
+
+
+def _peak_rss_mb() -> float | None:
+    try:
+        with open("/proc/self/status") as f:
+            line = next(line for line in f if line.startswith("VmHWM"))
+        return int(line.split()[1]) / 1024
+    except (OSError, StopIteration):
+        return None
+
+
+def _cylinder(states: np.ndarray) -> np.ndarray:
+    return np.concatenate([np.cos(states[:, :1]), np.sin(states[:, :1]), states[:, 1:]], axis=1)
+
+
+def _difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.max(np.abs(_cylinder(a) - _cylinder(b)), axis=1)
+
+
+def _timed(run, warm):
+    start = time.perf_counter()
+    warm()
+    compile_s = time.perf_counter() - start
+    _reset_peak_rss()
+    start = time.perf_counter()
+    final, steps = run()
+    return final, steps, time.perf_counter() - start, compile_s, _peak_rss_mb()
+
+
+# -- the alternatives ------------------------------------------------------------
+
+def _phasejax(model, params, y0, t1):
+    from .flow import integrate
+
+    def run():
+        result = integrate(model, params, y0, t1)
+        return result.final_state, int(result.n_steps.sum())
+
+    return _timed(run, lambda: integrate(model, params, y0, 0.02))
+
+
+def _vmap_diffrax(model, params, y0, t1):
+    import diffrax
+    import jax
+    import jax.numpy as jnp
+
+    @jax.jit
+    def solve(ys, t_end):
+        def one(y):
+            sol = diffrax.diffeqsolve(
+                diffrax.ODETerm(model.vector_field), diffrax.Tsit5(), 0.0, t_end, 0.01, y, args=params,
+                stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-8),
+                saveat=diffrax.SaveAt(t1=True), max_steps=200_000, throw=False)
+            return sol.ys[-1], sol.stats["num_accepted_steps"]
+        return jax.vmap(one)(ys)
+
+    ys = jnp.asarray(y0)
+
+    def run():
+        final, steps = jax.device_get(solve(ys, t1))
+        return np.asarray(final), int(np.sum(steps))
+
+    return _timed(run, lambda: jax.block_until_ready(solve(ys, 0.02)))
+
+
+def _numba_kernels():
+    import numba
+
+    @numba.njit(inline="always")
+    def rates(c, s, dphi, x, dx, b, p):
+        a, eps, omega2, gamma, m, M, R, psi, inertia_factor, g = p
+        rate = 1.0 / (1.0 + math.exp(-a * (x - b)))
+        db = eps * a * (2.0 * rate - 1.0)
+        target = 2.0 * R * (rate - 0.5)
+        target_rate = 2.0 * R * a * rate * (1.0 - rate) * (dx - db)
+        force = m * (-omega2 * (x - target) - gamma * (dx - target_rate))
+        A = (1.0 + inertia_factor) * M * R * R + m * (R * R + x * x + 2.0 * R * x * s)
+        r_phi = -(2.0 * m * (x + R * s) * dx * dphi + m * R * x * dphi * dphi * c + m * g * x * c) - psi * dphi
+        r_x = force + m * x * dphi * dphi - m * g * s
+        cc = m * R * c
+        ddphi = (r_phi + cc * r_x / m) / (A - cc * cc / m)
+        return ddphi, (r_x + cc * ddphi) / m, db
+
+    @numba.njit(inline="always")
+    def natural(y, p, out):
+        ddphi, ddx, db = rates(math.cos(y[0]), math.sin(y[0]), y[1], y[2], y[3], y[4], p)
+        out[0], out[1], out[2], out[3], out[4] = y[1], ddphi, y[3], ddx, db
+
+    @numba.njit(inline="always")
+    def carried(y, p, out):
+        ddphi, ddx, db = rates(y[5], y[6], y[1], y[2], y[3], y[4], p)
+        out[0], out[1], out[2], out[3], out[4] = y[1], ddphi, y[3], ddx, db
+        out[5], out[6] = -y[6] * y[1], y[5] * y[1]
+
+    def make(rhs, dim, renorm):
+        @numba.njit(parallel=True, fastmath=False)
+        def integrate(y0, p, dt, n_steps):
+            n = y0.shape[0]
+            final = np.empty((n, 5))
+            steps = np.zeros(n, dtype=np.int64)
+            R = p[6]
+            for i in numba.prange(n):
+                y = np.empty(dim)
+                y[:5] = y0[i]
+                if dim == 7:
+                    y[5], y[6] = math.cos(y0[i, 0]), math.sin(y0[i, 0])
+                k1 = np.empty(dim)
+                k2 = np.empty(dim)
+                k3 = np.empty(dim)
+                k4 = np.empty(dim)
+                tmp = np.empty(dim)
+                for j in range(n_steps):
+                    rhs(y, p, k1)
+                    for d in range(dim):
+                        tmp[d] = y[d] + 0.5 * dt * k1[d]
+                    rhs(tmp, p, k2)
+                    for d in range(dim):
+                        tmp[d] = y[d] + 0.5 * dt * k2[d]
+                    rhs(tmp, p, k3)
+                    for d in range(dim):
+                        tmp[d] = y[d] + dt * k3[d]
+                    rhs(tmp, p, k4)
+                    for d in range(dim):
+                        y[d] += dt / 6.0 * (k1[d] + 2.0 * (k2[d] + k3[d]) + k4[d])
+                    steps[i] += 1
+                    if abs(y[2]) > R:  # off the rod: stop, as phasejax does
+                        break
+                    if renorm and (j + 1) % 1000 == 0:
+                        norm = math.sqrt(y[5] * y[5] + y[6] * y[6])
+                        y[5] /= norm
+                        y[6] /= norm
+                final[i] = y[:5]
+            return final, steps
+
+        return integrate
+
+    return make(natural, 5, False), make(carried, 7, True)
+
+
+def _numba(kernel, params, y0, t1, dt=0.01):
+    p = np.array([params.as_dict()[k] for k in ("a", "eps", "omega2", "gamma", "m", "M", "R", "psi",
+                                                 "inertia_factor", "g")])
+    n_steps = int(round(t1 / dt))
+
+    def run():
+        final, steps = kernel(y0, p, t1 / n_steps, n_steps)
+        return final, int(steps.sum())
+
+    return _timed(run, lambda: kernel(y0[:2], p, dt, 2))
+
+
+def _scipy(model, params, y0, t1, n_subset):
+    import jax
+    from scipy.integrate import solve_ivp
+
+    field = jax.jit(lambda y: model.vector_field(0.0, y, params))
+    rhs = lambda t, y: np.asarray(field(y))  # noqa: E731
+
+    def run():
+        finals, steps = [], 0
+        for y in y0[:n_subset]:
+            sol = solve_ivp(rhs, (0.0, t1), y, method="DOP853", rtol=1e-8, atol=1e-8)
+            finals.append(sol.y[:, -1])
+            steps += len(sol.t) - 1
+        return np.array(finals), steps
+
+    return _timed(run, lambda: rhs(0.0, y0[0]))
+
+
+def run_benchmark(quick: bool = False, n_scipy: int | None = None, log=print) -> dict:
+    from .attractors import default_box, sample_box
+    from .flow import host_devices
+    from .models import get_model
+
+    n, t1 = (512, 60.0) if quick else (4096, 600.0)
+    n_scipy = n_scipy or (4 if quick else 16)
+    model = get_model("barrel1")
+    params = model.default_params()
+    y0 = sample_box(model, default_box(model, params), n, seed=0)
+    workload = {"name": "W1", "model": "barrel1", "a": 1.9, "eps": 0.25, "n_trajectories": n, "t1": t1,
+                "dtype": "float64", "box_seed": 0, "machine": _machine(), "host_devices": len(host_devices())}
+
+    finals, results = {}, {}
+    numba_natural, numba_carried = _numba_kernels()
+    methods = [
+        ("phasejax", lambda: _phasejax(model, params, y0, t1)),
+        ("numba_rk4", lambda: _numba(numba_natural, params, y0, t1)),
+        ("numba_rk4_same_formulation", lambda: _numba(numba_carried, params, y0, t1)),
+        ("vmap_diffrax", lambda: _vmap_diffrax(model, params, y0, t1)),
+        ("scipy_dop853", lambda: _scipy(model, params, y0, t1, n_scipy)),
+    ]
+    for name, method in methods:
+        log(f"bench: {name} ...")
+        final, steps, wall, compile_s, peak = method()
+        measured = len(final)
+        scale = n / measured
+        results[name] = {
+            "wall_s": round(wall * scale, 3), "compile_s": round(compile_s, 3),
+            "traj_steps_per_s": round(steps / wall), "steps": int(round(steps * scale)),
+            "peak_rss_mb": None if peak is None else round(peak, 1), "trajectories_measured": measured,
+        }
+        finals[name] = final
+        log(f"bench: {name}: {results[name]}")
+
+    reference = finals["scipy_dop853"]
+    subset = {name: float(np.max(_difference(f[:len(reference)], reference))) for name, f in finals.items()}
+    agreement = {name: float(np.mean(_difference(f, finals["phasejax"]) < TOLERANCE))
+                 for name, f in finals.items() if name != "scipy_dop853"}
+    base = results["phasejax"]["wall_s"]
+    return {
+        "workload": workload,
+        "results": results,
+        "ratios": {name: round(r["wall_s"] / base, 2) for name, r in results.items() if name != "phasejax"},
+        "max_final_state_diff": max(v for k, v in subset.items() if k != "scipy_dop853"),
+        "final_state_diff_vs_scipy": subset,
+        "fraction_within_tolerance_of_phasejax": agreement,
+        "tolerance": TOLERANCE,
+    }
