@@ -209,15 +209,24 @@ def _rk4_kernel(model: AbstractModel, n_window: int, bound: float, renorm_every:
 @functools.lru_cache(maxsize=32)
 def _rk4_compiled(model: AbstractModel, n_window: int, bound: float, renorm_every: int, n_devices: int):
     kernel = functools.partial(_rk4_kernel, model, n_window, bound, renorm_every)
-    if n_devices == 1:
-        return jax.jit(kernel)
+    if n_devices > 1:
+        kernel = _sharded(kernel, n_window, n_devices)
+
+    def batch_first(*args):  # transpose inside XLA: far cheaper than numpy on big windows
+        final, status, steps, window = kernel(*args)
+        return final.T, status, steps, None if window is None else jnp.transpose(window, (2, 0, 1))
+
+    return jax.jit(batch_first)
+
+
+def _sharded(kernel, n_window: int, n_devices: int):
     mesh = jax.sharding.Mesh(np.array(host_devices()[:n_devices]), ("batch",))
     batch = jax.sharding.PartitionSpec("batch")
     columns = jax.sharding.PartitionSpec(None, "batch")
     scalar = jax.sharding.PartitionSpec()
     out_specs = (columns, batch, batch, jax.sharding.PartitionSpec(None, None, "batch") if n_window else None)
-    return jax.jit(jax.shard_map(kernel, mesh=mesh, in_specs=(batch, columns, scalar, scalar, scalar),
-                                 out_specs=out_specs, check_vma=False))
+    return jax.shard_map(kernel, mesh=mesh, in_specs=(batch, columns, scalar, scalar, scalar),
+                         out_specs=out_specs, check_vma=False)
 
 
 def _rk4_chunk(model, solver, n_window, params, y0, dt, n_pre, save_every):
@@ -225,11 +234,8 @@ def _rk4_chunk(model, solver, n_window, params, y0, dt, n_pre, save_every):
     while y0.shape[0] % n_devices:
         n_devices -= 1
     run = _rk4_compiled(model, n_window, solver.divergence_bound, solver.renorm_every, n_devices)
-    final, status, steps, window = run(params, jnp.asarray(y0.T), dt, jnp.int32(n_pre), jnp.int32(save_every))
-    final, status, steps = np.asarray(final).T, np.asarray(status), np.asarray(steps)
-    if window is not None:
-        window = np.moveaxis(np.asarray(window), -1, 0)
-    return final, status, steps, window
+    out = run(params, jnp.asarray(y0.T), dt, jnp.int32(n_pre), jnp.int32(save_every))
+    return jax.device_get(out)
 
 
 @eqx.filter_jit

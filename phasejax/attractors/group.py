@@ -12,6 +12,7 @@ amplitude alone (5 %).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 
@@ -25,7 +26,7 @@ from .detect import embed
 ORBIT_TOL = 0.05
 
 
-MAX_ORBIT_POINTS = 256
+MAX_ORBIT_POINTS = 128
 
 
 @functools.lru_cache(maxsize=64)
@@ -64,22 +65,31 @@ def _identity(y):
     return y
 
 
+@dataclasses.dataclass
+class _OrbitImages:
+    """One orbit thinned and embedded, under every map of a group (computed once)."""
+
+    images: list[np.ndarray]
+    spacing: float
+
+
+def _images(model: AbstractModel, orbit: np.ndarray, maps) -> _OrbitImages:
+    orbit = _thin(orbit)
+    z = embed(model, orbit)
+    spacing = float(np.max(np.abs(np.diff(z, axis=0)))) if len(z) > 1 else 0.0
+    return _OrbitImages([embed(model, _apply(g, orbit)) for g in maps], spacing)
+
+
+def _hausdorff(za: np.ndarray, zb: np.ndarray) -> float:
+    d = np.max(np.abs(za[:, None, :] - zb[None, :, :]), axis=-1)
+    return float(max(d.min(axis=0).max(), d.min(axis=1).max()))
+
+
 def orbit_distance(model: AbstractModel, a: np.ndarray, b: np.ndarray, maps) -> float:
     """min over `maps` g of the Hausdorff distance between embed(g(a)) and embed(b)
     (orbits thinned to at most `MAX_ORBIT_POINTS` samples)."""
-    a, b = _thin(a), _thin(b)
-    zb = embed(model, b)
-    best = math.inf
-    for g in maps:
-        za = embed(model, _apply(g, a))
-        d = np.max(np.abs(za[:, None, :] - zb[None, :, :]), axis=-1)
-        best = min(best, max(d.min(axis=0).max(), d.min(axis=1).max()))
-    return best
-
-
-def _spacing(model, orbit):
-    z = embed(model, _thin(orbit))
-    return float(np.max(np.abs(np.diff(z, axis=0)))) if len(z) > 1 else 0.0
+    zb = embed(model, _thin(b))
+    return min(_hausdorff(za, zb) for za in _images(model, a, maps).images)
 
 
 def _close(x, y, rel, floor):
@@ -92,7 +102,7 @@ def _features_match(a: Outcome, b: Outcome, rel: float) -> bool:
             and _close(fa.amplitude, fb.amplitude, rel, 1.0))
 
 
-def _same_attractor(model, maps, rep: Outcome, outcome: Outcome) -> bool:
+def _same_attractor(model, maps, rep: Outcome, rep_images, outcome: Outcome) -> bool:
     if (rep.kind, rep.label, rep.direction) != (outcome.kind, outcome.label, outcome.direction):
         return False
     if outcome.kind in ("unresolved", "diverged"):
@@ -101,8 +111,11 @@ def _same_attractor(model, maps, rep: Outcome, outcome: Outcome) -> bool:
         return _features_match(rep, outcome, 0.05)
     if not _features_match(rep, outcome, 0.02):
         return False
-    orbit, rep_orbit = outcome.features.orbit, rep.features.orbit
-    return orbit_distance(model, orbit, rep_orbit, maps) <= ORBIT_TOL + _spacing(model, rep_orbit)
+    # min over g of H(g(rep), outcome) equals min over g of H(rep, g⁻¹(outcome)):
+    # the group holds the inverses, so the representative's images serve all
+    images = rep_images()
+    z = embed(model, _thin(outcome.features.orbit))
+    return min(_hausdorff(za, z) for za in images.images) <= ORBIT_TOL + images.spacing
 
 
 def group_outcomes(model: AbstractModel, outcomes: list[Outcome]) -> tuple[list[list[int]], list[Outcome]]:
@@ -110,8 +123,14 @@ def group_outcomes(model: AbstractModel, outcomes: list[Outcome]) -> tuple[list[
     maps = same_motion_group(model)
     clusters: list[list[int]] = []
     reps: list[Outcome] = []
+    cache: dict[int, _OrbitImages] = {}
+
+    def images_of(c):
+        return lambda: cache.setdefault(c, _images(model, reps[c].features.orbit, maps))
+
     for i, outcome in enumerate(outcomes):
-        match = next((c for c, rep in enumerate(reps) if _same_attractor(model, maps, rep, outcome)), None)
+        match = next((c for c, rep in enumerate(reps)
+                      if _same_attractor(model, maps, rep, images_of(c), outcome)), None)
         if match is None:
             clusters.append([i])
             reps.append(outcome)
@@ -133,7 +152,7 @@ def symmetry_classes(model: AbstractModel, reps: list[Outcome]) -> list[int]:
                 if a.kind in ("unresolved", "diverged", "quasiperiodic", "chaotic"):
                     continue
                 image, orbit = _apply(mirror, a.features.orbit), b.features.orbit
-                if orbit_distance(model, image, orbit, maps) <= ORBIT_TOL + _spacing(model, orbit):
+                if orbit_distance(model, image, orbit, maps) <= ORBIT_TOL + _images(model, orbit, maps[:1]).spacing:
                     classes[j] = classes[i]
     # renumber 0, 1, 2, ... in order of first appearance
     seen: dict[int, int] = {}

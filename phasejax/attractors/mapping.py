@@ -31,7 +31,7 @@ class MappingOptions:
 
     t_transient: float = 300.0
     window: float = 100.0
-    save_dt: float = 0.02
+    save_dt: float = 0.05
     max_time: float = 1600.0
     settle_tol: float = 1e-3
     k_max: int = 32
