@@ -224,12 +224,13 @@ def _scipy(model, params, y0, t1, n_subset):
     return _timed(run, lambda: rhs(0.0, y0[0]))
 
 
-def run_benchmark(quick: bool = False, n_scipy: int | None = None, log=print) -> dict:
+def run_benchmark(quick: bool = False, n_scipy: int | None = None, log=print, size: tuple | None = None) -> dict:
+    """W1 through every method; `size` = (trajectories, t1) overrides the workload (tests)."""
     from .attractors import default_box, sample_box
     from .flow import host_devices
     from .models import get_model
 
-    n, t1 = (512, 60.0) if quick else (4096, 600.0)
+    n, t1 = size or ((512, 60.0) if quick else (4096, 600.0))
     n_scipy = n_scipy or (4 if quick else 16)
     model = get_model("barrel1")
     params = model.default_params()
