@@ -86,115 +86,156 @@ def _hermite_slope(y0, y1, f0, f1, h, theta):
             + (-6 * t2 + 6 * theta) * y1 + (3 * t2 - 2 * theta) * h * f1)
 
 
-def section_crossings(t, ys, fs, coord, level):
-    """Times and states where ys[:, coord] crosses `level` upwards."""
-    s = ys[:, coord] - level
-    j = np.nonzero((s[:-1] < 0) & (s[1:] >= 0))[0]
-    if j.size == 0:
-        return np.empty(0), np.empty((0, ys.shape[1]))
-    h = t[1] - t[0]
-    y0, y1, f0, f1 = ys[j], ys[j + 1], fs[j], fs[j + 1]
-    theta = s[j] / (s[j] - s[j + 1])  # linear guess, then Newton on the cubic
-    for _ in range(4):
-        value = _hermite(y0[:, coord], y1[:, coord], f0[:, coord], f1[:, coord], h, theta) - level
-        slope = _hermite_slope(y0[:, coord], y1[:, coord], f0[:, coord], f1[:, coord], h, theta)
-        theta = np.clip(theta - value / np.where(slope == 0, 1.0, slope), 0.0, 1.0)
-    states = _hermite(y0, y1, f0, f1, h, theta[:, None])
-    return t[j] + theta * h, states
-
-
-def _return_errors(points, k):
-    """max |r_{i+k} − r_i| over the later and the earlier half of the pairs."""
-    d = np.max(np.abs(points[k:] - points[:-k]), axis=1)
-    half = len(d) // 2
-    return float(np.max(d[half:])), float(np.max(d[:max(half, 1)]))
-
-
-def count_swings(x, hysteresis, count_from=0):
-    """Direction reversals of x deeper than `hysteresis` × its peak-to-peak
-    range (a zig-zag filter), counting those at index >= `count_from` (the
-    samples before it only establish the direction)."""
-    delta = hysteresis * (np.max(x) - np.min(x))
-    if delta <= 0:
-        return 0
-    reversals, direction = 0, 0  # direction: +1 rising, −1 falling, 0 not yet known
-    low = high = extreme = x[0]
-    for j, value in enumerate(x[1:], start=1):
-        if direction == 0:
-            low, high = min(low, value), max(high, value)
-            if value >= low + delta:
-                direction, extreme = 1, value
-            elif value <= high - delta:
-                direction, extreme = -1, value
-        elif direction * (value - extreme) > 0:
-            extreme = value
-        elif direction * (extreme - value) > delta:
-            reversals += j >= count_from
-            direction, extreme = -direction, value
+def zigzag_reversals(x, hysteresis, lead, start, stop):
+    """Per row of x (n, T): direction reversals deeper than `hysteresis` × the
+    row's peak-to-peak range on samples lead..stop (a zig-zag filter), counting
+    those confirmed at index >= start (the samples before only establish the
+    direction). Vectorised over rows; loops over samples."""
+    n, T = x.shape
+    rows = np.arange(n)
+    idx = np.arange(T)
+    inside = (idx >= lead[:, None]) & (idx <= stop[:, None])
+    delta = hysteresis * (np.where(inside, x, -np.inf).max(axis=1) - np.where(inside, x, np.inf).min(axis=1))
+    direction = np.zeros(n)  # +1 rising, −1 falling, 0 not yet known
+    low = x[rows, lead].copy()
+    high, extreme = low.copy(), low.copy()
+    reversals = np.zeros(n, dtype=int)
+    for j in range(int(lead.min()) + 1, int(stop.max()) + 1):
+        v = x[:, j]
+        active = (j > lead) & (j <= stop) & (delta > 0)
+        unknown = active & (direction == 0)
+        low = np.where(unknown, np.minimum(low, v), low)
+        high = np.where(unknown, np.maximum(high, v), high)
+        up = unknown & (v >= low + delta)
+        down = unknown & ~up & (v <= high - delta)
+        known = active & (direction != 0)
+        further = known & (direction * (v - extreme) > 0)
+        flip = known & ~further & (direction * (extreme - v) > delta)
+        reversals += flip & (j >= start)
+        extreme = np.where(further | flip | up | down, v, extreme)
+        direction = np.where(up, 1.0, np.where(down, -1.0, np.where(flip, -direction, direction)))
     return reversals
 
 
-def describe_window(model: AbstractModel, params, t, ys, fs, *, settle_tol=1e-3, k_max=32,
-                    hysteresis=0.25) -> Features:
-    """Features of one trajectory from its window (t: (n,), ys, fs: (n, dim))."""
+def count_swings(x, hysteresis, count_from=0):
+    """`zigzag_reversals` of one signal x (T,) over all of it."""
+    x = np.asarray(x)[None, :]
+    zero = np.zeros(1, dtype=int)
+    return int(zigzag_reversals(x, hysteresis, zero, zero + count_from, zero + x.shape[1] - 1)[0])
+
+
+def describe_windows(model: AbstractModel, params, t, ys, fs, *, settle_tol=1e-3, k_max=32,
+                     hysteresis=0.25) -> list[Features]:
+    """Features of n trajectories from their windows: t (T,), ys and fs (n, T, dim),
+    params leaves of shape (n,). The steps of the module docstring, vectorised
+    over trajectories."""
+    n, T, _ = ys.shape
+    rows = np.arange(n)
     z = embed(model, ys)
-    second_half = z[len(z) // 2:]
     rods = actuator_indices(model)
-    amplitude = float(np.max(0.5 * (ys[:, rods].max(axis=0) - ys[:, rods].min(axis=0))))
-    duration = t[-1] - t[0]
-    rolls = model.rolls
-    mean_velocity = float(model.mean_velocity(ys[0], ys[-1], duration, params)) if rolls else 0.0
-    if np.max(np.ptp(second_half, axis=0)) < settle_tol:
-        return Features("fixpoint", mean_velocity=0.0, amplitude=0.0, return_error=0.0, return_error_early=0.0,
-                        state=ys[-1], orbit=ys[-1:])
-
     coord = rods[0]
-    level = 0.5 * (ys[:, coord].max() + ys[:, coord].min())
-    times, states = section_crossings(t, ys, fs, coord, level)
-    unsettled = Features("unsettled", mean_velocity=mean_velocity, amplitude=amplitude, state=ys[-1])
-    if len(times) < 4:
-        return unsettled
-    points = embed(model, states)
-    best, best_early = math.inf, math.inf
-    for k in range(1, min(k_max, (len(times) - 1) // 2) + 1):
-        err, err_early = _return_errors(points, k)
-        if err < best:
-            best, best_early = err, err_early
-        if err < settle_tol:
-            break
-    else:
-        unsettled.return_error, unsettled.return_error_early = best, best_early
-        return unsettled
+    rolls = model.rolls
+    R = np.broadcast_to(np.asarray(params.R, dtype=float), (n,)) if rolls else np.ones(n)
+    ranges = ys[:, :, rods].max(axis=1) - ys[:, :, rods].min(axis=1)  # (n, K)
+    amplitude = 0.5 * ranges.max(axis=1)
+    duration = t[-1] - t[0]
+    window_velocity = R * (ys[:, -1, 0] - ys[:, 0, 0]) / duration if rolls else np.zeros(n)
+    fixpoint = np.max(np.ptp(z[:, T // 2:], axis=1), axis=1) < settle_tol
 
-    period = float(np.mean(times[k:] - times[:-k]))
-    p = 0
-    if rolls:
-        turns = (states[k:, 0] - states[:-k, 0]) / (2 * math.pi)
-        p = int(np.round(np.mean(turns)))
-        mean_velocity = float(np.asarray(params.R)) * 2 * math.pi * p / period
+    # 2. section crossings of all trajectories at once, sorted by trajectory then time
+    x = ys[:, :, coord]
+    level = 0.5 * (x.max(axis=1) + x.min(axis=1))
+    s = x - level[:, None]
+    traj, j = np.nonzero((s[:, :-1] < 0) & (s[:, 1:] >= 0))
+    h = t[1] - t[0]
+    y0, y1, f0, f1 = ys[traj, j], ys[traj, j + 1], fs[traj, j], fs[traj, j + 1]
+    theta = s[traj, j] / (s[traj, j] - s[traj, j + 1])
+    for _ in range(4):
+        value = _hermite(y0[:, coord], y1[:, coord], f0[:, coord], f1[:, coord], h, theta) - level[traj]
+        slope = _hermite_slope(y0[:, coord], y1[:, coord], f0[:, coord], f1[:, coord], h, theta)
+        theta = np.clip(theta - value / np.where(slope == 0, 1.0, slope), 0.0, 1.0)
+    states = _hermite(y0, y1, f0, f1, h, theta[:, None])
+    counts = np.bincount(traj, minlength=n)
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    m_max = max(int(counts.max()) if n else 0, 1)
+    position = np.arange(len(traj)) - first[traj]
+    points = np.full((n, m_max, z.shape[-1]), np.nan)
+    points[traj, position] = embed(model, states)
+    times = np.full((n, m_max), np.nan)
+    times[traj, position] = t[j] + theta * h
+    turns = np.full((n, m_max), np.nan)
+    turns[traj, position] = states[:, 0]
 
+    # 2'. smallest k whose returns repeat over the later half of the pairs
+    best, best_early = np.full(n, np.inf), np.full(n, np.inf)
+    found = np.zeros(n, dtype=int)
+    for k in range(1, min(k_max, m_max) + 1):
+        e = np.nonzero((found == 0) & (counts >= 4) & (k <= (counts - 1) // 2))[0]
+        if not e.size:
+            continue
+        width = int(counts[e].max())
+        d = np.max(np.abs(points[e, k:width] - points[e, :width - k]), axis=2)  # NaN past each row's pairs
+        pairs = counts[e] - k
+        i = np.arange(width - k)[None, :]
+        half = (pairs // 2)[:, None]
+        later = np.where((i >= half) & (i < pairs[:, None]), d, -np.inf).max(axis=1)
+        early = np.where((i < np.maximum(half, 1)) & (i < pairs[:, None]), d, -np.inf).max(axis=1)
+        better = later < best[e]
+        best[e[better]], best_early[e[better]] = later[better], early[better]
+        found[e[later < settle_tol]] = k
+
+    out: list[Features] = []
+    periodic = np.nonzero(~fixpoint & (found > 0))[0]
+    period = np.zeros(n)
+    p = np.zeros(n, dtype=int)
+    for r in periodic:
+        k, m = found[r], counts[r]
+        period[r] = np.mean(times[r, k:m] - times[r, :m - k])
+        if rolls:
+            p[r] = int(np.round(np.mean((turns[r, k:m] - turns[r, :m - k]) / (2 * math.pi))))
+    last_time = np.nan_to_num(times[rows, np.maximum(counts - 1, 0)], nan=t[-1])
     # the last whole periods inside the window (after one to settle the zig-zag
-    # filter's direction), for q and the sign of v_b
-    # (at most 4: the zig-zag filter is a Python loop, and the orbit repeats)
-    n_periods = min(4, max(1, int((times[-1] - t[0]) // period) - 1))
-    lead = np.searchsorted(t, times[-1] - (n_periods + 1) * period)
-    start = np.searchsorted(t, times[-1] - n_periods * period)
-    stop = np.searchsorted(t, times[-1])
-    segment = ys[start:stop + 1]
-    if len(rods) == 1 or p == 0:
-        # the rod that moves most; the (x_1, x_2) winding means nothing for a
-        # barrel at rest, where the curve may pass through the origin
-        widest = rods[int(np.argmax(np.ptp(segment[:, rods], axis=0)))]
-        swings = count_swings(ys[lead:stop + 1, widest], hysteresis, count_from=start - lead)
-        q = int(np.round(swings / (2 * n_periods)))
-    else:
-        angle = np.unwrap(np.arctan2(segment[:, rods[1]], segment[:, rods[0]]))
-        q = int(np.round(abs(angle[-1] - angle[0]) / (2 * math.pi * n_periods)))
-    changes_sign = False
-    if rolls:
-        v = np.asarray(model.velocity(segment, params))
-        changes_sign = bool(np.max(v) > VELOCITY_TOL and np.min(v) < -VELOCITY_TOL)
-    one_period = np.searchsorted(t, times[-1] - period)
-    return Features("periodic", period=period, k_returns=k, p=p, q=q, mean_velocity=mean_velocity,
-                    v_changes_sign=changes_sign, amplitude=amplitude, return_error=best,
-                    return_error_early=best_early, state=states[-1], orbit=ys[one_period:stop + 1])
+    # filter's direction; at most 4: the orbit repeats), for q and the sign of v_b
+    safe_period = np.where(period > 0, period, 1.0)
+    n_periods = np.clip(((last_time - t[0]) // safe_period).astype(int) - 1, 1, 4)
+    lead = np.clip(np.searchsorted(t, last_time - (n_periods + 1) * safe_period), 0, T - 1)
+    start = np.clip(np.searchsorted(t, last_time - n_periods * safe_period), 0, T - 1)
+    stop = np.clip(np.searchsorted(t, last_time), 0, T - 1)
+    one_period = np.clip(np.searchsorted(t, last_time - safe_period), 0, T - 1)
+    q = np.zeros(n, dtype=int)
+    changes_sign = np.zeros(n, dtype=bool)
+    if periodic.size:
+        sel = periodic
+        swing = sel if len(rods) == 1 else sel[p[sel] == 0]
+        if swing.size:
+            widest = np.asarray(rods)[np.argmax(ranges[swing], axis=1)]
+            signal = ys[swing, :, :][np.arange(swing.size), :, widest]
+            reversals = zigzag_reversals(signal, hysteresis, lead[swing], start[swing], stop[swing])
+            q[swing] = np.round(reversals / (2 * n_periods[swing])).astype(int)
+        winding = np.setdiff1d(sel, swing)
+        for r in winding:
+            angle = np.unwrap(np.arctan2(ys[r, start[r]:stop[r] + 1, rods[1]], ys[r, start[r]:stop[r] + 1, rods[0]]))
+            q[r] = int(np.round(abs(angle[-1] - angle[0]) / (2 * math.pi * n_periods[r])))
+        if rolls:
+            v = R[sel, None] * ys[sel, :, 1]
+            segment = (np.arange(T)[None, :] >= start[sel, None]) & (np.arange(T)[None, :] <= stop[sel, None])
+            vmax = np.where(segment, v, -np.inf).max(axis=1)
+            vmin = np.where(segment, v, np.inf).min(axis=1)
+            changes_sign[sel] = (vmax > VELOCITY_TOL) & (vmin < -VELOCITY_TOL)
+
+    for r in range(n):
+        if fixpoint[r]:
+            out.append(Features("fixpoint", return_error=0.0, return_error_early=0.0,
+                                state=ys[r, -1], orbit=ys[r, -1:]))
+        elif found[r]:
+            velocity = float(R[r]) * 2 * math.pi * p[r] / period[r] if rolls else 0.0
+            out.append(Features("periodic", period=float(period[r]), k_returns=int(found[r]), p=int(p[r]),
+                                q=int(q[r]), mean_velocity=velocity, v_changes_sign=bool(changes_sign[r]),
+                                amplitude=float(amplitude[r]), return_error=float(best[r]),
+                                return_error_early=float(best_early[r]), state=states[first[r] + counts[r] - 1],
+                                orbit=ys[r, one_period[r]:stop[r] + 1]))
+        else:
+            out.append(Features("unsettled", mean_velocity=float(window_velocity[r]), amplitude=float(amplitude[r]),
+                                return_error=float(best[r]), return_error_early=float(best_early[r]),
+                                state=ys[r, -1]))
+    return out

@@ -126,7 +126,11 @@ def group_outcomes(model: AbstractModel, outcomes: list[Outcome]) -> tuple[list[
     cache: dict[int, _OrbitImages] = {}
 
     def images_of(c):
-        return lambda: cache.setdefault(c, _images(model, reps[c].features.orbit, maps))
+        def images():
+            if c not in cache:
+                cache[c] = _images(model, reps[c].features.orbit, maps)
+            return cache[c]
+        return images
 
     for i, outcome in enumerate(outcomes):
         match = next((c for c, rep in enumerate(reps)

@@ -3,7 +3,7 @@ only the trajectories that have not settled.
 
 Round r integrates every still-active trajectory for `t_transient` and then
 records a `window`; those whose window shows a fixpoint or a periodic orbit
-(`detect.describe_window`) are done, the rest go on from where they stopped,
+(`detect.describe_windows`) are done, the rest go on from where they stopped,
 until `max_time` of integration per trajectory is spent. Trajectories still
 unsettled then get a largest-Lyapunov-exponent estimate (two nearby copies,
 renormalised every `lyapunov_segment` s, Benettin-style) to tell chaos from a
@@ -22,7 +22,7 @@ import numpy as np
 from ..flow import Solver, Status, integrate
 from ..models import AbstractModel, ParameterError
 from .classify import Outcome, classify_settled, classify_unsettled, from_status
-from .detect import Features, describe_window
+from .detect import Features, describe_windows
 
 
 @dataclasses.dataclass(frozen=True)
@@ -95,21 +95,24 @@ def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: M
         elapsed[active] += result.t_final
         state[active] = result.final_state
         ok = result.status == Status.OK
-        derivatives = np.full_like(result.window, np.nan)
+        features = iter(())
         if ok.any():
-            derivatives[ok] = np.asarray(_vector_field_on(model, _take(active_params, ok), result.window[ok]))
+            ok_params = _take(active_params, ok)
+            derivatives = np.asarray(_vector_field_on(model, ok_params, result.window[ok]))
+            features = iter(describe_windows(model, ok_params, result.window_t, result.window[ok], derivatives,
+                                             settle_tol=opts.settle_tol, k_max=opts.k_max,
+                                             hysteresis=opts.hysteresis))
         last_round = elapsed[active[0]] + round_length > opts.max_time + 1e-9
         still = []
         for j, i in enumerate(active):
             if not ok[j]:
                 outcomes[i] = from_status(int(result.status[j]), Features("unsettled", state=result.final_state[j]))
                 continue
-            features = describe_window(model, _take(params, i), result.window_t, result.window[j], derivatives[j],
-                                       settle_tol=opts.settle_tol, k_max=opts.k_max, hysteresis=opts.hysteresis)
-            if features.kind != "unsettled":
-                outcomes[i] = classify_settled(features)
+            feature = next(features)
+            if feature.kind != "unsettled":
+                outcomes[i] = classify_settled(feature)
             elif last_round:
-                outcomes[i] = Outcome("unresolved", features)  # refined below
+                outcomes[i] = Outcome("unresolved", feature)  # refined below
                 unsettled.append(i)
             else:
                 still.append(i)
