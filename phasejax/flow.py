@@ -73,6 +73,11 @@ _ADAPTIVE = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax
 _METHODS = ("rk4",) + tuple(_ADAPTIVE)
 
 
+def _check_finite_positive(name, value):
+    if not (math.isfinite(value) and value > 0):
+        raise ParameterError(name, value, "finite and > 0")
+
+
 @dataclasses.dataclass(frozen=True)
 class Solver:
     """How to integrate.
@@ -95,9 +100,7 @@ class Solver:
         if self.method not in _METHODS:
             raise ParameterError("method", self.method, f"one of {', '.join(_METHODS)}")
         for name in ("rtol", "atol", "dt", "divergence_bound"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ParameterError(name, value, "finite and > 0")
+            _check_finite_positive(name, getattr(self, name))
         for name in ("max_steps", "renorm_every"):
             if getattr(self, name) < 1:
                 raise ParameterError(name, getattr(self, name), "an integer >= 1")
@@ -132,11 +135,6 @@ class FlowResult:
 
     def status_counts(self) -> dict[str, int]:
         return {s.label: int(np.sum(self.status == s)) for s in Status}
-
-
-def _check_finite_positive(name, value):
-    if not (math.isfinite(value) and value > 0):
-        raise ParameterError(name, value, "finite and > 0")
 
 
 def host_devices() -> list:
