@@ -12,7 +12,8 @@ Two engines share this interface:
 
 - ``Solver(method="rk4", dt=0.01)`` (the default, the production path): the
   classical fixed-step RK4 written as one `lax.fori_loop` over a
-  structure-of-arrays batch (state (dim, n)), in the model's integration
+  structure-of-arrays batch (a tuple of one (n,) array per coordinate,
+  `model.integration_rates`), in the model's integration
   coordinates (`model.to_integration`: the barrel carries cos φ, sin φ, which
   removes all trigonometry from the vector field; they are renormalised every
   `renorm_every` steps), split over one XLA host device per core with
@@ -297,8 +298,9 @@ def integrate(
     `y0` has shape (..., model.dim); each parameter field is a scalar or an
     array; all leading shapes broadcast to the batch shape. With `window`, the
     states on [t1 − window, t1] are saved every `save_dt` (for RK4: rounded to
-    a whole number of steps; `FlowResult.window_t` has the sample times). `dtype` (float64 by
-    default, or float32) is the precision of the whole computation.
+    a whole number of steps; `FlowResult.window_t` has the sample times).
+    `dtype` (float64 by default, or float32) is the precision of the whole
+    computation.
     """
     params = params.validate()
     y0 = np.asarray(y0, dtype=float)

@@ -73,11 +73,15 @@ class _OrbitImages:
     spacing: float
 
 
+def _spacing(model: AbstractModel, orbit: np.ndarray) -> float:
+    """Largest step between consecutive embedded samples of the thinned orbit."""
+    z = embed(model, _thin(orbit))
+    return float(np.max(np.abs(np.diff(z, axis=0)))) if len(z) > 1 else 0.0
+
+
 def _images(model: AbstractModel, orbit: np.ndarray, maps) -> _OrbitImages:
     orbit = _thin(orbit)
-    z = embed(model, orbit)
-    spacing = float(np.max(np.abs(np.diff(z, axis=0)))) if len(z) > 1 else 0.0
-    return _OrbitImages([embed(model, _apply(g, orbit)) for g in maps], spacing)
+    return _OrbitImages([embed(model, _apply(g, orbit)) for g in maps], _spacing(model, orbit))
 
 
 def _hausdorff(za: np.ndarray, zb: np.ndarray) -> float:
@@ -155,8 +159,9 @@ def symmetry_classes(model: AbstractModel, reps: list[Outcome]) -> list[int]:
                     continue
                 if a.kind in ("unresolved", "diverged", "quasiperiodic", "chaotic"):
                     continue
-                image, orbit = _apply(mirror, a.features.orbit), b.features.orbit
-                if orbit_distance(model, image, orbit, maps) <= ORBIT_TOL + _images(model, orbit, maps[:1]).spacing:
+                # thin before mapping: `_apply` is compiled for orbits of at most MAX_ORBIT_POINTS
+                image, orbit = _apply(mirror, _thin(a.features.orbit)), b.features.orbit
+                if orbit_distance(model, image, orbit, maps) <= ORBIT_TOL + _spacing(model, orbit):
                     classes[j] = classes[i]
     # renumber 0, 1, 2, ... in order of first appearance
     seen: dict[int, int] = {}

@@ -115,9 +115,6 @@ class Barrel(AbstractModel):
         rods = jnp.stack([x, dx, b], axis=1).reshape((3 * self.n_rods,) + x.shape[1:])
         return jnp.concatenate([jnp.stack([phi, dphi]), rods], axis=0)
 
-    def rod_positions(self, y):
-        return self.split(y)[2]
-
     def _rod_trig(self, cos_phi, sin_phi):
         """[cos θ_k], [sin θ_k] from cos φ and sin φ (θ_k = φ + α_k)."""
         cos, sin = [], []
@@ -171,13 +168,17 @@ class Barrel(AbstractModel):
         return [rows[2 + 3 * k] for k in range(K)], [rows[3 + 3 * k] for k in range(K)], \
             [rows[4 + 3 * k] for k in range(K)]
 
+    def _state_rates(self, dphi, ddphi, dxs, ddx, db):
+        """The rates of (φ, φ', x_1, x_1', b_1, …) as a tuple of rows."""
+        out = [dphi, ddphi]
+        for k in range(self.n_rods):
+            out += [dxs[k], ddx[k], db[k]]
+        return tuple(out)
+
     def vector_field(self, t, y, p):
         xs, dxs, bs = self._rods(y)
         ddphi, ddx, db = self._rates(jnp.cos(y[0]), jnp.sin(y[0]), y[1], xs, dxs, bs, p)
-        out = [y[1], ddphi]
-        for k in range(self.n_rods):
-            out += [dxs[k], ddx[k], db[k]]
-        return jnp.stack(out)
+        return jnp.stack(self._state_rates(y[1], ddphi, dxs, ddx, db))
 
     # The integration coordinates append (cos φ, sin φ) to the state, with
     # d(cos φ)/dt = −sin φ · φ', d(sin φ)/dt = cos φ · φ': the vector field then
@@ -197,12 +198,10 @@ class Barrel(AbstractModel):
         cos_phi, sin_phi, dphi = rows[-2], rows[-1], rows[1]
         xs, dxs, bs = self._rods(rows)
         ddphi, ddx, db = self._rates(cos_phi, sin_phi, dphi, xs, dxs, bs, p)
-        out = [dphi, ddphi]
-        for k in range(self.n_rods):
-            out += [dxs[k], ddx[k], db[k]]
-        return tuple(out) + (-sin_phi * dphi, cos_phi * dphi)
+        return self._state_rates(dphi, ddphi, dxs, ddx, db) + (-sin_phi * dphi, cos_phi * dphi)
 
     def outside_domain_rows(self, rows, p):
+        """Any ball past its rod's end, |x_k| > R."""
         off = None
         for x in self._rods(rows)[0]:
             off = jnp.abs(x) > p.R if off is None else off | (jnp.abs(x) > p.R)
@@ -253,7 +252,7 @@ class Barrel(AbstractModel):
         return self.kinetic_energy(q, dq, p) + self.potential_energy(q, p) + actuator
 
     def outside_domain(self, y, p):
-        return jnp.any(jnp.abs(self.rod_positions(y)) > p.R, axis=0)
+        return self.outside_domain_rows(y, p)  # indexing rows works on a (dim, *batch) array too
 
     # -- observables ---------------------------------------------------------
 
