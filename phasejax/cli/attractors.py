@@ -1,0 +1,53 @@
+"""`phasejax attractors`: the attractor catalogue of one parameter point."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+from ..models import MODEL_NAMES
+from ._app import app, model_and_params
+
+
+@app.command()
+@click.option("--model", required=True, help=f"Model: {', '.join(MODEL_NAMES)}.")
+@click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9).")
+@click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25).")
+@click.option("--n-ic", type=int, default=256, show_default=True,
+              help="Initial conditions sampled from the default box.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the initial-condition sampler.")
+@click.option("--t-transient", type=float, default=300.0, show_default=True,
+              help="Integration time before each recorded window (s).")
+@click.option("--window", type=float, default=100.0, show_default=True, help="Recorded window per round (s).")
+@click.option("--max-time", type=float, default=1600.0, show_default=True,
+              help="Integration budget per trajectory (s); unsettled ones are integrated up to it.")
+@click.option("--set", "set_", multiple=True, metavar="NAME=VALUE", help="Any other parameter (repeatable).")
+@click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
+def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, json_output):
+    """Catalogue every attractor reached from random initial conditions at one (a, ε)."""
+    from ..attractors import MappingOptions, catalogue
+
+    m, params = model_and_params(model, a, eps, set_)
+    options = MappingOptions(t_transient=t_transient, window=window, max_time=max_time)
+    cat = catalogue(m, params, n_ic=n_ic, seed=seed, options=options)
+    out = cat.as_dict()
+    out["model"] = model
+    stats = out["stats"]
+    print(f"{stats['rounds']} round(s), {stats['wall_s']:.1f} s; early stopping saved "
+          f"{100 * stats['early_stop_saving']:.0f} % of the integration budget", file=sys.stderr)
+    if json_output:
+        print(json.dumps(out))
+        return
+    print(f"{model} at a = {params.a:g}, eps = {params.eps:g}: {n_ic} initial conditions, seed {seed}")
+    print(f"n_r = {out['n_r']}  n_backforth = {out['n_backforth']}  n_nonrolling = {out['n_nonrolling']}  "
+          f"unresolved = {out['n_unresolved']}  diverged = {out['n_diverged']}")
+    print(f"{'class':>5} {'kind':<21} {'label':>6} {'dir':>4} {'<v_b> m/s':>10} {'period s':>9} {'ampl m':>7} "
+          f"{'basin':>14}")
+    fmt = lambda v, spec: "-" if v is None else format(v, spec)
+    for att in out["attractors"]:
+        basin = f"{att['basin_fraction']:.3f} ± {att['basin_fraction_se']:.3f}"
+        print(f"{att['symmetry_class']:>5} {att['kind']:<21} {fmt(att['label'], '>6')} {att['direction']:>4} "
+              f"{fmt(att['mean_velocity'], '>10.4f')} {fmt(att['period'], '>9.3f')} {fmt(att['amplitude'], '>7.3f')} "
+              f"{basin:>14}")
