@@ -3,10 +3,10 @@
 (`classify`), grouping into distinct attractors modulo symmetries (`group`),
 and the catalogue that puts it together (`catalogue`)."""
 
-from .catalogue import Attractor, Catalogue, catalogue, catalogue_grid
+from .catalogue import Attractor, Catalogue, catalogue, catalogue_cells, catalogue_grid
 from .classify import KINDS
 from .mapping import MappingOptions
 from .sampling import default_box, sample_box
 
-__all__ = ["Attractor", "Catalogue", "catalogue", "catalogue_grid", "KINDS", "MappingOptions", "default_box",
+__all__ = ["Attractor", "Catalogue", "catalogue", "catalogue_cells", "catalogue_grid", "KINDS", "MappingOptions", "default_box",
            "sample_box"]

@@ -145,6 +145,28 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
     return cat
 
 
+def catalogue_cells(model: AbstractModel, cell_params: list, cell_y0: list[np.ndarray], *,
+                     seed=None, options: MappingOptions = MappingOptions()) -> list[Catalogue]:
+    """One catalogue per cell, every cell's initial conditions integrated as one batch.
+
+    `cell_params[c]` is cell c's (validated, scalar) parameter point and
+    `cell_y0[c]` its initial conditions (n_c, dim); the counts may differ.
+    Each catalogue's stats hold the whole batch's mapping figures.
+    """
+    counts = [len(y) for y in cell_y0]
+    names = cell_params[0].field_names()
+    trajectory_params = cell_params[0].replace(**{
+        k: np.repeat([float(getattr(p, k)) for p in cell_params], counts) for k in names})
+    start = time.perf_counter()
+    mapped = map_initial_conditions(model, trajectory_params, np.concatenate(cell_y0), options)
+    stats = _stats(mapped, 0.0)
+    bounds = np.concatenate([[0], np.cumsum(counts)])
+    out = [_assemble(model, p.as_dict(), mapped.outcomes[bounds[c]:bounds[c + 1]], seed, stats)
+           for c, p in enumerate(cell_params)]
+    stats["wall_s"] = round(time.perf_counter() - start, 3)
+    return out
+
+
 def catalogue_grid(model: AbstractModel, params, *, n_ic: int = 64, seed: int = 0, box=None,
                    options: MappingOptions = MappingOptions()) -> np.ndarray:
     """A catalogue for every cell of a parameter grid, all cells integrated as one batch.
@@ -158,19 +180,11 @@ def catalogue_grid(model: AbstractModel, params, *, n_ic: int = 64, seed: int = 
     shape = params.batch_shape()
     cells = math.prod(shape)
     names = params.field_names()
-    grid = params.broadcast(shape)
-    flat = params.replace(**{k: np.asarray(getattr(grid, k)).reshape(cells) for k in names})
-    per_cell = [params.replace(**{k: float(getattr(flat, k)[c]) for k in names}) for c in range(cells)]
-    y0 = np.concatenate([
-        sample_box(model, box if box is not None else default_box(model, p), n_ic, [seed, c])
-        for c, p in enumerate(per_cell)])
-    start = time.perf_counter()
-    trajectory_params = flat.replace(**{k: np.repeat(getattr(flat, k), n_ic) for k in names})
-    mapped = map_initial_conditions(model, trajectory_params, y0, options)
-    stats = _stats(mapped, 0.0)
+    flat = params.broadcast(shape)
+    per_cell = [params.replace(**{k: float(np.asarray(getattr(flat, k)).reshape(cells)[c]) for k in names})
+                for c in range(cells)]
+    y0 = [sample_box(model, box if box is not None else default_box(model, p), n_ic, [seed, c])
+          for c, p in enumerate(per_cell)]
     out = np.empty(cells, dtype=object)
-    for c, p in enumerate(per_cell):
-        out[c] = _assemble(model, p.as_dict(), mapped.outcomes[c * n_ic:(c + 1) * n_ic], seed, stats)
-    stats["wall_s"] = round(time.perf_counter() - start, 3)
+    out[:] = catalogue_cells(model, per_cell, y0, seed=seed, options=options)
     return out.reshape(shape)
-

@@ -1,0 +1,94 @@
+"""`phasejax run`, `validate` and `plot`: batch jobs from YAML files and their figures."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from ..config import ConfigError, load_job
+from ._app import CliError, app
+
+
+def _load(job_file: str):
+    try:
+        return load_job(job_file)
+    except ConfigError as err:
+        lines = str(err).splitlines()
+        more = f" (and {len(lines) - 1} more: run phasejax validate)" if len(lines) > 1 else ""
+        raise CliError(f"{job_file}: {lines[0]}{more}") from None
+
+
+@app.command()
+@click.argument("job_file", type=click.Path(dir_okay=False))
+@click.option("--json", "json_output", is_flag=True, help="Print the resolved job as one JSON object.")
+def validate(job_file, json_output):
+    """Check a YAML job file without running it; list every mistake."""
+    try:
+        job = load_job(job_file)
+    except ConfigError as err:
+        for line in str(err).splitlines():
+            print(f"phasejax: error: {job_file}: {line}", file=sys.stderr)
+        sys.exit(2)
+    if json_output:
+        print(json.dumps(job.model_dump(mode="json")))
+    else:
+        print(f"{job_file}: valid {job.kind} job {job.name!r} ({job.model})")
+
+
+@app.command()
+@click.argument("job_file", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Output folder (default: the job's output.directory, else results/<name>).")
+@click.option("--netcdf", is_flag=True, help="Also export the dataset as NetCDF beside the zarr store.")
+@click.option("--no-figures", is_flag=True, help="Do not write the job's figures.")
+@click.option("--json", "json_output", is_flag=True, help="Print the run summary as one JSON object.")
+def run(job_file, out_dir, netcdf, no_figures, json_output):
+    """Run (or resume) a YAML job: phase diagram or basin map, stored as zarr tile by tile."""
+    from ..plotting.sweeps import plot_dataset
+    from ..sweeps import export_netcdf, run_job
+
+    job = _load(job_file)
+    directory = out_dir or Path(job.output.directory or Path("results") / job.name)
+    try:
+        ds, summary = run_job(job, directory, log=lambda msg: print(msg, file=sys.stderr))
+    except ConfigError as err:
+        raise CliError(str(err)) from None
+    files = []
+    if job.output.figures and not no_figures:
+        files += [str(p) for p in plot_dataset(ds, directory, stem=job.name)]
+    if netcdf or job.output.netcdf:
+        files.append(str(export_netcdf(ds, directory / f"{job.name}.nc")))
+    summary["files"] = files
+    for name in files:
+        print(f"wrote {name}", file=sys.stderr)
+    if json_output:
+        print(json.dumps(summary, default=str))
+        return
+    rate = summary.get("trajectories_per_s")
+    print(f"{job.name}: {summary['dataset']} complete; {summary['tiles_computed_now']} of {summary['tiles']} tiles "
+          f"computed now in {summary['wall_s']:.1f} s" + (f" ({rate:,.0f} trajectories/s)" if rate else ""))
+    if "n_r_cells" in summary:
+        print("cells by n_r: " + ", ".join(f"n_r = {k}: {v}" for k, v in summary["n_r_cells"].items())
+              + f"; near a boundary: {summary['near_boundary_cells']}")
+    print("classes: " + ", ".join(map(str, summary["classes"])))
+
+
+@app.command()
+@click.argument("dataset", type=click.Path(path_type=Path))
+@click.option("--out", type=click.Path(path_type=Path), default=None,
+              help="PNG file for the main figure (others beside it), or a folder.")
+def plot(dataset, out):
+    """Draw a finished job's figures from its dataset (zarr folder or NetCDF file)."""
+    from ..config import ConfigError as _ConfigError
+    from ..plotting.sweeps import plot_dataset
+    from ..sweeps import open_dataset
+
+    try:
+        ds = open_dataset(dataset)
+    except _ConfigError as err:
+        raise CliError(str(err)) from None
+    for path in plot_dataset(ds, out):
+        print(f"wrote {path}", file=sys.stderr)

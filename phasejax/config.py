@@ -1,0 +1,308 @@
+"""YAML job files: the pydantic schema, validated before any work starts.
+
+A job is one of two kinds:
+
+- ``phase_diagram``: an attractor catalogue in every cell of a parameter grid
+  (one or two swept parameters), initial conditions sampled from a box;
+- ``basins``: one parameter point, initial conditions on a 2-D grid over two
+  state coordinates (the others fixed), an attractor label per pixel.
+
+`load_job(path)` returns the validated `Job` or raises `ConfigError`, whose
+message names the field path, the bad value and what is allowed. Model
+parameters and box coordinates are checked against the model here too, so a
+job that validates does not fail later on its inputs.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+import pydantic
+import yaml
+from pydantic import BaseModel, ConfigDict, Field
+
+from .models import MODEL_NAMES, ParameterError, get_model
+
+
+class ConfigError(ValueError):
+    """A job file that cannot run: one message per mistake, each naming field, value and what is allowed."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _finite(value: float, what: str) -> float:
+    if not math.isfinite(value):
+        raise ValueError(f"{what} must be finite")
+    return value
+
+
+class Axis(_Strict):
+    """Values of one swept parameter or coordinate: exactly one of `linspace`,
+    `logspace` (bounds, not exponents) or `values`."""
+
+    linspace: tuple[float, float, int] | None = Field(None, description="[low, high, count], evenly spaced.")
+    logspace: tuple[float, float, int] | None = Field(
+        None, description="[low, high, count], evenly spaced in log; low and high are the values, both > 0.")
+    values: list[float] | None = Field(None, description="Explicit values, strictly increasing.")
+
+    @pydantic.model_validator(mode="after")
+    def _one_spec(self):
+        given = [k for k in ("linspace", "logspace", "values") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of linspace, logspace, values (got {given or 'none'})")
+        spec = getattr(self, given[0])
+        if given[0] == "values":
+            if not spec:
+                raise ValueError("values must hold at least one number")
+            for v in spec:
+                _finite(v, "every value")
+            if any(b <= a for a, b in zip(spec, spec[1:])):
+                raise ValueError("values must be strictly increasing")
+        else:
+            low, high, count = spec
+            _finite(low, "low")
+            _finite(high, "high")
+            if count < 1:
+                raise ValueError(f"count = {count} must be >= 1")
+            if count > 1 and not low < high:
+                raise ValueError(f"low = {low} must be < high = {high}")
+            if given[0] == "logspace" and low <= 0:
+                raise ValueError(f"logspace bounds must be > 0 (got low = {low})")
+        return self
+
+    def array(self) -> np.ndarray:
+        if self.values is not None:
+            return np.asarray(self.values, dtype=float)
+        if self.linspace is not None:
+            low, high, count = self.linspace
+            return np.linspace(low, high, count)
+        low, high, count = self.logspace
+        return np.geomspace(low, high, count)
+
+
+class SolverConfig(_Strict):
+    method: Literal["rk4", "tsit5", "dopri5", "dopri8"] = Field(
+        "rk4", description="rk4: fixed step (production); the others adaptive (diffrax).")
+    dt: Annotated[float, Field(gt=0, le=0.05)] = Field(0.01, description="RK4 step (s).")
+    rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
+    atol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
+
+
+class MappingConfig(_Strict):
+    """Time budgets (s) and tolerances of the attractor search (`attractors.MappingOptions`)."""
+
+    t_transient: Annotated[float, Field(gt=0)] = Field(300.0, description="Integration before each window (s).")
+    window: Annotated[float, Field(gt=0)] = Field(100.0, description="Recorded window per round (s).")
+    save_dt: Annotated[float, Field(gt=0)] = Field(0.05, description="Sampling interval of the window (s).")
+    max_time: Annotated[float, Field(gt=0)] = Field(1600.0, description="Integration budget per trajectory (s).")
+    settle_tol: Annotated[float, Field(gt=0, lt=1)] = Field(1e-3, description="Relative return tolerance.")
+    solver: SolverConfig = SolverConfig()
+
+    @pydantic.model_validator(mode="after")
+    def _budget(self):
+        if self.t_transient + self.window > self.max_time:
+            raise ValueError(f"max_time = {self.max_time} must be >= t_transient + window = "
+                             f"{self.t_transient + self.window}")
+        if self.window < 4 * self.save_dt:
+            raise ValueError(f"window = {self.window} must be >= 4 save_dt = {4 * self.save_dt}")
+        return self
+
+
+class BoxSampler(_Strict):
+    """Initial conditions drawn uniformly from a box in state space."""
+
+    count: Annotated[int, Field(ge=1, le=100_000)] = Field(64, description="Initial conditions per cell.")
+    seed: Annotated[int, Field(ge=0)] = Field(0, description="Seed; cell c uses the seed sequence (seed, c).")
+    box: dict[str, tuple[float, float]] | None = Field(
+        None, description="coordinate -> [low, high]; coordinates not given keep the default box's range.")
+    seed_from_neighbours: Annotated[int, Field(ge=0, le=32)] = Field(
+        8, description="Up to this many extra initial conditions per cell: states on the attractors found in the "
+                       "neighbouring cells of the previous row (Attractors.jl's seeding). Not counted in basin "
+                       "fractions. 0 switches it off.")
+
+
+class SliceAxis(_Strict):
+    coordinate: str = Field(description="A state coordinate of the model, e.g. dphi.")
+    linspace: tuple[float, float, int] = Field(description="[low, high, count].")
+
+    @pydantic.model_validator(mode="after")
+    def _span(self):
+        low, high, count = self.linspace
+        _finite(low, "low")
+        _finite(high, "high")
+        if count < 2 or not low < high:
+            raise ValueError(f"linspace = {list(self.linspace)} must have low < high and count >= 2")
+        return self
+
+    def array(self) -> np.ndarray:
+        return np.linspace(*self.linspace)
+
+
+class SliceSampler(_Strict):
+    """Initial conditions on a grid over two state coordinates, the others fixed."""
+
+    x: SliceAxis
+    y: SliceAxis
+    fixed: dict[str, float] = Field(default_factory=dict,
+                                    description="Values of the other coordinates (default 0).")
+
+
+class OutputConfig(_Strict):
+    directory: str | None = Field(None, description="Output folder (default results/<name>); --out overrides it.")
+    figures: bool = Field(True, description="Write the job's figures (PNG) beside the dataset.")
+    netcdf: bool = Field(False, description="Also export the dataset to NetCDF (as --netcdf).")
+
+
+class ExecutorConfig(_Strict):
+    kind: Literal["local"] = Field("local", description="local: in this process, over all cores.")
+    cells_per_tile: Annotated[int, Field(ge=1)] | None = Field(
+        None, description="Cells integrated (and written) together; default: one row of the grid.")
+
+
+class _JobBase(_Strict):
+    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", description="Names the dataset and figures.")
+    model: str = Field(description=f"One of {', '.join(MODEL_NAMES)}.")
+    params: dict[str, float] = Field(default_factory=dict, description="Fixed model parameters (others default).")
+    mapping: MappingConfig = MappingConfig()
+    output: OutputConfig = OutputConfig()
+    executor: ExecutorConfig = ExecutorConfig()
+
+    @pydantic.field_validator("model")
+    @classmethod
+    def _known_model(cls, value):
+        if value not in MODEL_NAMES:
+            raise ValueError(f"must be one of {', '.join(MODEL_NAMES)}")
+        return value
+
+
+class PhaseDiagramJob(_JobBase):
+    """Attractor catalogues over a grid of one or two parameters."""
+
+    kind: Literal["phase_diagram"]
+    grid: dict[str, Axis] = Field(description="Swept parameter -> axis; one or two parameters (first = rows).")
+    initial_conditions: BoxSampler = BoxSampler()
+    hopf_line: bool = Field(True, description="Compute model A's Hopf line over the grid and store it.")
+
+    @pydantic.field_validator("grid")
+    @classmethod
+    def _one_or_two(cls, value):
+        if not 1 <= len(value) <= 2:
+            raise ValueError(f"must sweep one or two parameters (got {len(value)})")
+        return value
+
+
+class BasinsJob(_JobBase):
+    """A basin map: the attractor reached from each pixel of a 2-D slice of initial conditions."""
+
+    kind: Literal["basins"]
+    initial_conditions: SliceSampler
+
+
+Job = Annotated[PhaseDiagramJob | BasinsJob, Field(discriminator="kind")]
+_JOB = pydantic.TypeAdapter(Job)
+
+
+def _path(loc) -> str:
+    parts = [str(p) for p in loc if p not in ("phase_diagram", "basins")]
+    return ".".join(parts) or "(top level)"
+
+
+def _check_against_model(job) -> list[str]:
+    """Parameters, swept parameters and coordinates that the model does not have or allow."""
+    errors = []
+    model = get_model(job.model)
+    defaults = model.default_params()
+    fields = defaults.field_names()
+    for name, value in job.params.items():
+        if name not in fields:
+            errors.append(f"params.{name} = {value!r} is not allowed: {job.model} has parameters {', '.join(fields)}")
+    swept = job.grid if isinstance(job, PhaseDiagramJob) else {}
+    for name in swept:
+        if name not in fields:
+            errors.append(f"grid.{name} is not allowed: {job.model} has parameters {', '.join(fields)}")
+        elif name in job.params:
+            errors.append(f"grid.{name} is not allowed: {name} is also fixed in params")
+    if errors:
+        return errors
+    base = defaults.replace(**job.params)
+    checks = [("params", base)]
+    for name, axis in swept.items():
+        for value in axis.array():
+            checks.append((f"grid.{name}", base.replace(**{name: float(value)})))
+    for where, params in checks:
+        try:
+            params.validate()
+        except ParameterError as err:
+            prefix = where if where.startswith("grid") else f"params.{err.field}"
+            errors.append(f"{prefix} = {err.value!r} is not allowed: {err.field} must be {err.allowed}")
+            break
+    coordinates = model.state_names
+    if isinstance(job, PhaseDiagramJob):
+        for name, pair in (job.initial_conditions.box or {}).items():
+            if name not in coordinates:
+                errors.append(f"initial_conditions.box.{name} is not allowed: coordinates are {', '.join(coordinates)}")
+            elif not (math.isfinite(pair[0]) and math.isfinite(pair[1]) and pair[0] <= pair[1]):
+                errors.append(f"initial_conditions.box.{name} = {list(pair)} is not allowed: finite [low, high] "
+                              "with low <= high")
+    else:
+        ic = job.initial_conditions
+        for where, name in (("x", ic.x.coordinate), ("y", ic.y.coordinate)):
+            if name not in coordinates:
+                errors.append(f"initial_conditions.{where}.coordinate = {name!r} is not allowed: "
+                              f"one of {', '.join(coordinates)}")
+        if ic.x.coordinate == ic.y.coordinate:
+            errors.append(f"initial_conditions.y.coordinate = {ic.y.coordinate!r} is not allowed: "
+                          "it must differ from x's")
+        for name, value in ic.fixed.items():
+            if name not in coordinates or name in (ic.x.coordinate, ic.y.coordinate):
+                errors.append(f"initial_conditions.fixed.{name} is not allowed: one of the coordinates other "
+                              f"than x and y ({', '.join(c for c in coordinates if c not in (ic.x.coordinate, ic.y.coordinate))})")
+            elif not math.isfinite(value):
+                errors.append(f"initial_conditions.fixed.{name} = {value!r} is not allowed: a finite number")
+    return errors
+
+
+def parse_job(data) -> PhaseDiagramJob | BasinsJob:
+    """Validate a job given as a mapping (the parsed YAML)."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"(top level) = {data!r} is not allowed: a job file is a mapping with kind, name, model, ...")
+    try:
+        job = _JOB.validate_python(data)
+    except pydantic.ValidationError as err:
+        lines = []
+        for e in err.errors():
+            value = e.get("input")
+            shown = "missing" if e["type"] == "missing" else repr(value)
+            message = e["msg"].removeprefix("Value error, ")
+            if e["type"] == "union_tag_invalid" or e["loc"] == ("kind",):
+                message = "kind must be one of phase_diagram, basins"
+            lines.append(f"{_path(e['loc'])} = {shown} is not allowed: {message}")
+        raise ConfigError("\n".join(lines)) from None
+    errors = _check_against_model(job)
+    if errors:
+        raise ConfigError("\n".join(errors))
+    return job
+
+
+def load_job(path: str | Path) -> PhaseDiagramJob | BasinsJob:
+    """Read and validate a YAML job file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot be read ({err.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: is not valid YAML ({' '.join(str(err).split())})") from None
+    return parse_job(data)
+
+
+def resolved(job) -> dict:
+    """The job with every default filled in, as plain data (stored as provenance)."""
+    return job.model_dump(mode="json")

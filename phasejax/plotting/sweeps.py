@@ -1,0 +1,187 @@
+"""Figures of sweep datasets: phase diagrams, basin-fraction maps, basin images.
+
+Functions of a finished dataset only (`sweeps.open_dataset`); they never run
+a simulation.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.patches import Patch
+from matplotlib.ticker import NullFormatter
+
+_UNITS = {"a": "1/m", "eps": "1/s", "psi": "N·m·s", "omega2": "1/s²", "gamma": "1/s", "m": "kg", "M": "kg",
+          "R": "m", "g": "m/s²"}
+_SYMBOL = {"a": "gain a", "eps": "adaption rate ε", "psi": "rolling friction Ψ", "omega2": "Ω²", "gamma": "Γ"}
+
+
+def _axis_label(ds, dim: str) -> str:
+    units = ds[dim].attrs.get("units", _UNITS.get(dim, ""))
+    name = ds[dim].attrs.get("long_name", _SYMBOL.get(dim, dim))
+    return f"{name} ({units})" if units else name
+
+
+def _is_log(values: np.ndarray) -> bool:
+    v = np.asarray(values, dtype=float)
+    if len(v) < 3 or (v <= 0).any():
+        return False
+    ratios = v[1:] / v[:-1]
+    return bool(np.allclose(ratios, ratios[0], rtol=1e-6)) and not np.allclose(np.diff(v), np.diff(v)[0], rtol=1e-6)
+
+
+def _edges(values: np.ndarray, log: bool) -> np.ndarray:
+    v = np.log(values) if log else np.asarray(values, dtype=float)
+    if len(v) == 1:
+        mid = np.array([v[0] - 0.5, v[0] + 0.5]) if not log else np.array([v[0] - 0.1, v[0] + 0.1])
+    else:
+        inner = (v[1:] + v[:-1]) / 2
+        mid = np.concatenate([[v[0] - (inner[0] - v[0])], inner, [v[-1] + (v[-1] - inner[-1])]])
+    return np.exp(mid) if log else mid
+
+
+def _scales(ax, xlog: bool, ylog: bool) -> None:
+    ax.set_xscale("log" if xlog else "linear")
+    ax.set_yscale("log" if ylog else "linear")
+    for axis, log in ((ax.xaxis, xlog), (ax.yaxis, ylog)):
+        if log:  # minor labels of a short log axis collide
+            axis.set_minor_formatter(NullFormatter())
+
+
+def _grid_axes(ds):
+    """(row dim, column dim): the phase diagram is drawn with the second swept parameter on x."""
+    dims = list(ds.attrs.get("grid_dims", ds["n_r"].dims))
+    return dims[0], dims[1] if len(dims) > 1 else None
+
+
+def plot_phase_diagram(ds, path: str | Path) -> Path:
+    """n_r in every cell; the Hopf line of model A on top; cells near a boundary dotted."""
+    row, col = _grid_axes(ds)
+    n_r = ds["n_r"].values
+    top = max(2, int(n_r.max()))
+    colours = plt.get_cmap("viridis", top + 1)(np.arange(top + 1))
+    cmap, norm = ListedColormap(colours), BoundaryNorm(np.arange(-0.5, top + 1.5), top + 1)
+    fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
+    if col is None:
+        x = ds[row].values
+        ax.step(x, n_r, where="mid", color="k")
+        ax.set_xlabel(_axis_label(ds, row))
+        ax.set_ylabel("n_r (stable rolling limit cycles)")
+        ax.set_xscale("log" if _is_log(x) else "linear")
+    else:
+        xs, ys = ds[col].values, ds[row].values
+        xlog, ylog = _is_log(xs), _is_log(ys)
+        mesh = ax.pcolormesh(_edges(xs, xlog), _edges(ys, ylog), n_r, cmap=cmap, norm=norm)
+        bar = fig.colorbar(mesh, ax=ax, ticks=np.arange(top + 1))
+        bar.set_label("n_r: coexisting stable rolling limit cycles (mirror pairs once)")
+        near = ds["near_boundary"].values
+        jj, ii = np.meshgrid(np.arange(len(xs)), np.arange(len(ys)))
+        handles = []
+        if near.any():
+            ax.scatter(xs[jj[near]], ys[ii[near]], s=6, c="w", edgecolors="k", linewidths=0.3)
+            handles.append(plt.Line2D([], [], ls="", marker="o", ms=4, mfc="w", mec="k",
+                                      label="cell near a boundary (small basin or unresolved)"))
+        if "hopf_a" in ds and len(ds["hopf_a"]):
+            a, eps = ds["hopf_a"].values, ds["hopf_eps"].values
+            hx, hy = (eps, a) if (row, col) == ("a", "eps") else (a, eps)
+            ax.plot(hx, hy, color="red", lw=2)
+            handles.append(plt.Line2D([], [], color="red", lw=2, label="Hopf line of model A (off → on mode)"))
+        _scales(ax, xlog, ylog)
+        ax.set_xlim(_edges(xs, xlog)[[0, -1]])
+        ax.set_ylim(_edges(ys, ylog)[[0, -1]])
+        ax.set_xlabel(_axis_label(ds, col))
+        ax.set_ylabel(_axis_label(ds, row))
+        if handles:
+            ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.9)
+    cfg = ds.attrs.get("job_name", "")
+    ax.set_title(f"{ds.attrs.get('model', '')} phase diagram ({cfg}): {ds.sizes.get('ic', 0)} random initial "
+                 "conditions per cell")
+    path = Path(path)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def plot_basin_fractions(ds, path: str | Path, *, max_panels: int = 9) -> Path:
+    """One map per attractor class (the most widespread first): its basin fraction in every cell."""
+    row, col = _grid_axes(ds)
+    frac = ds["basin_fraction"]
+    names = list(ds["class"].values)
+    weight = frac.values.reshape(-1, len(names)).sum(axis=0)
+    order = [k for k in np.argsort(-weight) if weight[k] > 0][:max_panels]
+    n = max(1, len(order))
+    ncols = min(3, n)
+    nrows = int(np.ceil(n / ncols))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.6 * ncols, 3.8 * nrows), constrained_layout=True,
+                             squeeze=False)
+    for panel, ax in zip(range(nrows * ncols), axes.flat):
+        if panel >= len(order):
+            ax.set_axis_off()
+            continue
+        k = order[panel]
+        values = frac.values[..., k]
+        if col is None:
+            ax.plot(ds[row].values, values, "o-")
+            ax.set_xlabel(_axis_label(ds, row))
+            ax.set_ylabel("basin fraction")
+        else:
+            xs, ys = ds[col].values, ds[row].values
+            xlog, ylog = _is_log(xs), _is_log(ys)
+            mesh = ax.pcolormesh(_edges(xs, xlog), _edges(ys, ylog), values, vmin=0, vmax=1, cmap="magma")
+            fig.colorbar(mesh, ax=ax, label="basin fraction")
+            _scales(ax, xlog, ylog)
+            ax.set_xlabel(_axis_label(ds, col))
+            ax.set_ylabel(_axis_label(ds, row))
+        ax.set_title(names[k], fontsize=10)
+    fig.suptitle("basin fraction of each attractor class (random initial conditions)")
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_basins(ds, path: str | Path) -> Path:
+    """The basin image: each pixel coloured by the attractor its initial condition reaches."""
+    ydim, xdim = ds.attrs.get("grid_dims", list(ds["label"].dims))
+    label = ds["label"].values
+    names = list(ds["class"].values)
+    colours = plt.get_cmap("tab20", max(len(names), 1))(np.arange(len(names)))
+    fig, ax = plt.subplots(figsize=(8.5, 6), constrained_layout=True)
+    xs, ys = ds[xdim].values, ds[ydim].values
+    ax.pcolormesh(_edges(xs, False), _edges(ys, False), label, cmap=ListedColormap(colours),
+                  norm=BoundaryNorm(np.arange(-0.5, len(names) + 0.5), len(names)))
+    ax.set_xlabel(_axis_label(ds, xdim))
+    ax.set_ylabel(_axis_label(ds, ydim))
+    velocity = ds["class_mean_velocity"].values if "class_mean_velocity" in ds else [np.nan] * len(names)
+    handles = []
+    for k, name in enumerate(names):
+        text = f"{name} ({100 * float(ds['basin_fraction'].values[k]):.1f} %"
+        text += f", ⟨v_b⟩ = {velocity[k]:+.3f} m/s)" if np.isfinite(velocity[k]) else ")"
+        handles.append(Patch(color=colours[k], label=text))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1), fontsize=8, title="attractor reached")
+    ax.set_title(f"basins of {ds.attrs.get('model', '')} at {ds.attrs.get('parameter_point', '')}".strip())
+    path = Path(path)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
+def plot_dataset(ds, out: str | Path | None, *, stem: str | None = None) -> list[Path]:
+    """Every figure a dataset has: phase diagram + basin fractions, or the basin image.
+
+    `out` is a PNG path (the main figure there, the others beside it with a
+    suffix) or a folder; default: the job's name in the current folder."""
+    stem = stem or ds.attrs.get("job_name", "phasejax")
+    out = Path(out) if out is not None else Path(f"{stem}.png")
+    if out.suffix.lower() != ".png":
+        out = out / f"{stem}.png"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if ds.attrs.get("kind") == "basins":
+        return [plot_basins(ds, out)]
+    return [plot_phase_diagram(ds, out), plot_basin_fractions(ds, out.with_name(out.stem + "_basin_fractions.png"))]

@@ -1,0 +1,123 @@
+"""Basin maps: the attractor reached from every pixel of a 2-D slice of initial conditions.
+
+Two state coordinates vary on a grid (`y` indexes rows, `x` columns; the
+dimensions are named ``<coordinate>_0``: initial values), the others are
+fixed, at one parameter point. Rows are computed in tiles of about
+`TRAJECTORIES_PER_TILE` pixels; each tile's attractors are matched to the
+classes of earlier tiles by mode family, direction and features
+(`classes.ClassRegistry` with `fold_mirror=False`: a left and a right 1:1
+mode are different basins).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from ..attractors import catalogue
+from ..models import get_model
+from .classes import NO_CLASS, ClassRegistry
+from .phase_diagram import TRAJECTORIES_PER_TILE, mapping_options
+from .provenance import provenance
+from .store import TileStore
+
+
+def _axes(job):
+    ic = job.initial_conditions
+    return (f"{ic.y.coordinate}_0", ic.y.array()), (f"{ic.x.coordinate}_0", ic.x.array())
+
+
+def _template(job, model, params) -> xr.Dataset:
+    (ydim, ys), (xdim, xs) = _axes(job)
+    ic = job.initial_conditions
+    ds = xr.Dataset(
+        {"label": ((ydim, xdim), np.full((len(ys), len(xs)), NO_CLASS, np.int32),
+                   {"long_name": "attractor class reached from each initial condition",
+                    "description": "index into the class coordinate"})},
+        coords={ydim: (ydim, ys, {"long_name": f"initial {ic.y.coordinate}", "units": _unit(ic.y.coordinate)}),
+                xdim: (xdim, xs, {"long_name": f"initial {ic.x.coordinate}", "units": _unit(ic.x.coordinate)})})
+    ds.attrs.update(provenance(job), kind="basins", title=f"basins of {job.model}",
+                    params=json.dumps(params.as_dict()), fixed=json.dumps(_fixed(job, model)), grid_dims=[ydim, xdim],
+                    parameter_point=f"a = {float(params.a):g}, ε = {float(params.eps):g}")
+    return ds
+
+
+def _unit(coordinate: str) -> str:
+    name = coordinate.rstrip("0123456789")
+    return {"phi": "rad", "dphi": "rad/s", "x": "m", "dx": "m/s", "v": "m/s", "b": "m"}.get(name, "")
+
+
+def _fixed(job, model) -> dict:
+    ic = job.initial_conditions
+    return {n: float(ic.fixed.get(n, 0.0)) for n in model.state_names if n not in (ic.x.coordinate, ic.y.coordinate)}
+
+
+def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
+    """Compute (or resume) the basin map into `directory`/<name>.zarr; return it and a run summary."""
+    model = get_model(job.model)
+    params = model.default_params().replace(**job.params).validate()
+    options = mapping_options(job)
+    ic = job.initial_conditions
+    (ydim, ys), (xdim, xs) = _axes(job)
+    rows_per_tile = job.executor.cells_per_tile // len(xs) if job.executor.cells_per_tile else \
+        round(TRAJECTORIES_PER_TILE / len(xs))
+    rows_per_tile = max(1, rows_per_tile)
+    tiles = [range(r, min(r + rows_per_tile, len(ys))) for r in range(0, len(ys), rows_per_tile)]
+    path = Path(directory) / f"{job.name}.zarr"
+    from ..config import resolved
+
+    template = None if path.exists() else _template(job, model, params)
+    store = TileStore.open_or_create(path, template, ydim, len(tiles), resolved(job),
+                                     ClassRegistry(fold_mirror=False).as_dict())
+    registry = ClassRegistry.from_dict(store.registry)
+    done = store.tiles_done
+    base_state = np.array([_fixed(job, model).get(n, 0.0) for n in model.state_names])
+    iy, ix = model.state_names.index(ic.y.coordinate), model.state_names.index(ic.x.coordinate)
+    start, pixels, total = time.perf_counter(), 0, len(ys) * len(xs)
+    for t, rows in enumerate(tiles):
+        if done[t]:
+            continue
+        y0 = np.tile(base_state, (len(rows) * len(xs), 1))
+        y0[:, iy] = np.repeat(ys[list(rows)], len(xs))
+        y0[:, ix] = np.tile(xs, len(rows))
+        cat = catalogue(model, params, y0, options=options)
+        ids = registry.assign(cat.attractors)
+        labels = np.asarray(ids, dtype=np.int32)[cat.labels].reshape(len(rows), len(xs))
+        store.write_tile(t, slice(rows[0], rows[-1] + 1), xr.Dataset({"label": ((ydim, xdim), labels)}),
+                         registry.as_dict())
+        pixels += len(y0)
+        elapsed = time.perf_counter() - start
+        left = sum(len(tiles[k]) for k in range(t + 1, len(tiles)) if not done[k]) * len(xs)
+        log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {pixels} pixels now, {pixels / elapsed:,.0f} trajectories/s, "
+            f"ETA {elapsed / pixels * left:.0f} s")
+    wall = time.perf_counter() - start
+    if store.complete:
+        ds = store.read()
+    else:
+        ds = store.finish(_derived(store.read(), registry))
+    summary = {"job": job.name, "dataset": str(path), "pixels": total, "tiles": len(tiles),
+               "tiles_computed_now": sum(1 for d in done if not d), "wall_s": round(wall, 2),
+               "trajectories_per_s": round(pixels / wall, 1) if pixels else None,
+               "classes": {str(n): round(float(f), 4) for n, f in zip(ds["class"].values, ds["basin_fraction"].values)}}
+    return ds, summary
+
+
+def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
+    label = ds["label"].values
+    n_class = len(registry.names)
+    velocity = [math.nan if f[0] is None else float(f[0]) for f in registry.features]
+    period = [math.nan if f[1] is None else float(f[1]) for f in registry.features]
+    return xr.Dataset({
+        "basin_fraction": ("class", np.array([(label == k).mean() for k in range(n_class)]),
+                           {"long_name": "fraction of the slice's pixels in each basin", "units": "1"}),
+        "class_mean_velocity": ("class", np.array(velocity),
+                                {"long_name": "<v_b> of each class's first attractor", "units": "m/s",
+                                 "description": "NaN: not a motion with a mean velocity"}),
+        "class_period": ("class", np.array(period), {"long_name": "period", "units": "s",
+                                                     "description": "NaN: not periodic"}),
+    }, coords={"class": ("class", list(registry.names), {"long_name": "attractor class"})})

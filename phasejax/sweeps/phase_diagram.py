@@ -1,0 +1,330 @@
+"""Phase diagrams: an attractor catalogue in every cell of a parameter grid.
+
+The grid (one or two swept parameters; the first indexes rows) is computed
+row block by row block ("tiles"), each tile one batch of trajectories, each
+written to the store before the next starts. A cell's initial conditions are
+`count` samples of the box (seed sequence (seed, cell)) plus up to
+`seed_from_neighbours` states on the attractors found in its neighbouring
+cells of earlier tiles (the row before: j − 1, j, j + 1), so that an attractor
+with a small basin is not lost between cells where it was found. Seeded
+initial conditions count towards which attractors exist (n_r), never towards
+basin fractions, which are over the random samples alone.
+
+A cell is flagged `near_boundary` when its catalogue is sensitive to sampling
+or round-off: some of its random initial conditions stayed unresolved, or
+some attractor was reached by at most `FEW` of them (or only by seeds).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import xarray as xr
+
+from ..attractors import MappingOptions, catalogue_cells, default_box, sample_box
+from ..flow import Solver
+from ..models import get_model
+from .classes import NO_CLASS, ClassRegistry
+from .provenance import provenance
+from .store import TileStore
+
+MAX_SLOTS = 24  # attractors stored per cell (a cell with more keeps the largest basins and says so)
+FEW = 2
+TRAJECTORIES_PER_TILE = 4096
+
+
+def mapping_options(job) -> MappingOptions:
+    m = job.mapping
+    solver = Solver(method=m.solver.method, dt=m.solver.dt, rtol=m.solver.rtol, atol=m.solver.atol)
+    return MappingOptions(t_transient=m.t_transient, window=m.window, save_dt=m.save_dt, max_time=m.max_time,
+                          settle_tol=m.settle_tol, solver=solver)
+
+
+class _Grid:
+    def __init__(self, job):
+        self.names = list(job.grid)
+        self.axes = [job.grid[n].array() for n in self.names]
+        self.shape = tuple(len(a) for a in self.axes)
+        self.n_rows = self.shape[0]
+        self.n_cols = self.shape[1] if len(self.shape) == 2 else 1
+
+    def cell(self, i, j) -> dict:
+        values = {self.names[0]: float(self.axes[0][i])}
+        if len(self.names) == 2:
+            values[self.names[1]] = float(self.axes[1][j])
+        return values
+
+
+def _rows_per_tile(job, grid: _Grid) -> int:
+    per_cell = job.initial_conditions.count + job.initial_conditions.seed_from_neighbours
+    if job.executor.cells_per_tile is not None:
+        return max(1, job.executor.cells_per_tile // grid.n_cols)
+    return max(1, round(TRAJECTORIES_PER_TILE / (grid.n_cols * per_cell)))
+
+
+def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
+    n_ic, n_seed = job.initial_conditions.count, job.initial_conditions.seed_from_neighbours
+    dims = tuple(grid.names) if len(grid.names) == 2 else (grid.names[0],)
+    cell_shape = grid.shape
+
+    def full(extra_shape, fill, dtype):
+        return np.full(cell_shape + extra_shape, fill, dtype=dtype)
+
+    counts = "number of distinct attractors, a mode and its mirror image once"
+    data = {
+        "n_r": (dims, full((), 0, np.int16), {"long_name": "stable rolling limit cycles (n_r)", "units": "1",
+                                             "description": counts}),
+        "n_backforth": (dims, full((), 0, np.int16), {"long_name": "back-and-forth modes", "units": "1",
+                                                      "description": counts}),
+        "n_nonrolling": (dims, full((), 0, np.int16), {"long_name": "non-rolling attractors (fixpoints, 0:q cycles)",
+                                                       "units": "1", "description": counts}),
+        "n_unresolved": (dims, full((), 0, np.int16), {"long_name": "random initial conditions left unresolved",
+                                                       "units": "1"}),
+        "n_diverged": (dims, full((), 0, np.int16), {"long_name": "random initial conditions that diverged or left "
+                                                     "the rod", "units": "1"}),
+        "near_boundary": (dims, full((), False, bool), {"long_name": "catalogue sensitive to sampling",
+                                                        "description": __doc__.split("A cell is flagged")[1].strip()}),
+        "label": (dims + ("ic",), full((n_ic,), NO_CLASS, np.int32),
+                  {"long_name": "attractor class reached from each random initial condition",
+                   "description": "index into the class coordinate"}),
+        "seed_label": (dims + ("seed",), full((n_seed,), NO_CLASS, np.int32),
+                       {"long_name": "attractor class reached from each neighbour-seeded initial condition",
+                        "description": "-1: no seed in this slot"}),
+        "attractor_class": (dims + ("slot",), full((MAX_SLOTS,), NO_CLASS, np.int32),
+                            {"long_name": "class of each attractor found in the cell", "description": "-1: empty"}),
+        "attractor_direction": (dims + ("slot",), full((MAX_SLOTS,), 0, np.int8),
+                                {"long_name": "rolling direction (sign of mean v_b)", "units": "1"}),
+        "attractor_fraction": (dims + ("slot",), full((MAX_SLOTS,), 0.0, float),
+                               {"long_name": "basin fraction (random initial conditions)", "units": "1"}),
+        "attractor_velocity": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
+                               {"long_name": "mean barrel velocity <v_b>", "units": "m/s",
+                                "description": "NaN: empty slot or not a motion with a mean velocity"}),
+        "attractor_period": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
+                             {"long_name": "period", "units": "s", "description": "NaN: empty slot or not periodic"}),
+        "attractor_state": (dims + ("slot", "coordinate"), full((MAX_SLOTS, model.dim), np.nan, float),
+                            {"long_name": "a state on the attractor", "description": "NaN: empty slot"}),
+        "attractors_truncated": (dims, full((), False, bool),
+                                 {"long_name": f"more than {MAX_SLOTS} attractors: the smallest basins not stored"}),
+    }
+    coords = {name: (name, axis, {"long_name": name}) for name, axis in zip(grid.names, grid.axes)}
+    coords.update(ic=np.arange(n_ic), seed=np.arange(n_seed), slot=np.arange(MAX_SLOTS),
+                  coordinate=list(model.state_names))
+    for name in ("a", "eps"):
+        if name in coords:
+            coords[name][2].update(units="1/m" if name == "a" else "1/s",
+                                   long_name="neuron gain a" if name == "a" else "adaption rate ε")
+    ds = xr.Dataset(data, coords=coords)
+    if hopf is not None:
+        ds["hopf_a"] = ("hopf_point", hopf[0], {"long_name": "Hopf line of model A (fixed rod): gain a",
+                                                  "units": "1/m"})
+        ds["hopf_eps"] = ("hopf_point", hopf[1], {"long_name": "Hopf line of model A (fixed rod): adaption rate ε",
+                                                    "units": "1/s"})
+    ds.attrs.update(provenance(job), kind="phase_diagram", title=f"phase diagram of {job.model}",
+                    grid_dims=list(grid.names))
+    return ds
+
+
+def _hopf_line(job, grid: _Grid):
+    """Model A's Hopf line over the grid's (a, ε) range, where the grid sweeps both."""
+    if not job.hopf_line or set(grid.names) != {"a", "eps"}:
+        return None
+    from ..bifurcations import hopf_curve
+
+    model = get_model("fixed_rod")
+    shared = {k: v for k, v in job.params.items() if k in model.default_params().field_names()}
+    params = model.default_params().replace(**shared)
+    a_axis, eps_axis = grid.axes[grid.names.index("a")], grid.axes[grid.names.index("eps")]
+    curve = hopf_curve(model, params, a_range=(float(a_axis.min()), float(a_axis.max())),
+                       eps_range=(float(eps_axis.min()), float(eps_axis.max())))
+    return np.asarray(curve.a, dtype=float), np.asarray(curve.eps, dtype=float)
+
+
+def _seeds(prev: dict | None, j: int, n_seed: int) -> np.ndarray:
+    """States on the attractors of cells (prev row, j − 1 .. j + 1), one per (class, direction)."""
+    if prev is None or n_seed == 0:
+        return np.empty((0, prev["state"].shape[-1] if prev else 0))
+    out, seen = [], set()
+    for jj in (j, j - 1, j + 1):
+        if not 0 <= jj < prev["cls"].shape[0]:
+            continue
+        for s in range(MAX_SLOTS):
+            key = (int(prev["cls"][jj, s]), int(prev["dir"][jj, s]))
+            if key[0] == NO_CLASS or not prev["seedable"][jj, s] or key in seen:
+                continue
+            seen.add(key)
+            out.append(prev["state"][jj, s])
+    return np.asarray(out[:n_seed]).reshape(-1, prev["state"].shape[-1])
+
+
+def _cell_record(cat, ids, n_ic, n_seed, dim):
+    """The stored variables of one cell from its catalogue and class ids."""
+    labels = np.asarray(ids, dtype=np.int32)[cat.labels]
+    random_labels, seed_labels = labels[:n_ic], labels[n_ic:]
+    atts = cat.attractors
+    hits = np.bincount(cat.labels[:n_ic], minlength=len(atts))
+    order = sorted(range(len(atts)), key=lambda k: -hits[k])[:MAX_SLOTS]
+    rec = {
+        "n_r": cat.n_r, "n_backforth": cat.n_backforth, "n_nonrolling": cat.n_nonrolling,
+        "n_unresolved": int(sum(hits[k] for k, a in enumerate(atts) if a.kind == "unresolved")),
+        "n_diverged": int(sum(hits[k] for k, a in enumerate(atts) if a.kind == "diverged")),
+        "label": random_labels,
+        "seed_label": np.concatenate([seed_labels, np.full(n_seed - len(seed_labels), NO_CLASS)]),
+        "attractors_truncated": len(atts) > MAX_SLOTS,
+        "attractor_class": np.full(MAX_SLOTS, NO_CLASS), "attractor_direction": np.zeros(MAX_SLOTS, np.int8),
+        "attractor_fraction": np.zeros(MAX_SLOTS), "attractor_velocity": np.full(MAX_SLOTS, np.nan),
+        "attractor_period": np.full(MAX_SLOTS, np.nan), "attractor_state": np.full((MAX_SLOTS, dim), np.nan),
+    }
+    real = [k for k, a in enumerate(atts) if a.kind not in ("unresolved", "diverged")]
+    class_hits: dict[int, int] = {}
+    for k in real:
+        class_hits[ids[k]] = class_hits.get(ids[k], 0) + int(hits[k])
+    rec["near_boundary"] = rec["n_unresolved"] > 0 or any(h <= FEW for h in class_hits.values())
+    for s, k in enumerate(order):
+        a = atts[k]
+        rec["attractor_class"][s] = ids[k]
+        rec["attractor_direction"][s] = a.direction
+        rec["attractor_fraction"][s] = hits[k] / n_ic
+        if a.mean_velocity is not None:
+            rec["attractor_velocity"][s] = a.mean_velocity
+        if a.period is not None:
+            rec["attractor_period"][s] = a.period
+        if a.state:
+            rec["attractor_state"][s] = a.state
+    return rec
+
+
+def _tile_dataset(records, dims, grid: _Grid, rows) -> xr.Dataset:
+    names = records[0][0].keys()
+    data = {}
+    for name in names:
+        stacked = np.stack([np.asarray(r[name]) for row in records for r in row])
+        stacked = stacked.reshape((len(rows),) + grid.shape[1:] + stacked.shape[1:])
+        extra = {"label": ("ic",), "seed_label": ("seed",), "attractor_state": ("slot", "coordinate")}.get(
+            name, ("slot",) if name.startswith("attractor_") and name != "attractors_truncated" else ())
+        data[name] = (dims + extra, stacked)
+    return xr.Dataset(data)
+
+
+def _previous_row(store: TileStore, row: int, grid: _Grid) -> dict | None:
+    """The attractors of grid row `row` as stored (to seed the next row after a resume)."""
+    if row < 0:
+        return None
+    ds = store.read().isel({grid.names[0]: row})
+    return _seed_source(ds["attractor_class"].values, ds["attractor_direction"].values,
+                        ds["attractor_state"].values, grid)
+
+
+def _seed_source(cls, direction, state, grid: _Grid) -> dict:
+    cls = np.asarray(cls).reshape(grid.n_cols, MAX_SLOTS)
+    state = np.asarray(state).reshape(grid.n_cols, MAX_SLOTS, -1)
+    return {"cls": cls, "dir": np.asarray(direction).reshape(grid.n_cols, MAX_SLOTS), "state": state,
+            "seedable": np.isfinite(state).all(axis=-1)}
+
+
+def _derived(ds: xr.Dataset, registry: ClassRegistry, dims) -> xr.Dataset:
+    """Per-class basin fractions, mean speeds and presence from the stored cells."""
+    n_class = len(registry.names)
+    label = ds["label"].values
+    fraction = np.stack([(label == k).mean(axis=-1) for k in range(n_class)], axis=-1)
+    cls = ds["attractor_class"].values
+    speed = np.abs(ds["attractor_velocity"].values)
+    found = np.stack([(cls == k).any(axis=-1) for k in range(n_class)], axis=-1)
+    in_class = cls[..., None] == np.arange(n_class)  # (..., slot, class)
+    with_speed = in_class & np.isfinite(speed)[..., None]
+    count = with_speed.sum(axis=-2)
+    total = np.where(with_speed, np.nan_to_num(speed)[..., None], 0.0).sum(axis=-2)
+    mean_speed = np.where(count > 0, total / np.maximum(count, 1), np.nan)
+    return xr.Dataset({
+        "basin_fraction": (dims + ("class",), fraction,
+                           {"long_name": "basin fraction of each attractor class (random initial conditions)",
+                            "units": "1"}),
+        "found": (dims + ("class",), found, {"long_name": "the class has an attractor in the cell",
+                                             "description": "from random or neighbour-seeded initial conditions"}),
+        "mean_speed": (dims + ("class",), mean_speed,
+                       {"long_name": "|<v_b>| of the class's attractors in the cell", "units": "m/s",
+                        "description": "NaN: the class is absent, or has no mean velocity (chaos, unresolved)"}),
+    }, coords={"class": ("class", list(registry.names), {"long_name": "attractor class (mode family)"})})
+
+
+def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
+    """Compute (or resume) the job into `directory`/<name>.zarr; return the dataset and a run summary."""
+    from pathlib import Path
+
+    model = get_model(job.model)
+    grid = _Grid(job)
+    options = mapping_options(job)
+    n_ic, n_seed = job.initial_conditions.count, job.initial_conditions.seed_from_neighbours
+    rows_per_tile = _rows_per_tile(job, grid)
+    tiles = [range(r, min(r + rows_per_tile, grid.n_rows)) for r in range(0, grid.n_rows, rows_per_tile)]
+    dims = tuple(grid.names) if len(grid.names) == 2 else (grid.names[0],)
+    path = Path(directory) / f"{job.name}.zarr"
+    registry = ClassRegistry(fold_mirror=True)
+    hopf = None if path.exists() else _hopf_line(job, grid)
+    template = None if path.exists() else _template(job, grid, model, hopf)
+    store = TileStore.open_or_create(path, template, grid.names[0], len(tiles), _config(job), registry.as_dict())
+    registry = ClassRegistry.from_dict(store.registry)
+    done = store.tiles_done
+    base = model.default_params().replace(**job.params)
+    box = default_box(model, base) | {k: tuple(v) for k, v in (job.initial_conditions.box or {}).items()}
+
+    start, trajectories, cells_done = time.perf_counter(), 0, 0
+    total_cells = grid.n_rows * grid.n_cols
+    prev = None
+    for t, rows in enumerate(tiles):
+        if done[t]:
+            prev = None
+            cells_done += len(rows) * grid.n_cols
+            continue
+        if prev is None:
+            prev = _previous_row(store, rows[0] - 1, grid)
+        cell_params, cell_y0, n_seeds = [], [], []
+        for i in rows:
+            for j in range(grid.n_cols):
+                c = i * grid.n_cols + j
+                p = base.replace(**grid.cell(i, j)).validate()
+                y0 = sample_box(model, box, n_ic, [job.initial_conditions.seed, c])
+                seeds = _seeds(prev, j, n_seed) if i == rows[0] else np.empty((0, model.dim))
+                cell_params.append(p)
+                cell_y0.append(np.concatenate([y0, seeds.reshape(-1, model.dim)]))
+                n_seeds.append(len(seeds))
+        cats = catalogue_cells(model, cell_params, cell_y0, seed=job.initial_conditions.seed, options=options)
+        records = []
+        for r, i in enumerate(rows):
+            row = []
+            for j in range(grid.n_cols):
+                cat = cats[r * grid.n_cols + j]
+                row.append(_cell_record(cat, registry.assign(cat.attractors), n_ic, n_seed, model.dim))
+            records.append(row)
+        last = records[-1]
+        prev = _seed_source([r["attractor_class"] for r in last], [r["attractor_direction"] for r in last],
+                            [r["attractor_state"] for r in last], grid)
+        store.write_tile(t, slice(rows[0], rows[-1] + 1), _tile_dataset(records, dims, grid, rows),
+                         registry.as_dict())
+        trajectories += sum(len(y) for y in cell_y0)
+        cells_done += len(rows) * grid.n_cols
+        elapsed = time.perf_counter() - start
+        computed = sum(len(tiles[k]) for k in range(t + 1) if not done[k]) * grid.n_cols
+        remaining = total_cells - cells_done
+        eta = elapsed / computed * remaining if computed else math.nan
+        log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {cells_done}/{total_cells} cells, "
+            f"{trajectories / elapsed:,.0f} trajectories/s, ETA {eta:.0f} s")
+    wall = time.perf_counter() - start
+    if store.complete:
+        ds = store.read()
+    else:
+        ds = store.finish(_derived(store.read(), registry, dims))
+    summary = {"job": job.name, "dataset": str(path), "cells": total_cells, "tiles": len(tiles),
+               "tiles_computed_now": sum(1 for d in done if not d), "wall_s": round(wall, 2),
+               "trajectories_now": trajectories,
+               "trajectories_per_s": round(trajectories / wall, 1) if trajectories else None,
+               "n_r_cells": {int(k): int((ds["n_r"].values == k).sum()) for k in np.unique(ds["n_r"].values)},
+               "near_boundary_cells": int(ds["near_boundary"].values.sum()), "classes": list(ds["class"].values)}
+    return ds, summary
+
+
+def _config(job) -> dict:
+    from ..config import resolved
+
+    return resolved(job)

@@ -1,0 +1,29 @@
+"""What made a dataset: versions of the stack, the resolved job config, the seed."""
+
+from __future__ import annotations
+
+import json
+import platform
+from importlib.metadata import PackageNotFoundError, version
+
+
+def _version(package: str) -> str:
+    try:
+        return version(package)
+    except PackageNotFoundError:
+        return "not installed"
+
+
+def provenance(job) -> dict:
+    """Dataset attributes that say how to make the same arrays again."""
+    from ..config import resolved
+
+    config = resolved(job)
+    seed = config.get("initial_conditions", {}).get("seed")
+    return {
+        "phasejax_version": _version("phasejax"), "jax_version": _version("jax"),
+        "diffrax_version": _version("diffrax"), "numpy_version": _version("numpy"),
+        "python_version": platform.python_version(),
+        "config": json.dumps(config, sort_keys=True), "seed": -1 if seed is None else int(seed),
+        "job_name": job.name, "model": job.model,
+    }
