@@ -11,7 +11,9 @@ f(y_j) there) is read in three steps:
    the section points are accurate to O(Δt⁴)). The return map is periodic
    with period k if the section points repeat, r_{i+k} ≈ r_i on the cylinder
    (φ mod 2π), to `settle_tol` over the later half of the returns; the
-   smallest such k wins. The orbit's period is T = mean(t_{i+k} − t_i), and
+   smallest such k wins, and is then reduced to its smallest divisor d whose
+   returns agree to `DIVISOR_TOL` (an orbit still settling along a Floquet
+   multiplier near −1 repeats better every second return than every return). The orbit's period is T = mean(t_{i+k} − t_i), and
    p = (φ_{i+k} − φ_i) / 2π is its winding.
 3. **Actuator cycles.** One ball, or a barrel that does not turn (p = 0): q
    counts the swings of the most moving ball's x larger than `hysteresis` × its
@@ -38,6 +40,9 @@ from ..models import AbstractModel
 
 # |v_b| below this (m/s) is "not moving" when deciding whether v_b changes sign.
 VELOCITY_TOL = 1e-3
+# Section points of a period-k orbit that agree this well after d | k returns
+# make d the period (see describe_windows, step 2'').
+DIVISOR_TOL = 0.02
 
 
 @dataclasses.dataclass
@@ -124,6 +129,18 @@ def count_swings(x, hysteresis, count_from=0):
     return int(zigzag_reversals(x, hysteresis, zero, zero + count_from, zero + x.shape[1] - 1)[0])
 
 
+def _return_errors(points, counts, rows, k):
+    """max |r_{i+k} − r_i| over the later and the earlier half of each row's return pairs."""
+    width = int(counts[rows].max())
+    d = np.max(np.abs(points[rows, k:width] - points[rows, :width - k]), axis=2)  # NaN past each row's pairs
+    pairs = counts[rows] - k
+    i = np.arange(width - k)[None, :]
+    half = (pairs // 2)[:, None]
+    later = np.where((i >= half) & (i < pairs[:, None]), d, -np.inf).max(axis=1)
+    early = np.where((i < np.maximum(half, 1)) & (i < pairs[:, None]), d, -np.inf).max(axis=1)
+    return later, early
+
+
 def describe_windows(model: AbstractModel, params, t, ys, fs, *, settle_tol=1e-3, k_max=32,
                      hysteresis=0.25) -> list[Features]:
     """Features of n trajectories from their windows: t (T,), ys and fs (n, T, dim),
@@ -173,16 +190,21 @@ def describe_windows(model: AbstractModel, params, t, ys, fs, *, settle_tol=1e-3
         e = np.nonzero((found == 0) & (counts >= 4) & (k <= (counts - 1) // 2))[0]
         if not e.size:
             continue
-        width = int(counts[e].max())
-        d = np.max(np.abs(points[e, k:width] - points[e, :width - k]), axis=2)  # NaN past each row's pairs
-        pairs = counts[e] - k
-        i = np.arange(width - k)[None, :]
-        half = (pairs // 2)[:, None]
-        later = np.where((i >= half) & (i < pairs[:, None]), d, -np.inf).max(axis=1)
-        early = np.where((i < np.maximum(half, 1)) & (i < pairs[:, None]), d, -np.inf).max(axis=1)
+        later, early = _return_errors(points, counts, e, k)
         better = later < best[e]
         best[e[better]], best_early[e[better]] = later[better], early[better]
         found[e[later < settle_tol]] = k
+    # 2''. a multiplier near −1 makes an orbit still settling repeat better every
+    # second return than every return: k is then a multiple of the true period.
+    # A divisor d of k whose returns agree to DIVISOR_TOL (far above settle_tol,
+    # far below the split of a genuinely period-doubled orbit) is the period.
+    for k in range(2, int(found.max(initial=0)) + 1):
+        for d in (d for d in range(1, k) if k % d == 0):
+            e = np.nonzero(found == k)[0]
+            if not e.size:
+                break
+            later, _ = _return_errors(points, counts, e, d)
+            found[e[later < DIVISOR_TOL]] = d
 
     out: list[Features] = []
     periodic = np.nonzero(~fixpoint & (found > 0))[0]
