@@ -381,3 +381,43 @@ def integrate(
         window_t=window_t,
         window=saved,
     )
+
+
+# -- a differentiable flow map, for shooting and Floquet multipliers ----------
+
+
+def flow_map(model: AbstractModel, params, y0, T, *, fractions=None, method: str = "dopri8",
+             rtol: float = 1e-11, atol: float = 1e-11, max_steps: int = 100_000):
+    """Φ_T(y0), the state at time T of the solution from y0 (shape (dim,)).
+
+    Traceable and differentiable in forward mode (`jax.jvp`, `jax.jacfwd`) in
+    y0, T and the parameters: `phasejax.cycles` gets monodromy matrices
+    ∂Φ_T/∂y0 and the period derivative ∂Φ_T/∂T = f(Φ_T) from it. Time is
+    rescaled to s = t/T ∈ [0, 1], dy/ds = T f(y), so that T is an ordinary
+    input rather than an integration bound (diffrax's adjoints do not
+    differentiate a traced t1 in forward mode); `diffrax.ForwardMode` makes
+    the jvp go through the adaptive loop. The Jacobian is the derivative of the
+    discrete solution, which at these tolerances equals the variational
+    equation's to about the tolerance.
+
+    With `fractions` (a sorted 1-D array in [0, 1]) it returns the states at
+    times `fractions * T`, shape (n, dim). A failed solve (out of `max_steps`,
+    or non-finite) returns NaN, so that Newton iterations see it.
+    """
+    if method not in _ADAPTIVE:
+        raise ParameterError("method", method, f"one of {', '.join(_ADAPTIVE)}")
+    y0 = jnp.asarray(y0)
+
+    def rescaled(s, y, args):
+        p, period = args
+        return period * model.vector_field(s, y, p)
+
+    saveat = diffrax.SaveAt(t1=True) if fractions is None else diffrax.SaveAt(ts=jnp.asarray(fractions))
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(rescaled), _ADAPTIVE[method](), 0.0, 1.0, 1e-2, y0, args=(params, T),
+        saveat=saveat, stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
+        max_steps=max_steps, adjoint=diffrax.ForwardMode(), throw=False,
+    )
+    ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(sol.ys))
+    ys = jnp.where(ok, sol.ys, jnp.nan)
+    return ys[-1] if fractions is None else ys

@@ -114,3 +114,58 @@ class Roller(AbstractModel):
 
 
 PERIOD_OF_ROLLER = lambda p: 2 * math.pi / abs(p.speed)  # noqa: E731
+
+
+class HopfParams(AbstractParams):
+    mu: float = -0.1
+    omega: float = 1.0
+
+
+class SubcriticalHopf(AbstractModel):
+    """r' = r (μ + r² − r⁴), θ' = ω in Cartesian form: cycles at
+    r² = (1 ± √(1 + 4μ))/2 for −1/4 < μ (the outer one stable), meeting in a
+    fold of cycles at μ = −1/4, r² = 1/2; period 2π/ω on the whole branch; the
+    nontrivial multiplier exp(T (2r² − 4r⁴))."""
+
+    name: ClassVar[str] = "subcritical_hopf"
+
+    @property
+    def state_names(self):
+        return ("x", "y")
+
+    def default_params(self):
+        return HopfParams()
+
+    def vector_field(self, t, s, p):
+        x, y = s[0], s[1]
+        r2 = x * x + y * y
+        g = p.mu + r2 - r2 * r2
+        return jnp.stack([g * x - p.omega * y, g * y + p.omega * x])
+
+
+class PendulumParams(AbstractParams):
+    damping: float = 0.5
+    torque: float = 1.2
+
+
+class DrivenPendulum(AbstractModel):
+    """θ'' + γ θ' + sin θ = F: for F > 1 (and large enough for 4γ/π < F) the
+    pendulum rotates, θ advancing 2π per period (p = 1). The divergence of the
+    field is −γ everywhere, so the one nontrivial multiplier is exactly exp(−γT)."""
+
+    name: ClassVar[str] = "driven_pendulum"
+
+    @property
+    def state_names(self):
+        return ("theta", "dtheta")
+
+    @property
+    def angle_indices(self):
+        return (0,)
+
+    def default_params(self):
+        return PendulumParams()
+
+    def vector_field(self, t, s, p):
+        theta, omega = s[0], s[1]
+        return jnp.stack([omega, p.torque - p.damping * omega - jnp.sin(theta)])

@@ -1,0 +1,36 @@
+"""Periodic orbits: shooting, Floquet multipliers, continuation of branches.
+
+- `shoot(model, params, state, period, winding)`: a periodic orbit by single or
+  multiple shooting (Newton with optimistix, Jacobians by forward-mode autodiff
+  through the diffrax solve);
+- `floquet(model, params, orbit)`: monodromy matrix, multipliers, trivial
+  multiplier error, stability;
+- `continue_orbit(model, params, orbit, param, bounds)`: pseudo-arclength
+  continuation with fold, period-doubling and torus points located;
+- `seed_orbit(model, params, "1:1")`: the start taken from the attractor catalogue.
+
+Method and measured precision: docs/cycles.md.
+"""
+
+from .continuation import Branch, BranchPoint, ContinuationOptions, continue_orbit
+from .floquet import Floquet, floquet, monodromy
+from .seeding import find_entry, seed_orbit
+from .shooting import PeriodicOrbit, ShootingOptions, orbit_samples, shoot
+from .special import SpecialPoint
+
+__all__ = [
+    "Branch",
+    "BranchPoint",
+    "ContinuationOptions",
+    "Floquet",
+    "PeriodicOrbit",
+    "ShootingOptions",
+    "SpecialPoint",
+    "continue_orbit",
+    "find_entry",
+    "floquet",
+    "monodromy",
+    "orbit_samples",
+    "seed_orbit",
+    "shoot",
+]

@@ -1,0 +1,71 @@
+"""The extended shooting system of a branch: unknowns X = (u, λ), with u the
+shooting unknowns (segments, T) and λ one parameter field, and the compiled
+pieces continuation needs (residual Jacobian, pseudo-arclength corrector).
+
+    F(u, λ) = 0                  n = m·dim + 1 equations (shooting.return_residual)
+    ⟨t, X − X_pred⟩ = 0          the pseudo-arclength condition
+
+The tangent t of the branch at X spans the kernel of the n × (n+1) Jacobian
+DF(X); it is the solution of [DF; t_prev] t = (0, …, 0, 1), normalised, and
+oriented along t_prev.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+
+from .shooting import ShootingOptions, return_residual
+
+
+def with_value(params, field: str, value):
+    """params with one field set to a traced value (eqx.tree_at keeps the pytree)."""
+    return eqx.tree_at(lambda p: getattr(p, field), params, value)
+
+
+def _residual(model, opts, field, X, params, shift, ref, ref_direction):
+    return return_residual(model, opts, X[:-1], with_value(params, field, X[-1]), shift, ref, ref_direction)
+
+
+@eqx.filter_jit
+def reference(model, field: str, X, params):
+    """The phase condition's reference point y_0 of X and unit flow direction there."""
+    y0 = X[:model.dim]
+    f = model.vector_field(0.0, y0, with_value(params, field, X[-1]))
+    return y0, f / jnp.linalg.norm(f)
+
+
+@eqx.filter_jit
+def jacobian(model, opts: ShootingOptions, field: str, X, params, shift, ref, ref_direction):
+    """DF(X), n × (n+1), by forward mode through the solves."""
+    return jax.jacfwd(lambda X: _residual(model, opts, field, X, params, shift, ref, ref_direction))(X)
+
+
+@eqx.filter_jit
+def correct(model, opts: ShootingOptions, field: str, X_pred, tangent, params, shift, ref, ref_direction):
+    """Newton on [F(X); ⟨tangent, X − X_pred⟩] from X_pred. With tangent = e_λ this
+    fixes λ = λ_pred (natural-parameter correction, used at a parameter bound)."""
+
+    def fn(X, args):
+        return jnp.concatenate([_residual(model, opts, field, X, *args),
+                                jnp.dot(tangent, X - X_pred)[None]])
+
+    solver = optx.Newton(rtol=opts.newton_tol, atol=opts.newton_tol)
+    args = (params, shift, ref, ref_direction)
+    sol = optx.root_find(fn, solver, X_pred, args, max_steps=opts.max_newton, throw=False)
+    residual = jnp.max(jnp.abs(fn(sol.value, args)))
+    ok = (sol.result == optx.RESULTS.successful) & jnp.all(jnp.isfinite(sol.value))
+    return sol.value, ok, residual, sol.stats["num_steps"]
+
+
+def tangent_from(J: np.ndarray, previous: np.ndarray) -> np.ndarray:
+    """Unit kernel vector of J (n × (n+1)), oriented along `previous`."""
+    A = np.vstack([J, previous[None]])
+    rhs = np.zeros(A.shape[0])
+    rhs[-1] = 1.0
+    t = np.linalg.solve(A, rhs)
+    t /= np.linalg.norm(t)
+    return t if np.dot(t, previous) >= 0 else -t

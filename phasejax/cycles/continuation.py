@@ -1,0 +1,265 @@
+"""Pseudo-arclength continuation of a periodic orbit in one parameter.
+
+From a point X_k = (u_k, λ_k) of the branch with unit tangent t_k, a step of
+arclength Δs predicts X_k + Δs t_k and Newton corrects it on
+
+    F(u, λ) = 0,      ⟨t_k, X − X_k − Δs t_k⟩ = 0
+
+(`_extended.py`). The phase condition of each step refers to the previous
+orbit point, so the unknown state slides continuously along the branch. The
+arclength condition, unlike a parameter step, stays regular at a fold, where λ
+turns back: the branch goes on as the other (usually unstable) cycle.
+
+Step control: a correction that fails (no convergence within `max_newton`
+iterations, or a tangent turning by more than `max_turn`) halves Δs and
+retries; one converging in ≤ 3 iterations grows Δs by 1.5, up to `ds_max`.
+
+Along the branch each point carries its state, period, ⟨v_b⟩, amplitude,
+Floquet multipliers and verdict; special points are detected by a sign change
+of a test function between consecutive points and located by bisection in Δs
+(`special.py`).
+
+The branch stops, with `stop_reason`:
+
+- ``parameter_bound``: λ would leave `bounds`; the last point is corrected at
+  the bound exactly;
+- ``step_limit``: `max_steps` points;
+- ``period_blowup``: T > `max_period` (the approach to a homoclinic orbit);
+- ``no_convergence``: Δs fell below `ds_min`;
+- ``left_domain``: the orbit leaves the model's domain (a ball off its rod);
+- ``closed_loop``: the branch came back to its start (an isola);
+- ``amplitude_vanished``: the amplitude fell below `min_amplitude`: the
+  cycle shrinks onto an equilibrium (a Hopf point ends the branch).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+from ..models import AbstractModel, ParameterError
+from . import _extended as ext
+from .floquet import multipliers_of, segment_jacobians
+from .shooting import (
+    PeriodicOrbit,
+    ShootingOptions,
+    amplitude,
+    angle_shift,
+    jax_params,
+    orbit_samples,
+    pack,
+)
+from .special import SpecialPoint, detect_between
+
+CONTINUATION_SHOOTING = ShootingOptions(max_newton=8)
+
+
+@dataclasses.dataclass(frozen=True)
+class ContinuationOptions:
+    ds: float = 0.02
+    ds_min: float = 1e-5
+    ds_max: float = 0.25
+    max_steps: int = 400
+    max_period: float | None = None  # default: 10 × the starting period
+    max_turn: float = 0.5  # radians between successive tangents
+    min_amplitude: float = 1e-3  # below it the cycle has shrunk onto an equilibrium
+    locate_tol: float = 1e-9  # bracket width in arclength at which location stops
+    shooting: ShootingOptions = CONTINUATION_SHOOTING
+
+
+DEFAULT_CONTINUATION = ContinuationOptions()
+
+
+@dataclasses.dataclass
+class BranchPoint:
+    value: float
+    state: np.ndarray
+    period: float
+    mean_velocity: float | None
+    amplitude: float
+    multipliers: np.ndarray
+    trivial: int  # index of the trivial multiplier
+    trivial_error: float
+    max_multiplier: float
+    stable: bool
+    X: np.ndarray = dataclasses.field(repr=False)
+    tangent: np.ndarray = dataclasses.field(repr=False)
+    outside: bool = False  # some of the orbit lies outside the model's domain
+
+
+@dataclasses.dataclass
+class Branch:
+    """Points ordered along the branch, the special points on it, and why each end stopped."""
+
+    param: str
+    label: str | None
+    points: list[BranchPoint]
+    special_points: list[SpecialPoint]
+    stop_reason: str
+    stop_reasons: dict[str, str] = dataclasses.field(default_factory=dict)
+
+    def column(self, name: str) -> np.ndarray:
+        return np.array([getattr(p, name) for p in self.points])
+
+    def as_dict(self) -> dict:
+        velocity = [p.mean_velocity for p in self.points]
+        return {
+            "param": self.param, "label": self.label,
+            "branch": {self.param: self.column("value").tolist(), "period": self.column("period").tolist(),
+                       "mean_velocity": velocity, "stable": [bool(p.stable) for p in self.points],
+                       "max_multiplier": self.column("max_multiplier").tolist(),
+                       "amplitude": self.column("amplitude").tolist(),
+                       "trivial_multiplier_error": self.column("trivial_error").tolist()},
+            "special_points": [s.as_dict(self.param) for s in self.special_points],
+            "stop_reason": self.stop_reason, "stop_reasons": self.stop_reasons,
+        }
+
+
+class _Stepper:
+    """What one branch needs at every step: the compiled corrector, Jacobian and
+    monodromy, and turning an extended vector X into a `BranchPoint`."""
+
+    def __init__(self, model, params, orbit: PeriodicOrbit, field: str, opts: ContinuationOptions):
+        self.model, self.field, self.opts, self.sh = model, field, opts, opts.shooting
+        self.params = jax_params(params)
+        self.winding = orbit.winding
+        self.shift = angle_shift(model, orbit.winding)
+        self.dim = model.dim
+
+    def _reference(self, X):
+        return ext.reference(self.model, self.field, jnp.asarray(X), self.params)
+
+    def correct(self, X_from, X_pred, tangent):
+        ref, ref_direction = self._reference(X_from)
+        X, ok, residual, steps = ext.correct(self.model, self.sh, self.field, jnp.asarray(X_pred),
+                                             jnp.asarray(tangent), self.params, self.shift, ref, ref_direction)
+        return np.asarray(X), bool(ok), float(residual), int(steps)
+
+    def tangent(self, X, previous):
+        ref, ref_direction = self._reference(X)
+        J = np.asarray(ext.jacobian(self.model, self.sh, self.field, jnp.asarray(X), self.params, self.shift,
+                                    ref, ref_direction))
+        return ext.tangent_from(J, previous)
+
+    def point(self, X, tangent) -> BranchPoint:
+        value = float(X[-1])
+        params = ext.with_value(self.params, self.field, jnp.asarray(value))
+        segments, T = np.asarray(X[:-2]).reshape(-1, self.dim), float(X[-2])
+        jac = np.asarray(segment_jacobians(self.model, self.sh, jnp.asarray(segments), jnp.asarray(T), params))
+        M = jac[0]
+        for j in jac[1:]:
+            M = j @ M
+        fl = multipliers_of(self.model, params, segments[0], M)
+        orbit = PeriodicOrbit(segments[0], T, self.winding, segments, True, 0.0, 0, params)
+        samples = orbit_samples(self.model, params, orbit, 64, self.sh)
+        outside = bool(np.any(np.asarray(self.model.outside_domain(jnp.asarray(samples.T), params))))
+        bp = BranchPoint(value=value, state=segments[0], period=T, mean_velocity=orbit.mean_velocity(self.model),
+                         amplitude=amplitude(self.model, samples) if not outside else math.nan,
+                         multipliers=fl.multipliers, trivial=fl.trivial, trivial_error=fl.trivial_error,
+                         max_multiplier=fl.max_multiplier, stable=fl.stable, X=np.asarray(X), tangent=tangent,
+                         outside=outside)
+        return bp
+
+
+def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opts: ContinuationOptions, max_period):
+    lo, hi = bounds
+    start = dataclasses.replace(start, tangent=start.tangent * sign)  # oriented along the travel
+    points, specials = [start], []
+    t = start.tangent
+    ds = opts.ds
+    X0 = start.X
+    while True:
+        if len(points) > opts.max_steps:
+            return points, specials, "step_limit"
+        current = points[-1]
+        X_pred = current.X + ds * t
+        hit_bound = not (lo <= X_pred[-1] <= hi)
+        if hit_bound:
+            bound = hi if X_pred[-1] > hi else lo
+            # predict to the bound along the tangent, then fix λ there
+            frac = (bound - current.X[-1]) / (X_pred[-1] - current.X[-1])
+            X_pred = current.X + frac * ds * t
+            X_pred[-1] = bound
+            e_lambda = np.zeros_like(t)
+            e_lambda[-1] = 1.0
+            X, ok, _, steps = stepper.correct(current.X, X_pred, e_lambda)
+        else:
+            X, ok, _, steps = stepper.correct(current.X, X_pred, t)
+        if ok:
+            t_new = stepper.tangent(X, t)
+            turn = math.acos(min(1.0, abs(float(np.dot(t_new, t)))))
+            ok = turn <= opts.max_turn and X[-2] > 0
+        if not ok:
+            ds *= 0.5
+            if ds < opts.ds_min:
+                return points, specials, "no_convergence"
+            continue
+        new = stepper.point(X, t_new)
+        if new.outside:
+            return points, specials, "left_domain"
+        found = detect_between(stepper, current, new, t, ds if not hit_bound else None, opts)
+        if any(sp.type == "fold" and not sp.amplitude >= opts.min_amplitude for sp in found):
+            # not a fold: the cycle went through zero amplitude (a Hopf point) and
+            # the shooting branch came back as the same cycles, phase-shifted
+            return points, specials, "amplitude_vanished"
+        specials += found
+        points.append(new)
+        if hit_bound:
+            return points, specials, "parameter_bound"
+        if new.amplitude < opts.min_amplitude:
+            return points, specials, "amplitude_vanished"
+        if max_period is not None and new.period > max_period:
+            return points, specials, "period_blowup"
+        if (len(points) > 10 and abs(X[-1] - X0[-1]) < 0.5 * ds and abs(X[-2] - X0[-2]) < 0.5 * ds
+                and np.dot(t_new, start.tangent) > 0.9):
+            return points, specials, "closed_loop"
+        t = t_new
+        ds = min(opts.ds_max, ds * 1.5) if steps <= 3 else ds
+
+
+def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: str, bounds, *,
+                   directions: str = "both", options: ContinuationOptions = DEFAULT_CONTINUATION,
+                   label: str | None = None) -> Branch:
+    """Continue `orbit` (a converged `PeriodicOrbit` at `params`) in the field
+    `param` within `bounds` = (lo, hi); `directions` is ``"up"`` (λ increasing
+    first), ``"down"``, or ``"both"`` (the branch is returned ordered from its
+    lower-λ-going end to its other end)."""
+    params = params.validate()
+    if param not in params.field_names():
+        raise ParameterError("param", param, f"one of {', '.join(params.field_names())}")
+    lo, hi = float(bounds[0]), float(bounds[1])
+    value = float(getattr(params, param))
+    if not (lo < hi and lo <= value <= hi):
+        raise ParameterError("range", [lo, hi], f"an interval lo < hi containing {param} = {value}")
+    if directions not in ("both", "up", "down"):
+        raise ParameterError("directions", directions, "one of both, up, down")
+    if not orbit.converged:
+        raise ValueError("the starting orbit did not converge: shoot it first")
+    sh = options.shooting
+    if orbit.segments.shape[0] != sh.n_segments:
+        raise ParameterError("n_segments", orbit.segments.shape[0], f"{sh.n_segments} (as in the options)")
+    max_period = options.max_period if options.max_period is not None else 10.0 * orbit.period
+    stepper = _Stepper(model, params, orbit, param, options)
+    X = np.append(np.asarray(pack(orbit.segments, orbit.period)), value)
+    e_lambda = np.zeros_like(X)
+    e_lambda[-1] = 1.0
+    start = stepper.point(X, stepper.tangent(X, e_lambda))
+    runs = {}
+    for name, sign in (("down", -1), ("up", 1)):
+        if directions in (name, "both"):
+            runs[name] = _one_direction(stepper, start, sign, (lo, hi), options, max_period)
+    points, specials = [], []
+    if "down" in runs:
+        points += runs["down"][0][::-1]
+        specials += runs["down"][1]
+    if "up" in runs:
+        points += runs["up"][0][1:] if points else runs["up"][0]
+        specials += runs["up"][1]
+    reasons = {name: run[2] for name, run in runs.items()}
+    reason = "; ".join(f"{name}: {why}" for name, why in reasons.items()) if len(reasons) > 1 else \
+        next(iter(reasons.values()))
+    return Branch(param, label if label is not None else getattr(orbit, "label", None), points, specials,
+                  reason, reasons)

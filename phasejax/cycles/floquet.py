@@ -1,0 +1,103 @@
+"""Floquet multipliers of a periodic orbit.
+
+The monodromy matrix is the derivative of the flow over one period,
+
+    M = ∂Φ_T/∂y_0 (y_0) = J_{m−1} ⋯ J_1 J_0,      J_i = ∂Φ_{T/m}/∂y (y_i),
+
+computed by forward-mode autodiff through the diffrax solve (`jax.jacfwd` of
+`phasejax.flow.flow_map`), segment by segment for multiple shooting. Its
+eigenvalues are the Floquet multipliers μ.
+
+On a cylinder the angle is integrated unwrapped, and the vector field is
+2π-periodic in it: Φ_T(y + 2π e_angle) = Φ_T(y) + 2π e_angle, so M is also the
+derivative of the return map on the cylinder and has the same multipliers.
+Differentiating Φ_t(y_0) along the flow gives M f(y_0) = f(Φ_T(y_0)) = f(y_0):
+f(y_0) is an eigenvector with multiplier exactly 1, the *trivial* multiplier.
+It is identified here as the eigenvalue whose eigenvector is most nearly
+parallel to f(y_0) (not simply the one nearest 1, which fails near a fold,
+where a second multiplier approaches 1), and |μ_trivial − 1| is the accuracy
+diagnostic AUTO reports: it measures how well the computed M represents the
+linearised flow.
+
+Precision: the entries of M carry an absolute error of order the solver
+tolerance times ‖M‖ (≈ 1e-10 at rtol = atol = 1e-11 for the barrel), so a
+multiplier is resolved only where |μ| is well above that: the fast actuator
+directions of the barrel (eigenvalues ≈ −14 s⁻¹, |μ| ≈ e^{−14 T} ≈ 1e-12–1e-19)
+are noise, which does not matter for stability, decided by the largest
+nontrivial |μ|. Strongly unstable cycles (|μ| ≫ 1) amplify the error of the
+small multipliers further; multiple shooting helps the Newton solve there,
+not the eigenvalues of the product.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..flow import flow_map
+from .shooting import DEFAULT_SHOOTING, PeriodicOrbit, ShootingOptions, jax_params
+
+
+@dataclasses.dataclass
+class Floquet:
+    """multipliers: all dim of them, sorted by decreasing modulus; `trivial`:
+    the index of the trivial one; `stable`: every nontrivial |μ| < 1."""
+
+    multipliers: np.ndarray
+    trivial: int
+    trivial_error: float
+    max_multiplier: float
+    stable: bool
+    monodromy: np.ndarray
+
+    @property
+    def nontrivial(self) -> np.ndarray:
+        return np.delete(self.multipliers, self.trivial)
+
+    def as_pairs(self) -> list[list[float]]:
+        """[[re, im], …], for JSON."""
+        return [[float(m.real), float(m.imag)] for m in self.multipliers]
+
+
+@eqx.filter_jit
+def segment_jacobians(model, opts: ShootingOptions, segments, period, params):
+    """J_i = ∂Φ_{T/m}/∂y at each segment start, (m, dim, dim)."""
+    m = segments.shape[0]
+
+    def phi(y):
+        return flow_map(model, params, y, period / m, method=opts.method, rtol=opts.rtol, atol=opts.atol)
+
+    return jax.vmap(jax.jacfwd(phi))(segments)
+
+
+def monodromy(model, params, orbit: PeriodicOrbit, options: ShootingOptions = DEFAULT_SHOOTING) -> np.ndarray:
+    """M = J_{m−1} ⋯ J_0, (dim, dim)."""
+    jac = np.asarray(segment_jacobians(model, options, jnp.asarray(orbit.segments), jnp.asarray(orbit.period),
+                                       jax_params(params)))
+    out = jac[0]
+    for j in jac[1:]:
+        out = j @ out
+    return out
+
+
+def multipliers_of(model, params, state, M: np.ndarray) -> Floquet:
+    """Multipliers, trivial one and verdict from a monodromy matrix M at `state`."""
+    mu, vecs = np.linalg.eig(M)
+    order = np.argsort(-np.abs(mu), kind="stable")
+    mu, vecs = mu[order], vecs[:, order]
+    flow = np.asarray(model.vector_field(0.0, jnp.asarray(state), jax_params(params)), dtype=float)
+    alignment = np.abs(vecs.conj().T @ flow) / (np.linalg.norm(vecs, axis=0) * np.linalg.norm(flow))
+    trivial = int(np.argmax(alignment))
+    rest = np.abs(np.delete(mu, trivial))
+    largest = float(rest.max()) if rest.size else 0.0
+    return Floquet(multipliers=mu, trivial=trivial, trivial_error=float(abs(mu[trivial] - 1.0)),
+                   max_multiplier=largest, stable=largest < 1.0, monodromy=M)
+
+
+def floquet(model, params, orbit: PeriodicOrbit, options: ShootingOptions = DEFAULT_SHOOTING) -> Floquet:
+    """The Floquet multipliers of `orbit` and its stability verdict."""
+    return multipliers_of(model, params, orbit.state, monodromy(model, params, orbit, options))

@@ -1,0 +1,37 @@
+"""Starting a periodic orbit from the attractor catalogue: ``mode="1:1"`` takes
+the catalogue entry with that p:q label (direction +1 where there are two) as
+the guess and refines it by shooting."""
+
+from __future__ import annotations
+
+from ..attractors import catalogue as run_catalogue
+from ..models import AbstractModel, ParameterError
+from .shooting import DEFAULT_SHOOTING, PeriodicOrbit, ShootingOptions, shoot
+
+PERIODIC_KINDS = ("rolling", "cycle", "backforth_stationary", "backforth_drifting")
+
+
+def find_entry(cat, mode: str, direction: int = 1):
+    """The catalogue entry labelled `mode`, preferring `direction`; a
+    `ParameterError` naming the modes found if there is none."""
+    matches = [a for a in cat.attractors if a.label == mode and a.kind in PERIODIC_KINDS and a.period]
+    if not matches:
+        found = sorted({a.label for a in cat.attractors if a.label and a.kind in PERIODIC_KINDS})
+        allowed = f"one of the periodic modes found here: {', '.join(found)}" if found else \
+            "a periodic mode, but the catalogue found none here"
+        raise ParameterError("mode", mode, allowed)
+    return next((a for a in matches if a.direction == direction), matches[0])
+
+
+def seed_orbit(model: AbstractModel, params, mode: str, *, direction: int = 1, n_ic: int = 256, seed: int = 0,
+               cat=None, options: ShootingOptions = DEFAULT_SHOOTING) -> PeriodicOrbit:
+    """Shoot from the catalogue's attractor labelled `mode` (running the catalogue
+    at `params` unless `cat` is given). The winding p is the entry's p times its
+    direction (a leftward rotation winds φ by −2πp)."""
+    if cat is None:
+        cat = run_catalogue(model, params, n_ic=n_ic, seed=seed)
+    entry = find_entry(cat, mode, direction)
+    winding = (entry.p or 0) * (entry.direction if entry.direction else 1)
+    orbit = shoot(model, params, entry.state, entry.period, winding, options=options)
+    orbit.label = entry.label  # type: ignore[attr-defined]
+    return orbit
