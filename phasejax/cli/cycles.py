@@ -1,0 +1,151 @@
+"""`phasejax cycle` and `phasejax continue`: one periodic orbit with its Floquet
+multipliers, and its branch in one parameter."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import click
+
+from ..models import MODEL_NAMES, ParameterError
+from ._app import OPTION_OF_FIELD, CliError, app, model_and_params
+
+OPTION_OF_FIELD.update({"mode": "--mode", "param": "--param", "range": "--range", "n_segments": "--segments",
+                        "directions": "--direction"})
+
+#: --range when none is given: the paper's cuts.
+DEFAULT_RANGES = {"eps": (0.005, 1.5), "a": (1.0, 3.0)}
+
+
+def _common(f):
+    options = [
+        click.option("--model", required=True, help=f"Model: {', '.join(MODEL_NAMES)}."),
+        click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9)."),
+        click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25)."),
+        click.option("--mode", required=True, help="p:q label of the catalogue's attractor to start from, e.g. 1:1."),
+        click.option("--direction", "sense", type=click.Choice(["1", "-1"]), default="1", show_default=True,
+                     help="Rolling direction of the catalogue entry (mirror twins)."),
+        click.option("--n-ic", type=int, default=256, show_default=True,
+                     help="Initial conditions of the catalogue run that finds the mode."),
+        click.option("--seed", type=int, default=0, show_default=True, help="Seed of that catalogue run."),
+        click.option("--segments", type=int, default=1, show_default=True, help="Shooting segments (1: single)."),
+        click.option("--set", "set_", multiple=True, metavar="NAME=VALUE", help="Any other parameter (repeatable)."),
+        click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout."),
+    ]
+    for option in reversed(options):
+        f = option(f)
+    return f
+
+
+def _seed(model, a, eps, mode, sense, n_ic, seed, segments, set_, max_newton=20):
+    from ..cycles import ShootingOptions, seed_orbit
+
+    if n_ic < 1:
+        raise CliError(f"--n-ic = {n_ic} is not allowed: it must be an integer >= 1")
+    m, params = model_and_params(model, a, eps, set_)
+    options = ShootingOptions(n_segments=segments, max_newton=max_newton)
+    print(f"finding mode {mode} in the attractor catalogue ({n_ic} initial conditions) ...", file=sys.stderr)
+    orbit = seed_orbit(m, params, mode, direction=int(sense), n_ic=n_ic, seed=seed, options=options)
+    return m, params, orbit, options
+
+
+def _finite(v):
+    return None if v is None or not math.isfinite(v) else v
+
+
+@app.command()
+@_common
+def cycle(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_output):
+    """A periodic orbit by shooting from the catalogue's mode, with its Floquet multipliers."""
+    from ..cycles import floquet
+
+    m, params, orbit, options = _seed(model, a, eps, mode, sense, n_ic, seed, segments, set_)
+    fl = floquet(m, params, orbit, options)
+    out = {"model": model, "params": params.as_dict(), "label": orbit.label, "winding": orbit.winding,
+           "period": orbit.period, "mean_velocity": orbit.mean_velocity(m), "state": orbit.state.tolist(),
+           "multipliers": fl.as_pairs(), "trivial_multiplier_error": fl.trivial_error, "stable": fl.stable,
+           "max_multiplier": fl.max_multiplier, "converged": orbit.converged, "residual": orbit.residual,
+           "state_names": list(m.state_names)}
+    if not orbit.converged:
+        print(f"shooting did not converge (residual {orbit.residual:.2e})", file=sys.stderr)
+    if json_output:
+        print(json.dumps(out))
+    else:
+        v = out["mean_velocity"]
+        print(f"{model} {orbit.label} at a = {params.a:g}, eps = {params.eps:g}: period {orbit.period:.6f} s"
+              + ("" if v is None else f", <v_b> = {v:.6f} m/s"))
+        print("state " + ", ".join(f"{n} = {x:.6f}" for n, x in zip(m.state_names, orbit.state)))
+        print("multipliers " + ", ".join(f"{z:.6g}" for z in fl.multipliers))
+        print(f"trivial multiplier error {fl.trivial_error:.2e}; max nontrivial |mu| = {fl.max_multiplier:.6f}: "
+              + ("stable" if fl.stable else "unstable"))
+    if not orbit.converged:
+        sys.exit(1)
+
+
+@app.command("continue")
+@_common
+@click.option("--param", default="eps", show_default=True, help="Parameter field to continue in.")
+@click.option("--range", "range_", type=float, nargs=2, default=None, metavar="LO HI",
+              help="Parameter bounds (default: eps 0.005 1.5; a 1.0 3.0).")
+@click.option("--both/--up-only", "both", default=True, show_default=True,
+              help="Continue in both directions from the start, or only towards larger values.")
+@click.option("--max-steps", type=int, default=300, show_default=True, help="Points per direction at most.")
+@click.option("--ds-max", type=float, default=0.1, show_default=True, help="Largest arclength step.")
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Draw <v_b> along the branch into this PNG file.")
+def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_output, param, range_, both,
+              max_steps, ds_max, plot):
+    """Continue the catalogue's mode in one parameter, locating folds, period doublings and torus points."""
+    from ..cycles import ContinuationOptions, continue_orbit
+    from ..cycles.continuation import CONTINUATION_SHOOTING
+
+    m = model_and_params(model, a, eps, set_)[0]
+    fields = m.default_params().field_names()
+    if param not in fields:
+        raise CliError(f"--param = {param!r} is not allowed: it must be one of {', '.join(fields)}")
+    if range_ is None:
+        if param not in DEFAULT_RANGES:
+            raise CliError(f"--range = None is not allowed: it must be given (LO HI) for --param {param}")
+        range_ = DEFAULT_RANGES[param]
+    lo, hi = range_
+    params = model_and_params(model, a, eps, set_)[1]
+    value = float(getattr(params, param))
+    if not (lo < hi and lo <= value <= hi):
+        raise CliError(f"--range = {lo!r} {hi!r} is not allowed: it must be LO < HI containing {param} = {value}")
+    for bound in (lo, hi):
+        try:
+            params.replace(**{param: bound}).validate()
+        except ParameterError as err:
+            raise CliError(f"--range = {lo!r} {hi!r} is not allowed: {param} must be {err.allowed}") from None
+    for name, v, ok in (("--max-steps", max_steps, max_steps >= 1), ("--ds-max", ds_max, ds_max > 0),
+                        ("--segments", segments, segments >= 1)):
+        if not ok:
+            raise CliError(f"{name} = {v!r} is not allowed: it must be > 0")
+    m, params, orbit, options = _seed(model, a, eps, mode, sense, n_ic, seed, segments, set_,
+                                      max_newton=CONTINUATION_SHOOTING.max_newton)
+    if not orbit.converged:
+        raise CliError(f"--mode = {mode!r} is not allowed: shooting from the catalogue entry did not converge")
+    copts = ContinuationOptions(max_steps=max_steps, ds_max=ds_max, shooting=options)
+    print(f"continuing {orbit.label} in {param} over [{lo:g}, {hi:g}] ...", file=sys.stderr)
+    branch = continue_orbit(m, params, orbit, param, (lo, hi), directions="both" if both else "up",
+                            options=copts, label=orbit.label)
+    out = {"model": model, "params": params.as_dict(), **branch.as_dict()}
+    out["branch"]["mean_velocity"] = [_finite(v) for v in out["branch"]["mean_velocity"]]
+    out["branch"]["amplitude"] = [_finite(v) for v in out["branch"]["amplitude"]]
+    if plot is not None:
+        from ..plotting.branches import plot_branch
+
+        plot_branch(branch, plot, title=f"{model} {orbit.label}, a = {params.a:g}, eps = {params.eps:g} start; "
+                    f"stop: {branch.stop_reason}")
+    if json_output:
+        print(json.dumps(out))
+        return
+    print(f"{model} {orbit.label} continued in {param}: {len(branch.points)} points; stop: {branch.stop_reason}")
+    print(f"{param} from {min(p.value for p in branch.points):.6g} to {max(p.value for p in branch.points):.6g}")
+    for sp in branch.special_points:
+        v = "-" if sp.mean_velocity is None else f"{sp.mean_velocity:.6f}"
+        print(f"{sp.type:<16} {param} = {sp.value:.8f} (± {sp.tolerance:.1e})  <v_b> = {v} m/s  "
+              f"period = {sp.period:.6f} s")

@@ -1,0 +1,70 @@
+"""Branches of periodic orbits: ⟨v_b⟩ (or the period) against the continued
+parameter, stable parts solid, unstable parts dashed, special points marked."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")  # figures go to files; no display is needed or assumed
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.lines import Line2D
+
+PARAM_LABELS = {"eps": r"adaption rate $\varepsilon$ (m²/s)", "a": r"neuron gain $a$ (1/m)"}
+MARKERS = {"fold": ("o", "fold (saddle-node of cycles)"), "period_doubling": ("s", "period doubling"),
+           "torus": ("D", "torus (Neimark–Sacker)")}
+
+
+def _runs(stable: np.ndarray):
+    """Index ranges [i, j] of constant stability, each sharing its end with the next
+    so that the drawn curve has no gaps."""
+    start = 0
+    for i in range(1, len(stable) + 1):
+        if i == len(stable) or stable[i] != stable[start]:
+            yield start, min(i, len(stable) - 1), bool(stable[start])
+            start = i
+
+
+def draw_branch(ax, branch, *, color="C0", label=None, y="mean_velocity", mirror=False):
+    """One branch on `ax`; `mirror` also draws −y (the mirror-image branch, v_b → −v_b)."""
+    x = branch.column("value")
+    values = np.array([np.nan if v is None else v for v in branch.column(y)], dtype=float)
+    stable = branch.column("stable")
+    signs = (1, -1) if mirror else (1,)
+    for sign in signs:
+        for i, j, is_stable in _runs(stable):
+            ax.plot(x[i:j + 1], sign * values[i:j + 1], color=color, lw=1.8 if is_stable else 1.1,
+                    ls="-" if is_stable else "--")
+        for sp in branch.special_points:
+            marker, _ = MARKERS.get(sp.type, ("x", sp.type))
+            yv = getattr(sp, y)
+            if yv is not None:
+                ax.plot(sp.value, sign * yv, marker=marker, ms=7, mfc="white", mec="k", mew=1.3, ls="none",
+                        zorder=5)
+    if label:
+        ax.plot([], [], color=color, lw=1.8, label=label)
+
+
+def legend_handles(special_types=("fold", "period_doubling", "torus")) -> list:
+    """Line styles and markers explained once, for any set of branches."""
+    handles = [Line2D([], [], color="0.3", lw=1.8, ls="-", label="stable"),
+               Line2D([], [], color="0.3", lw=1.1, ls="--", label="unstable")]
+    for kind in special_types:
+        marker, text = MARKERS[kind]
+        handles.append(Line2D([], [], marker=marker, ms=7, mfc="white", mec="k", mew=1.3, ls="none", label=text))
+    return handles
+
+
+def plot_branch(branch, path=None, *, title: str = ""):
+    """⟨v_b⟩ along one branch, for `phasejax continue --plot`."""
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    draw_branch(ax, branch, color="C0", label=f"{branch.label or 'cycle'} branch")
+    types = sorted({sp.type for sp in branch.special_points if sp.type in MARKERS})
+    ax.set(xlabel=PARAM_LABELS.get(branch.param, branch.param), ylabel=r"mean velocity $\langle v_b\rangle$ (m/s)",
+           title=title or f"{branch.label or 'cycle'} branch: stop — {branch.stop_reason}")
+    ax.legend(handles=ax.get_legend_handles_labels()[0] + legend_handles(types), fontsize=8)
+    ax.grid(alpha=0.3)
+    if path is not None:
+        fig.savefig(path, dpi=130)
+        plt.close(fig)
+    return fig
