@@ -1,0 +1,211 @@
+"""The Hopf curve in the (a, ε) plane, by pseudo-arclength continuation.
+
+The Hopf points with both a and ε free form a curve: the solutions of the
+defining system G(z) = 0 of `system.py` with z = (y, v, w, ω, a, log ε), 3n + 2
+equations in 3n + 3 unknowns. From a point z_k with unit tangent t_k (the null
+vector of ∂G/∂z, oriented to continue the previous one) a step of length h in
+the parameter plane u = (a, log ε) is
+
+    predictor   z* = z_k + h t_k / |t_k,u|
+    corrector   G(z) = 0,   t̂_k,u · (u − u*) = 0      (Newton, optimistix)
+
+The arclength condition is a hyperplane in the plane of the parameters, not in
+all of z, so points are spaced evenly along the curve as drawn, and the curve
+is followed through points where it turns back (a or ε extremal, where
+natural-parameter continuation in either would fail). ε enters as log ε: it
+stays positive and the curve is resolved evenly over decades.
+
+The step grows by 1.5 after a success up to `step` and halves after a failed
+corrector. Tracing stops where the curve leaves the box `a_range` × `eps_range`
+(the last point is put on the box edge by linear interpolation), when ω → 0 (a
+Bogdanov–Takens point, where the defining system degenerates), when the curve
+closes on itself, or after `max_points`.
+
+Starting points come from `hopf_points` on a few cuts across the box (ε scanned
+at fixed a, and a at fixed ε); each one not already on a traced curve starts a
+new component. Components are joined with a row of NaN (matplotlib draws a
+break there).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ._util import as_arrays
+from .equilibria import find_equilibrium
+from .hopf import hopf_points, scan_values
+from .lyapunov import first_lyapunov_coefficient
+from .system import HopfSystem, correct, critical_eigenvector, system_jacobian
+
+
+@dataclasses.dataclass(frozen=True)
+class HopfCurve:
+    """Points (a, ε) of the Hopf curve in order along it, with the crossing
+    frequency ω and the first Lyapunov coefficient l1 at each (NaN rows separate
+    components). `turning_points` holds the (a, ε) where the curve turns back
+    in a or in ε; `state` the equilibrium at each point."""
+
+    a: np.ndarray
+    eps: np.ndarray
+    omega: np.ndarray
+    lyapunov: np.ndarray | None = None
+    state: np.ndarray | None = None
+    turning_points: np.ndarray | None = None
+    turns_in: tuple[str, ...] = ()
+
+    def __len__(self) -> int:
+        return int(np.sum(np.isfinite(self.a)))
+
+
+def _tangent(system, params, z, v_ref, w_ref):
+    jac = np.asarray(system_jacobian(system, params, z, v_ref, w_ref))
+    t = np.linalg.svd(jac)[2][-1]  # the right singular vector of the smallest singular value: ker ∂G/∂z
+    return t / np.linalg.norm(t)
+
+
+def _inside(u, a_range, log_eps_range):
+    return a_range[0] <= u[0] <= a_range[1] and log_eps_range[0] <= u[1] <= log_eps_range[1]
+
+
+def _to_edge(u0, u1, a_range, log_eps_range):
+    """The fraction s ∈ (0, 1] of the segment u0 → u1 at which it leaves the box."""
+    s = 1.0
+    for k, (lo, hi) in enumerate((a_range, log_eps_range)):
+        d = u1[k] - u0[k]
+        if u1[k] > hi and d > 0:
+            s = min(s, (hi - u0[k]) / d)
+        if u1[k] < lo and d < 0:
+            s = min(s, (lo - u0[k]) / d)
+    return max(0.0, s)
+
+
+def _trace(system, params, z0, v_ref, w_ref, direction, a_range, log_eps_range, step, max_points):
+    """Points from z0 (excluded) in one direction; True as second value if the curve closed."""
+    z = z0
+    t = direction * _tangent(system, params, z, v_ref, w_ref)
+    h, out = step, []
+    while len(out) < max_points:
+        t_plane = t[-2:]
+        norm = np.linalg.norm(t_plane)
+        if norm < 1e-9:
+            break  # the curve is perpendicular to the plane: the parametrisation fails
+        z_pred = z + h * t / norm
+        z_new, ok, _ = correct(system, params, z_pred, v_ref, w_ref, t_plane / norm)
+        z_new = np.asarray(z_new)
+        jump = np.linalg.norm(z_new[-2:] - z[-2:])
+        if not bool(ok) or jump > 2.0 * h or z_new[3 * system.n] <= 0.0:
+            h *= 0.5
+            if h < 1e-4 * step:
+                break
+            continue
+        n = system.n
+        v, w = z_new[n:2 * n], z_new[2 * n:3 * n]
+        q2 = v @ v + w @ w
+        v_ref, w_ref = v / q2, w / q2  # ⟨q_ref, q⟩ = 1 at the new point, for the next step
+        t_new = _tangent(system, params, z_new, v_ref, w_ref)
+        t = t_new if t_new @ t >= 0 else -t_new
+        if not _inside(z_new[-2:], a_range, log_eps_range):
+            s = _to_edge(z[-2:], z_new[-2:], a_range, log_eps_range)
+            out.append(z + s * (z_new - z))  # linear interpolation onto the box edge
+            return out, False
+        out.append(z_new)
+        if len(out) > 3 and np.linalg.norm(z_new[-2:] - z0[-2:]) < 0.5 * h:
+            return out, True  # back at the start: a closed curve
+        if z_new[3 * n] < 1e-6:
+            break  # ω → 0: Bogdanov–Takens point
+        z = z_new
+        h = min(1.5 * h, step)
+    return out, False
+
+
+def _seeds(model, params, a_range, eps_range, n_cuts):
+    """Hopf points on n_cuts interior cuts in each direction across the box."""
+    seeds = []
+    for a in np.linspace(*a_range, n_cuts + 2)[1:-1]:
+        for p in hopf_points(model, params.replace(a=float(a)), "eps", *eps_range, n_scan=101, lyapunov=False):
+            seeds.append((float(a), p.value, p.state))
+    for eps in scan_values(*eps_range, n_cuts + 2)[1:-1]:
+        for p in hopf_points(model, params.replace(eps=float(eps)), "a", *a_range, n_scan=101, lyapunov=False):
+            seeds.append((p.value, float(eps), p.state))
+    return seeds
+
+
+def _on_curve(u, points, tol):
+    """Whether plane point u lies within tol of the polyline through `points`."""
+    if len(points) < 2:
+        return False
+    p0, p1 = points[:-1], points[1:]
+    d = p1 - p0
+    s = np.clip(np.einsum("ij,ij->i", u - p0, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0.0, 1.0)
+    return bool(np.min(np.linalg.norm(p0 + s[:, None] * d - u, axis=1)) < tol)
+
+
+def _turning_points(u):
+    """(a, log ε) where a or log ε is extremal along the polyline u, by a parabola
+    through the three points around each extremum, in the arclength s."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(u, axis=0), axis=1))])
+    found, which = [], []
+    for k, name in ((0, "a"), (1, "eps")):
+        d = np.diff(u[:, k])
+        for i in np.flatnonzero(d[:-1] * d[1:] < 0) + 1:
+            ss = s[i - 1:i + 2]
+            ca = np.polyfit(ss, u[i - 1:i + 2, k], 2)
+            s_star = -ca[1] / (2.0 * ca[0])
+            found.append([np.polyval(np.polyfit(ss, u[i - 1:i + 2, j], 2), s_star) for j in (0, 1)])
+            which.append(name)
+    return np.array(found).reshape(-1, 2), tuple(which)
+
+
+def hopf_curve(model, params=None, *, a_range=(0.1, 4.0), eps_range=(0.001, 3.0), step: float = 0.05,
+               max_points: int = 2000, n_cuts: int = 6, lyapunov: bool = True) -> HopfCurve:
+    """The Hopf curve of the off mode of `model` in the box a_range × eps_range.
+
+    `step` is the largest step along the curve in the plane (a, log ε); the
+    other parameters are those of `params` (default: the model's)."""
+    params = model.default_params() if params is None else params
+    a_range, eps_range = tuple(map(float, a_range)), tuple(map(float, eps_range))
+    for name, (lo, hi) in (("a_range", a_range), ("eps_range", eps_range)):
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+            from ..models import ParameterError
+            raise ParameterError(name, (lo, hi), "two finite numbers 0 < lo < hi")
+    params.replace(a=a_range[0], eps=eps_range[0]).validate()
+    log_eps_range = tuple(np.log(eps_range))
+    system = HopfSystem(model, ("a", "eps"), (False, True))
+    P = as_arrays(params)
+
+    components, plane = [], []
+    for a, eps, state in _seeds(model, params, a_range, eps_range, n_cuts):
+        u = np.array([a, np.log(eps)])
+        if any(_on_curve(u, c, 2.0 * step) for c in plane):
+            continue
+        eq = find_equilibrium(model, params.replace(a=a, eps=eps), state)
+        lam, q = critical_eigenvector(eq.jacobian)
+        z0 = system.pack(eq.state, q, lam.imag, (a, eps))
+        forward, closed = _trace(system, P, z0, q.real, q.imag, 1.0, a_range, log_eps_range, step, max_points)
+        backward = [] if closed else _trace(system, P, z0, q.real, q.imag, -1.0, a_range, log_eps_range, step,
+                                            max_points)[0]
+        zs = np.array(backward[::-1] + [z0] + forward)
+        components.append(zs)
+        plane.append(zs[:, -2:])
+
+    n = model.dim
+    rows, turns, turns_in = [], [], []
+    for zs in components:
+        if rows:
+            rows.append(np.full(zs.shape[1], np.nan))
+        rows.extend(zs)
+        tp, which = _turning_points(zs[:, -2:])
+        turns.extend(tp)
+        turns_in.extend(which)
+    if not rows:
+        return HopfCurve(np.array([]), np.array([]), np.array([]), np.array([]), np.zeros((0, n)), np.zeros((0, 2)))
+    Z = np.array(rows)
+    a_, eps_ = Z[:, -2], np.exp(Z[:, -1])
+    l1 = np.full(len(Z), np.nan)
+    if lyapunov:
+        for k in np.flatnonzero(np.isfinite(a_)):
+            l1[k] = first_lyapunov_coefficient(model, params.replace(a=float(a_[k]), eps=float(eps_[k])), Z[k, :n])
+    turning = np.array([[a, np.exp(le)] for a, le in turns]).reshape(-1, 2)
+    return HopfCurve(a_, eps_, np.abs(Z[:, 3 * n]), l1, Z[:, :n], turning, tuple(turns_in))
