@@ -37,7 +37,13 @@ from ._util import as_arrays
 from .equilibria import find_equilibrium
 from .hopf import hopf_points, scan_values
 from .lyapunov import first_lyapunov_coefficient
-from .system import HopfSystem, correct, critical_eigenvector, system_jacobian
+from .system import (
+    HopfSystem,
+    correct,
+    critical_eigenvector,
+    solve_point,
+    system_jacobian,
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -45,7 +51,8 @@ class HopfCurve:
     """Points (a, ε) of the Hopf curve in order along it, with the crossing
     frequency ω and the first Lyapunov coefficient l1 at each (NaN rows separate
     components). `turning_points` holds the (a, ε) where the curve turns back
-    in a or in ε; `state` the equilibrium at each point."""
+    in a or in ε (`turns_in` says which), located as roots of the curve's slope
+    (to round-off); `state` holds the equilibrium at each point."""
 
     a: np.ndarray
     eps: np.ndarray
@@ -142,20 +149,62 @@ def _on_curve(u, points, tol):
     return bool(np.min(np.linalg.norm(p0 + s[:, None] * d - u, axis=1)) < tol)
 
 
-def _turning_points(u):
-    """(a, log ε) where a or log ε is extremal along the polyline u, by a parabola
-    through the three points around each extremum, in the arclength s."""
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(u, axis=0), axis=1))])
-    found, which = [], []
-    for k, name in ((0, "a"), (1, "eps")):
-        d = np.diff(u[:, k])
-        for i in np.flatnonzero(d[:-1] * d[1:] < 0) + 1:
-            ss = s[i - 1:i + 2]
-            ca = np.polyfit(ss, u[i - 1:i + 2, k], 2)
-            s_star = -ca[1] / (2.0 * ca[0])
-            found.append([np.polyval(np.polyfit(ss, u[i - 1:i + 2, j], 2), s_star) for j in (0, 1)])
-            which.append(name)
-    return np.array(found).reshape(-1, 2), tuple(which)
+def _turn_brackets(zs):
+    """(k, i) for each interior extremum of coordinate k (0: a, 1: log ε) at point i."""
+    out = []
+    for k in (0, 1):
+        d = np.diff(zs[:, -2 + k])
+        out += [(k, int(i)) for i in np.flatnonzero(d[:-1] * d[1:] < 0) + 1]
+    return out
+
+
+def _refine_turn(model, params, zs, k, i, system2):
+    """The turning point near zs[i] where coordinate k of the plane is extremal.
+
+    There the other coordinate c is a regular parameter of the curve, and the
+    turn is the root of g(c) = t_k / t_c, the slope of coordinate k along the
+    curve (t the tangent). For fixed c the Hopf point is found by Newton with
+    coordinate k free; g is solved by the Illinois variant of regula falsi
+    between the neighbours zs[i − 1], zs[i + 1], where it changes sign."""
+    n = model.dim
+    fixed = 1 - k
+    names, logs = ("a", "eps"), (False, True)
+    system1 = HopfSystem(model, (names[k],), (logs[k],))
+    P = as_arrays(params)
+
+    def slope(c, z_guess):
+        value = float(np.exp(c) if logs[fixed] else c)
+        Pc = as_arrays(params.replace(**{names[fixed]: value}))
+        v, w = z_guess[n:2 * n], z_guess[2 * n:3 * n]
+        q2 = v @ v + w @ w
+        z1, ok, _ = solve_point(system1, Pc, np.delete(z_guess, 3 * n + 1 + fixed), v / q2, w / q2)
+        z2 = np.insert(np.asarray(z1), 3 * n + 1 + fixed, c)
+        t = _tangent(system2, P, z2, v / q2, w / q2)
+        return t[-2 + k] / t[-2 + fixed], z2, bool(ok)
+
+    lo, hi = zs[i - 1], zs[i + 1]
+    g_lo, z_lo, ok_lo = slope(lo[-2 + fixed], lo)
+    g_hi, z_hi, ok_hi = slope(hi[-2 + fixed], hi)
+    if not (ok_lo and ok_hi) or g_lo * g_hi > 0:
+        return zs[i]  # no clean bracket: keep the curve point itself
+    c_lo, c_hi, side = z_lo[-2 + fixed], z_hi[-2 + fixed], 0
+    z = zs[i]
+    for _ in range(40):
+        c = (c_lo * g_hi - c_hi * g_lo) / (g_hi - g_lo)
+        g, z, ok = slope(c, z)
+        if not ok or abs(c_hi - c_lo) < 1e-13 or g == 0.0:
+            break
+        if g * g_hi > 0:
+            c_hi, g_hi = c, g
+            if side == 1:
+                g_lo *= 0.5
+            side = 1
+        else:
+            c_lo, g_lo = c, g
+            if side == -1:
+                g_hi *= 0.5
+            side = -1
+    return z
 
 
 def hopf_curve(model, params=None, *, a_range=(0.1, 4.0), eps_range=(0.001, 3.0), step: float = 0.05,
@@ -196,9 +245,9 @@ def hopf_curve(model, params=None, *, a_range=(0.1, 4.0), eps_range=(0.001, 3.0)
         if rows:
             rows.append(np.full(zs.shape[1], np.nan))
         rows.extend(zs)
-        tp, which = _turning_points(zs[:, -2:])
-        turns.extend(tp)
-        turns_in.extend(which)
+        for k, i in _turn_brackets(zs):
+            turns.append(_refine_turn(model, params, zs, k, i, system)[-2:])
+            turns_in.append(("a", "eps")[k])
     if not rows:
         return HopfCurve(np.array([]), np.array([]), np.array([]), np.array([]), np.zeros((0, n)), np.zeros((0, 2)))
     Z = np.array(rows)
