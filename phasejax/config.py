@@ -16,6 +16,7 @@ job that validates does not fail later on its inputs.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -161,7 +162,8 @@ class OutputConfig(_Strict):
 class ExecutorConfig(_Strict):
     kind: Literal["local"] = Field("local", description="local: in this process, over all cores.")
     cells_per_tile: Annotated[int, Field(ge=1)] | None = Field(
-        None, description="Cells integrated (and written) together; default: one row of the grid.")
+        None, description="Cells integrated (and written) together, in whole rows; default: one row when seeding from "
+                    "neighbours (seeds cross tile boundaries only), else rows making about 4096 trajectories.")
 
 
 class _JobBase(_Strict):
@@ -205,6 +207,10 @@ class BasinsJob(_JobBase):
 
 Job = Annotated[PhaseDiagramJob | BasinsJob, Field(discriminator="kind")]
 _JOB = pydantic.TypeAdapter(Job)
+
+
+# "name = value must be ...": how the cross-field checks above word their errors
+_FIELD_MESSAGE = re.compile(r"^(?P<name>\w+) = (?P<value>\S+) (?P<allowed>must be .*)$")
 
 
 def _path(loc) -> str:
@@ -259,9 +265,10 @@ def _check_against_model(job) -> list[str]:
             errors.append(f"initial_conditions.y.coordinate = {ic.y.coordinate!r} is not allowed: "
                           "it must differ from x's")
         for name, value in ic.fixed.items():
-            if name not in coordinates or name in (ic.x.coordinate, ic.y.coordinate):
+            others = [c for c in coordinates if c not in (ic.x.coordinate, ic.y.coordinate)]
+            if name not in others:
                 errors.append(f"initial_conditions.fixed.{name} is not allowed: one of the coordinates other "
-                              f"than x and y ({', '.join(c for c in coordinates if c not in (ic.x.coordinate, ic.y.coordinate))})")
+                              f"than x and y ({', '.join(others)})")
             elif not math.isfinite(value):
                 errors.append(f"initial_conditions.fixed.{name} = {value!r} is not allowed: a finite number")
     return errors
@@ -277,11 +284,18 @@ def parse_job(data) -> PhaseDiagramJob | BasinsJob:
         lines = []
         for e in err.errors():
             value = e.get("input")
+            path = _path(e["loc"])
             shown = "missing" if e["type"] == "missing" else repr(value)
             message = e["msg"].removeprefix("Value error, ")
-            if e["type"] == "union_tag_invalid" or e["loc"] == ("kind",):
-                message = "kind must be one of phase_diagram, basins"
-            lines.append(f"{_path(e['loc'])} = {shown} is not allowed: {message}")
+            if e["type"] in ("union_tag_invalid", "union_tag_not_found"):
+                kind = value.get("kind") if isinstance(value, dict) else value
+                path, shown = "kind", "missing" if kind is None else repr(kind)
+                message = "one of phase_diagram, basins"
+            field = _FIELD_MESSAGE.match(message)
+            if field:  # a check across fields names the field it blames
+                path = f"{path}.{field['name']}" if path != "(top level)" else field["name"]
+                shown, message = field["value"], field["allowed"]
+            lines.append(f"{path} = {shown} is not allowed: {message}")
         raise ConfigError("\n".join(lines)) from None
     errors = _check_against_model(job)
     if errors:

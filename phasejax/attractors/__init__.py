@@ -8,5 +8,5 @@ from .classify import KINDS
 from .mapping import MappingOptions
 from .sampling import default_box, sample_box
 
-__all__ = ["Attractor", "Catalogue", "catalogue", "catalogue_cells", "catalogue_grid", "KINDS", "MappingOptions", "default_box",
-           "sample_box"]
+__all__ = ["Attractor", "Catalogue", "catalogue", "catalogue_cells", "catalogue_grid", "KINDS", "MappingOptions",
+           "default_box", "sample_box"]

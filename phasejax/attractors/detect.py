@@ -13,8 +13,9 @@ f(y_j) there) is read in three steps:
    (φ mod 2π), to `settle_tol` over the later half of the returns; the
    smallest such k wins, and is then reduced to its smallest divisor d whose
    returns agree to `DIVISOR_TOL` (an orbit still settling along a Floquet
-   multiplier near −1 repeats better every second return than every return). The orbit's period is T = mean(t_{i+k} − t_i), and
-   p = (φ_{i+k} − φ_i) / 2π is its winding.
+   multiplier near −1 repeats better every second return than every return).
+   The orbit's period is T = mean(t_{i+k} − t_i), and p = (φ_{i+k} − φ_i) / 2π
+   is its winding.
 3. **Actuator cycles.** One ball, or a barrel that does not turn (p = 0): q
    counts the swings of the most moving ball's x larger than `hysteresis` × its
    peak-to-peak range (a zig-zag filter), two per cycle, per period. A small

@@ -2,7 +2,9 @@
 
 The grid (one or two swept parameters; the first indexes rows) is computed
 row block by row block ("tiles"), each tile one batch of trajectories, each
-written to the store before the next starts. A cell's initial conditions are
+written to the store before the next starts. With seeding on, a tile is one
+row (unless `executor.cells_per_tile` says otherwise: seeds only cross tile
+boundaries). A cell's initial conditions are
 `count` samples of the box (seed sequence (seed, cell)) plus up to
 `seed_from_neighbours` states on the attractors found in its neighbouring
 cells of earlier tiles (the row before: j − 1, j, j + 1), so that an attractor
@@ -61,6 +63,8 @@ def _rows_per_tile(job, grid: _Grid) -> int:
     per_cell = job.initial_conditions.count + job.initial_conditions.seed_from_neighbours
     if job.executor.cells_per_tile is not None:
         return max(1, job.executor.cells_per_tile // grid.n_cols)
+    if job.initial_conditions.seed_from_neighbours:
+        return 1  # seeds come from the rows of earlier tiles: one row a tile seeds every row
     return max(1, round(TRAJECTORIES_PER_TILE / (grid.n_cols * per_cell)))
 
 

@@ -1,0 +1,20 @@
+# The small phase diagram whose result is stored in tests/snapshots/ and compared
+# in CI (tests/test_snapshot.py). Regenerate deliberately with
+#   python scripts/update_snapshot.py
+kind: phase_diagram
+name: ci_snapshot
+model: barrel1
+grid:
+  a: {values: [1.4, 1.9, 2.4]}
+  eps: {values: [0.05, 0.25, 0.8]}
+initial_conditions:
+  count: 24
+  seed: 0
+  seed_from_neighbours: 4
+mapping:
+  t_transient: 150
+  window: 50
+  max_time: 600
+hopf_line: false
+output:
+  figures: false

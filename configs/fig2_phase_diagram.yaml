@@ -1,0 +1,18 @@
+# The paper's phase diagram (MODEL.md section 7, item 1) at publication resolution:
+# 50 x 50 cells of (a, eps) x 64 random initial conditions (+ up to 8 seeded from
+# the neighbouring cells of the previous row), the Hopf line of model A on top.
+#   phasejax run configs/fig2_phase_diagram.yaml
+kind: phase_diagram
+name: fig2_phase_diagram
+model: barrel1
+grid:
+  a: {linspace: [1.0, 2.6, 50]}
+  eps: {logspace: [0.01, 1.5, 50]}
+initial_conditions:
+  count: 64
+  seed: 0
+  seed_from_neighbours: 8
+mapping:
+  t_transient: 150
+  window: 50
+  max_time: 800

@@ -1,0 +1,18 @@
+# A coarse phase diagram of the one-rod barrel: the README's main-job command.
+#   phasejax run configs/quick.yaml
+# 12 x 12 cells x 48 random initial conditions (+ up to 8 seeded from neighbours);
+# a few minutes on 2 cores. Writes results/quick/quick.zarr and the figures.
+kind: phase_diagram
+name: quick
+model: barrel1
+grid:
+  a: {linspace: [1.0, 2.6, 12]}        # neuron gain (1/m): rows
+  eps: {logspace: [0.01, 1.5, 12]}     # adaption rate (1/s): columns, log-spaced
+initial_conditions:
+  count: 48
+  seed: 0
+  seed_from_neighbours: 8
+mapping:
+  t_transient: 150
+  window: 50
+  max_time: 800

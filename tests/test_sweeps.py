@@ -1,0 +1,134 @@
+"""Phase-diagram and basin jobs: datasets, consistency, resuming after SIGKILL, export, figures."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+import zarr
+
+from phasejax.config import ConfigError, parse_job
+from phasejax.plotting.sweeps import plot_dataset
+from phasejax.sweeps import export_netcdf, open_dataset, run_job
+from phasejax.sweeps.classes import kind_of
+
+MAPPING = {"t_transient": 60, "window": 30, "max_time": 180}
+PHASE = {"kind": "phase_diagram", "name": "small", "model": "barrel1",
+         "grid": {"a": {"values": [1.6, 1.9, 2.2, 2.5]}, "eps": {"values": [0.1, 0.4]}},
+         "initial_conditions": {"count": 12, "seed": 3, "seed_from_neighbours": 3},
+         "mapping": MAPPING, "hopf_line": False, "executor": {"cells_per_tile": 2}}
+BASINS = {"kind": "basins", "name": "slice", "model": "barrel1", "params": {"a": 1.9, "eps": 0.25},
+          "initial_conditions": {"x": {"coordinate": "dphi", "linspace": [-4, 4, 6]},
+                                 "y": {"coordinate": "x", "linspace": [-0.4, 0.4, 5]}},
+          "mapping": MAPPING, "executor": {"cells_per_tile": 12}}
+
+
+@pytest.fixture(scope="module")
+def phase(tmp_path_factory):
+    directory = tmp_path_factory.mktemp("phase")
+    ds, summary = run_job(parse_job(PHASE), directory, log=lambda _: None)
+    return ds, summary, directory
+
+
+def test_phase_diagram_dataset_is_labelled_and_consistent(phase):
+    ds, summary, _ = phase
+    assert ds.attrs["complete"] and ds["n_r"].dims == ("a", "eps") and ds.sizes["ic"] == 12
+    assert ds["a"].attrs["units"] == "1/m" and ds["eps"].attrs["units"] == "1/s"
+    assert json.loads(ds.attrs["config"])["initial_conditions"]["seed"] == 3 and ds.attrs["seed"] == 3
+    assert ds.attrs["jax_version"] and ds.attrs["diffrax_version"]
+    names = list(ds["class"].values)
+    label = ds["label"].values
+    assert label.min() >= 0 and label.max() < len(names)  # every trajectory accounted for
+    np.testing.assert_allclose(ds["basin_fraction"].sum("class"), 1.0)
+    assert np.isfinite(ds["basin_fraction"]).all()
+    # n_r is the number of distinct rolling classes present: two independent bookkeepings
+    rolling = np.array([kind_of(n) == "rolling" for n in names])
+    np.testing.assert_array_equal(ds["n_r"].values, (ds["found"].values & rolling).sum(axis=-1))
+    # the per-slot table and the per-IC labels tell the same basin fractions
+    for i in range(ds.sizes["a"]):
+        for j in range(ds.sizes["eps"]):
+            cls, frac = ds["attractor_class"].values[i, j], ds["attractor_fraction"].values[i, j]
+            for k in range(len(names)):
+                assert np.isclose(frac[cls == k].sum(), ds["basin_fraction"].values[i, j, k])
+    assert summary["cells"] == 8 and summary["tiles"] == 4
+
+
+def test_first_row_has_no_seeds_later_rows_are_seeded(phase):
+    ds = phase[0]
+    seeds = ds["seed_label"].values
+    assert (seeds[0] == -1).all()
+    assert (seeds[1:] >= 0).any()
+    # seeded initial conditions start on attractors found nearby, so they reach known classes
+    assert set(np.unique(seeds[seeds >= 0])) <= set(range(ds.sizes["class"]))
+
+
+def test_rerun_of_a_finished_job_computes_nothing_and_other_configs_are_refused(phase):
+    ds, _, directory = phase
+    again, summary = run_job(parse_job(PHASE), directory, log=lambda _: None)
+    assert summary["tiles_computed_now"] == 0
+    xr.testing.assert_identical(again, ds)
+    other = dict(PHASE, initial_conditions={"count": 13})
+    with pytest.raises(ConfigError, match="different job config"):
+        run_job(parse_job(other), directory, log=lambda _: None)
+
+
+def test_netcdf_export_and_figures(phase, tmp_path):
+    ds = phase[0]
+    nc = export_netcdf(ds, tmp_path / "small.nc")
+    back = open_dataset(nc)
+    np.testing.assert_array_equal(back["label"].values, ds["label"].values)
+    assert list(back["class"].values) == list(ds["class"].values)
+    files = plot_dataset(back, tmp_path / "fig.png")
+    assert [f.name for f in files] == ["fig.png", "fig_basin_fractions.png"]
+    assert all(f.stat().st_size > 10_000 for f in files)
+
+
+def _tiles_done(path):
+    try:
+        return list(zarr.open_group(str(path), mode="r").attrs["tiles_done"])
+    except Exception:  # noqa: BLE001  (not created yet)
+        return []
+
+
+def test_sigkill_half_way_then_rerun_equals_uninterrupted(phase, tmp_path):
+    job_file = tmp_path / "small.yaml"
+    job_file.write_text(yaml.safe_dump(PHASE))
+    command = [sys.executable, "-m", "phasejax.cli", "run", str(job_file), "--out", str(tmp_path), "--no-figures"]
+    store = tmp_path / "small.zarr"
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 300
+    while not any(_tiles_done(store)) and time.time() < deadline and process.poll() is None:
+        time.sleep(0.02)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    done = _tiles_done(store)
+    assert any(done) and not all(done), f"kill landed outside the run: tiles done {done}"
+    with pytest.raises(ConfigError, match="not finished"):
+        open_dataset(store)
+    finished = subprocess.run(command + ["--json"], capture_output=True, text=True, timeout=600)
+    assert finished.returncode == 0, finished.stderr
+    summary = json.loads(finished.stdout)
+    assert 0 < summary["tiles_computed_now"] < summary["tiles"]
+    xr.testing.assert_identical(open_dataset(store), phase[0])
+
+
+def test_basin_map(tmp_path):
+    ds, summary = run_job(parse_job(BASINS), tmp_path, log=lambda _: None)
+    assert ds["label"].dims == ("x_0", "dphi_0") and ds["label"].shape == (5, 6)
+    assert ds["dphi_0"].attrs["units"] == "rad/s" and ds["x_0"].attrs["units"] == "m"
+    assert summary["tiles"] == 3
+    np.testing.assert_allclose(ds["basin_fraction"].sum(), 1.0)
+    names = list(ds["class"].values)
+    assert ds["label"].values.min() >= 0 and ds["label"].values.max() < len(names)
+    # directions are kept apart in basin maps: a rolling class is signed, and its velocity has that sign
+    for name, v in zip(names, ds["class_mean_velocity"].values):
+        if kind_of(name) == "rolling":
+            assert name.split()[2] in "+-" and np.sign(v) == (1 if name.split()[2] == "+" else -1)
+    [figure] = plot_dataset(ds, tmp_path)
+    assert figure.name == "slice.png" and figure.stat().st_size > 10_000
