@@ -47,7 +47,6 @@ def _seed(model, a, eps, mode, sense, n_ic, seed, segments, set_, max_newton=20)
         raise CliError(f"--n-ic = {n_ic} is not allowed: it must be an integer >= 1")
     m, params = model_and_params(model, a, eps, set_)
     options = ShootingOptions(n_segments=segments, max_newton=max_newton)
-    print(f"finding mode {mode} in the attractor catalogue ({n_ic} initial conditions) ...", file=sys.stderr)
     orbit = seed_orbit(m, params, mode, direction=int(sense), n_ic=n_ic, seed=seed, options=options)
     return m, params, orbit, options
 

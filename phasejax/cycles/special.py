@@ -6,6 +6,10 @@ Test functions, evaluated at every branch point, change sign at
   component of the branch tangent (a nontrivial multiplier passes +1 there; the
   tangent is the robust detector, since at the fold the trivial and the
   critical multiplier merge into a Jordan block and cannot be told apart);
+- a branch point, a real multiplier through +1 while λ does not turn back:
+  ψ_BP = Re Π_i (μ_i − 1) changes sign without ψ_fold (a pitchfork of cycles:
+  the barrel's rolling cycles can be symmetric under the rod flip composed
+  with half a period, and such symmetric cycles bifurcate this way);
 - a period doubling (flip), a real multiplier through −1:
   ψ_PD = Re Π_i (1 + μ_i) over the nontrivial μ_i (a complex pair contributes
   |1 + μ|² > 0, so only real multipliers can flip its sign);
@@ -33,7 +37,7 @@ import numpy as np
 
 @dataclasses.dataclass
 class SpecialPoint:
-    type: str  # "fold" | "period_doubling" | "torus"
+    type: str  # "fold" | "branch_point" | "period_doubling" | "torus"
     value: float
     state: np.ndarray
     period: float
@@ -59,6 +63,10 @@ def psi_fold(point) -> float:
     return float(point.tangent[-1])
 
 
+def psi_bp(point) -> float:
+    return float(np.real(np.prod(nontrivial(point) - 1.0)))
+
+
 def psi_pd(point) -> float:
     return float(np.real(np.prod(1.0 + nontrivial(point))))
 
@@ -68,7 +76,7 @@ def psi_ns(point) -> float:
     return float(np.real(np.prod([mu[i] * mu[j] - 1.0 for i, j in itertools.combinations(range(mu.size), 2)])))
 
 
-TESTS = {"fold": psi_fold, "period_doubling": psi_pd, "torus": psi_ns}
+TESTS = {"fold": psi_fold, "branch_point": psi_bp, "period_doubling": psi_pd, "torus": psi_ns}
 
 
 def _is_torus(point) -> bool:
@@ -115,8 +123,9 @@ def detect_between(stepper, a, b, t, ds, opts) -> list[SpecialPoint]:
     a + ds t; ds None when b was fixed at a parameter bound)."""
     s_end = ds if ds is not None else float(np.dot(t, b.X - a.X))
     found = []
+    changed = {kind: np.sign(test(a)) != np.sign(test(b)) for kind, test in TESTS.items()}
     for kind, test in TESTS.items():
-        if np.sign(test(a)) == np.sign(test(b)) or s_end <= 0:
+        if not changed[kind] or s_end <= 0 or (kind == "branch_point" and changed["fold"]):
             continue
         p, tolerance = _locate(stepper, a, b, t, s_end, test, opts.locate_tol)
         if kind == "torus" and not _is_torus(p):

@@ -11,8 +11,8 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 PARAM_LABELS = {"eps": r"adaption rate $\varepsilon$ (m²/s)", "a": r"neuron gain $a$ (1/m)"}
-MARKERS = {"fold": ("o", "fold (saddle-node of cycles)"), "period_doubling": ("s", "period doubling"),
-           "torus": ("D", "torus (Neimark–Sacker)")}
+MARKERS = {"fold": ("o", "fold (saddle-node of cycles)"), "branch_point": ("^", "branch point (pitchfork)"),
+           "period_doubling": ("s", "period doubling"), "torus": ("D", "torus (Neimark–Sacker)")}
 
 
 def _runs(stable: np.ndarray):
@@ -45,7 +45,7 @@ def draw_branch(ax, branch, *, color="C0", label=None, y="mean_velocity", mirror
         ax.plot([], [], color=color, lw=1.8, label=label)
 
 
-def legend_handles(special_types=("fold", "period_doubling", "torus")) -> list:
+def legend_handles(special_types=("fold", "branch_point", "period_doubling", "torus")) -> list:
     """Line styles and markers explained once, for any set of branches."""
     handles = [Line2D([], [], color="0.3", lw=1.8, ls="-", label="stable"),
                Line2D([], [], color="0.3", lw=1.1, ls="--", label="unstable")]
