@@ -17,7 +17,8 @@ stays positive and the curve is resolved evenly over decades.
 
 The step grows by 1.5 after a success up to `step` and halves after a failed
 corrector. Tracing stops where the curve leaves the box `a_range` × `eps_range`
-(the last point is put on the box edge by linear interpolation), when ω → 0 (a
+(the last point is put on the box edge: interpolated, then corrected by
+Newton with that coordinate held on the edge), when ω → 0 (a
 Bogdanov–Takens point, where the defining system degenerates), when the curve
 closes on itself, or after `max_points`.
 
@@ -37,13 +38,7 @@ from ._util import as_arrays
 from .equilibria import find_equilibrium
 from .hopf import hopf_points, scan_values
 from .lyapunov import first_lyapunov_coefficient
-from .system import (
-    HopfSystem,
-    correct,
-    critical_eigenvector,
-    solve_point,
-    system_jacobian,
-)
+from .system import correct, critical_eigenvector, plane_system, solve_fixed, system_jacobian
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,16 +71,21 @@ def _inside(u, a_range, log_eps_range):
     return a_range[0] <= u[0] <= a_range[1] and log_eps_range[0] <= u[1] <= log_eps_range[1]
 
 
-def _to_edge(u0, u1, a_range, log_eps_range):
-    """The fraction s ∈ (0, 1] of the segment u0 → u1 at which it leaves the box."""
-    s = 1.0
+def _on_edge(system, params, z0, z1, v_ref, w_ref, a_range, log_eps_range):
+    """The Hopf point where the step z0 → z1 leaves the box: linear interpolation
+    onto the edge, then Newton with the edge's coordinate held on the edge."""
+    s, k_edge, bound = 1.0, 0, None
     for k, (lo, hi) in enumerate((a_range, log_eps_range)):
-        d = u1[k] - u0[k]
-        if u1[k] > hi and d > 0:
-            s = min(s, (hi - u0[k]) / d)
-        if u1[k] < lo and d < 0:
-            s = min(s, (lo - u0[k]) / d)
-    return max(0.0, s)
+        d = z1[-2 + k] - z0[-2 + k]
+        for edge in (lo, hi):
+            if d != 0 and (z1[-2 + k] - edge) * (z0[-2 + k] - edge) < 0 and (edge - z0[-2 + k]) / d < s:
+                s, k_edge, bound = (edge - z0[-2 + k]) / d, k, edge
+    z = z0 + s * (z1 - z0)
+    if bound is None:
+        return z
+    z[-2 + k_edge] = bound
+    z_fixed, ok, _ = solve_fixed(system, params, z, v_ref, w_ref, k_edge)
+    return np.asarray(z_fixed) if bool(ok) else z
 
 
 def _trace(system, params, z0, v_ref, w_ref, direction, a_range, log_eps_range, step, max_points):
@@ -114,8 +114,7 @@ def _trace(system, params, z0, v_ref, w_ref, direction, a_range, log_eps_range, 
         t_new = _tangent(system, params, z_new, v_ref, w_ref)
         t = t_new if t_new @ t >= 0 else -t_new
         if not _inside(z_new[-2:], a_range, log_eps_range):
-            s = _to_edge(z[-2:], z_new[-2:], a_range, log_eps_range)
-            out.append(z + s * (z_new - z))  # linear interpolation onto the box edge
+            out.append(_on_edge(system, params, z, z_new, v_ref, w_ref, a_range, log_eps_range))
             return out, False
         out.append(z_new)
         if len(out) > 3 and np.linalg.norm(z_new[-2:] - z0[-2:]) < 0.5 * h:
@@ -168,19 +167,17 @@ def _refine_turn(model, params, zs, k, i, system2):
     between the neighbours zs[i − 1], zs[i + 1], where it changes sign."""
     n = model.dim
     fixed = 1 - k
-    names, logs = ("a", "eps"), (False, True)
-    system1 = HopfSystem(model, (names[k],), (logs[k],))
     P = as_arrays(params)
 
     def slope(c, z_guess):
-        value = float(np.exp(c) if logs[fixed] else c)
-        Pc = as_arrays(params.replace(**{names[fixed]: value}))
-        v, w = z_guess[n:2 * n], z_guess[2 * n:3 * n]
+        z0 = np.array(z_guess)
+        z0[-2 + fixed] = c
+        v, w = z0[n:2 * n], z0[2 * n:3 * n]
         q2 = v @ v + w @ w
-        z1, ok, _ = solve_point(system1, Pc, np.delete(z_guess, 3 * n + 1 + fixed), v / q2, w / q2)
-        z2 = np.insert(np.asarray(z1), 3 * n + 1 + fixed, c)
-        t = _tangent(system2, P, z2, v / q2, w / q2)
-        return t[-2 + k] / t[-2 + fixed], z2, bool(ok)
+        z, ok, _ = solve_fixed(system2, P, z0, v / q2, w / q2, fixed)
+        z = np.asarray(z)
+        t = _tangent(system2, P, z, v / q2, w / q2)
+        return t[-2 + k] / t[-2 + fixed], z, bool(ok)
 
     lo, hi = zs[i - 1], zs[i + 1]
     g_lo, z_lo, ok_lo = slope(lo[-2 + fixed], lo)
@@ -221,7 +218,7 @@ def hopf_curve(model, params=None, *, a_range=(0.1, 4.0), eps_range=(0.001, 3.0)
             raise ParameterError(name, (lo, hi), "two finite numbers 0 < lo < hi")
     params.replace(a=a_range[0], eps=eps_range[0]).validate()
     log_eps_range = tuple(np.log(eps_range))
-    system = HopfSystem(model, ("a", "eps"), (False, True))
+    system = plane_system(model)
     P = as_arrays(params)
 
     components, plane = [], []

@@ -75,6 +75,19 @@ def sorted_eigenvalues(matrix) -> np.ndarray:
     return lam[np.lexsort((-lam.imag, -lam.real))]
 
 
+@eqx.filter_jit
+def _solve_least_squares(model, params, guess, rtol, atol):
+    """Levenberg–Marquardt on |f|², for when Newton fails."""
+    f = field(model, params)
+    fn = lambda y, p: model.vector_field(0.0, y, p)
+    sol = optx.least_squares(fn, optx.LevenbergMarquardt(rtol=rtol, atol=atol), guess, args=params,
+                             max_steps=256, throw=False)
+    y = sol.value
+    residual = jnp.max(jnp.abs(f(y)))
+    ok = jnp.all(jnp.isfinite(y)) & (residual < 1e3 * atol)
+    return y, ok, residual, jax.jacfwd(f)(y)
+
+
 def _verdict(y, jac, residual, converged) -> Equilibrium:
     lam = sorted_eigenvalues(jac)
     # "stable" needs a margin above round-off: an eigenvalue at 0 (e.g. ε = 0,
@@ -99,8 +112,17 @@ def find_equilibrium(model, params, guess, *, rtol: float = 1e-12, atol: float =
     guess = jnp.asarray(guess, dtype=float)
     if guess.shape != (model.dim,):
         raise ValueError(f"guess has shape {guess.shape}; {model.name} needs ({model.dim},)")
-    y, ok, residual, jac = _solve(model, as_arrays(params), guess, rtol, atol)
-    return _verdict(np.asarray(y), np.asarray(jac), float(residual), bool(ok))
+    params = as_arrays(params)
+    y, ok, residual, jac = _solve(model, params, guess, rtol, atol)
+    if not bool(ok):
+        # Newton fails where J is singular (e.g. a circle of equilibria); a damped
+        # least-squares method still finds a root there.
+        y, ok, residual, jac = _solve_least_squares(model, params, guess, rtol, atol)
+    y, jac = np.asarray(y), np.asarray(jac)
+    if not np.all(np.isfinite(jac)):
+        nan = np.full(model.dim, np.nan + 0j)
+        return Equilibrium(y, nan, False, float(residual), False, jac)
+    return _verdict(y, jac, float(residual), bool(ok))
 
 
 def off_mode_guess(model, params) -> np.ndarray:

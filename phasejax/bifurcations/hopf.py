@@ -31,7 +31,9 @@ from ..models import ParameterError
 from ._util import as_arrays
 from .equilibria import find_equilibrium, off_mode_guess
 from .lyapunov import first_lyapunov_coefficient
-from .system import HopfSystem, critical_eigenvector, critical_pair, solve_point
+from .system import HopfSystem, critical_eigenvector, critical_pair, plane_system, solve_fixed, solve_point
+
+PLANE = ("a", "eps")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -106,17 +108,38 @@ def _hopf_at(model, params, param, lo, hi, y_lo, psi_lo, lyapunov):
     if abs(lam_i.imag) < 1e-9 * scale or abs(lam_i - np.conj(lam_j)) > 1e-6 * scale:
         return None  # ±μ real: a neutral saddle, not a Hopf point
     lam, q = critical_eigenvector(eq.jacobian)
-    system = HopfSystem(model, (param,), (False,))
-    z0 = system.pack(eq.state, q, lam.imag, (mid,))
-    z, ok, _ = solve_point(system, as_arrays(params), z0, np.real(q), np.imag(q))
-    z = np.asarray(z)
-    (value,) = system.values(z)
-    if not bool(ok) or not (lo - 1e-6 <= value <= hi + 1e-6):
+    z, ok = _newton_on_line(model, params, param, eq.state, q, lam.imag, mid)
+    value = _value(model, param, z)
+    if not ok or not (lo - 1e-6 <= value <= hi + 1e-6):
         return None
     state, omega = z[:model.dim], float(z[3 * model.dim])
     point_params = at(value)
     l1 = first_lyapunov_coefficient(model, point_params, state) if lyapunov else math.nan
     return HopfPoint(param, float(value), abs(omega), l1, state, point_params)
+
+
+def _newton_on_line(model, params, param, state, q, omega, value):
+    """Newton on the Hopf defining system with `param` free, from an estimate.
+
+    For a and ε this is the (a, log ε) system of the curve with the other
+    coordinate held fixed, so that one compiled corrector serves cuts, curves
+    and turning points; any other parameter gets a system of its own."""
+    if param in PLANE:
+        system = plane_system(model)
+        values = (value, float(params.eps)) if param == "a" else (float(params.a), value)
+        z0 = system.pack(state, q, omega, values)
+        z, ok, _ = solve_fixed(system, as_arrays(params), z0, np.real(q), np.imag(q), PLANE.index(param) ^ 1)
+    else:
+        system = HopfSystem(model, (param,), (False,))
+        z, ok, _ = solve_point(system, as_arrays(params), system.pack(state, q, omega, (value,)),
+                               np.real(q), np.imag(q))
+    return np.asarray(z), bool(ok)
+
+
+def _value(model, param, z):
+    """The value of `param` at z as packed by `_newton_on_line`."""
+    u = z[3 * model.dim + 1 + (PLANE.index(param) if param in PLANE else 0)]
+    return float(np.exp(u)) if param == "eps" else float(u)
 
 
 def hopf_points(model, params, param: str, lo: float, hi: float, *, n_scan: int = 201,

@@ -105,6 +105,18 @@ def correct(system: HopfSystem, params, z_pred, v_ref, w_ref, t_plane):
     return _result(sol)
 
 
+def plane_system(model) -> HopfSystem:
+    """The system with (a, log ε) free: one compiled corrector serves the curve,
+    its turning points and Hopf points on cuts at fixed a or fixed ε."""
+    return HopfSystem(model, ("a", "eps"), (False, True))
+
+
+def solve_fixed(system: HopfSystem, params, z0, v_ref, w_ref, k: int):
+    """Newton on a two-parameter system with plane coordinate k held at its value
+    in z0 (the corrector with the hyperplane e_k · (u − u0) = 0)."""
+    return correct(system, params, z0, v_ref, w_ref, np.eye(2)[k])
+
+
 @eqx.filter_jit
 def system_jacobian(system: HopfSystem, params, z, v_ref, w_ref):
     """∂G/∂z, of shape (3n + 2, 3n + 1 + k)."""
