@@ -15,6 +15,9 @@ mapping:
   t_transient: 150
   window: 50
   max_time: 600
+  # RK4 at 0.02 s: <v_b> and periods within 1e-5 of Dopri8 at 1e-10, the same basins
+  # (docs/performance.md); half the cost of 0.01 s
+  solver: {dt: 0.02}
 hopf_line: false
 output:
   figures: false

@@ -142,11 +142,13 @@ def _return_errors(points, counts, rows, k):
     return later, early
 
 
-def describe_windows(model: AbstractModel, params, t, ys, fs, *, settle_tol=1e-3, k_max=32,
+def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1e-3, k_max=32,
                      hysteresis=0.25) -> list[Features]:
-    """Features of n trajectories from their windows: t (T,), ys and fs (n, T, dim),
-    params leaves of shape (n,). The steps of the module docstring, vectorised
-    over trajectories."""
+    """Features of n trajectories from their windows: t (T,), ys (n, T, dim),
+    params leaves of shape (n,). `field(rows, states)` is the vector field at
+    `states` (m, dim) of trajectories `rows` (m,): it is needed only next to
+    section crossings, a few per cent of the samples. The steps of the module
+    docstring, vectorised over trajectories."""
     n, T, _ = ys.shape
     rows = np.arange(n)
     z = embed(model, ys)
@@ -166,7 +168,8 @@ def describe_windows(model: AbstractModel, params, t, ys, fs, *, settle_tol=1e-3
     s = x - level[:, None]
     traj, j = np.nonzero((s[:, :-1] < 0) & (s[:, 1:] >= 0))
     h = t[1] - t[0]
-    y0, y1, f0, f1 = ys[traj, j], ys[traj, j + 1], fs[traj, j], fs[traj, j + 1]
+    y0, y1 = ys[traj, j], ys[traj, j + 1]
+    f0, f1 = np.split(field(np.concatenate([traj, traj]), np.concatenate([y0, y1])), 2) if traj.size else (y0, y1)
     theta = s[traj, j] / (s[traj, j] - s[traj, j + 1])
     for _ in range(4):
         value = _hermite(y0[:, coord], y1[:, coord], f0[:, coord], f1[:, coord], h, theta) - level[traj]

@@ -4,7 +4,8 @@ Two outcomes are the same attractor when they share kind, p:q and direction,
 their period, ⟨v_b⟩ and amplitude agree to 2 %, and their orbits coincide on
 the cylinder *modulo the same-motion symmetries* (rod flip, rod relabelling):
 the Hausdorff distance between one period of samples of each, after the best
-symmetry, is below `ORBIT_TOL` plus the sampling spacing. Two attractors are in
+symmetry, is below `ORBIT_TOL` plus the sampling spacing (rolling orbits
+whose features agree to `FAST_MATCH` skip that test). Two attractors are in
 one symmetry class when a mirror map sends one onto the other by the same test.
 Quasi-periodic and chaotic outcomes are grouped by kind, direction, ⟨v_b⟩ and
 amplitude alone (5 %).
@@ -24,6 +25,10 @@ from .classify import Outcome
 from .detect import embed
 
 ORBIT_TOL = 0.05
+# Rolling orbits (direction ≠ 0: a mirror image rolls the other way) whose period,
+# ⟨v_b⟩ and amplitude agree this closely are one attractor without the orbit test;
+# settled trajectories on one cycle agree to ~1e-5.
+FAST_MATCH = 1e-3
 
 
 MAX_ORBIT_POINTS = 128
@@ -115,6 +120,8 @@ def _same_attractor(model, maps, rep: Outcome, rep_images, outcome: Outcome) -> 
         return _features_match(rep, outcome, 0.05)
     if not _features_match(rep, outcome, 0.02):
         return False
+    if outcome.direction != 0 and _features_match(rep, outcome, FAST_MATCH):
+        return True
     # min over g of H(g(rep), outcome) equals min over g of H(rep, g⁻¹(outcome)):
     # the group holds the inverses, so the representative's images serve all
     images = rep_images()

@@ -66,9 +66,19 @@ class MappingResult:
 
 
 @eqx.filter_jit
-def _vector_field_on(model, params, windows):
-    """f at every sample of windows (n, n_samples, dim), params leaves (n,)."""
-    return jax.vmap(lambda p, ys: model.vector_field(0.0, ys.T, p).T)(params, windows)
+def _vector_field_rows(model, params, states):
+    """f at states (m, dim), params leaves (m,)."""
+    return model.vector_field(0.0, states.T, params).T
+
+
+def _field_of(model, params):
+    """`describe_windows`' field(rows, states): f at states of the trajectories `rows`,
+    padded to a power of two (at least 64) so that few shapes are compiled."""
+    def field(rows, states):
+        m = len(rows)
+        take = np.minimum(np.arange(max(64, 1 << (m - 1).bit_length())), m - 1)
+        return np.asarray(_vector_field_rows(model, _take(params, rows[take]), states[take]))[:m]
+    return field
 
 
 def _take(params, index):
@@ -98,8 +108,8 @@ def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: M
         features = iter(())
         if ok.any():
             ok_params = _take(active_params, ok)
-            derivatives = np.asarray(_vector_field_on(model, ok_params, result.window[ok]))
-            features = iter(describe_windows(model, ok_params, result.window_t, result.window[ok], derivatives,
+            features = iter(describe_windows(model, ok_params, result.window_t, result.window[ok],
+                                             _field_of(model, ok_params),
                                              settle_tol=opts.settle_tol, k_max=opts.k_max,
                                              hysteresis=opts.hysteresis))
         last_round = elapsed[active[0]] + round_length > opts.max_time + 1e-9

@@ -89,8 +89,11 @@ def plot_phase_diagram(ds, path: str | Path) -> Path:
                                       label="cell near a boundary (small basin or unresolved)"))
         if "hopf_a" in ds and len(ds["hopf_a"]):
             a, eps = ds["hopf_a"].values, ds["hopf_eps"].values
-            hx, hy = (eps, a) if (row, col) == ("a", "eps") else (a, eps)
-            ax.plot(hx, hy, color="red", lw=2)
+            pieces = ds["hopf_component"].values if "hopf_component" in ds else np.zeros(len(a), int)
+            for piece in np.unique(pieces):
+                on = pieces == piece
+                hx, hy = (eps[on], a[on]) if (row, col) == ("a", "eps") else (a[on], eps[on])
+                ax.plot(hx, hy, color="red", lw=2)
             handles.append(plt.Line2D([], [], color="red", lw=2, label="Hopf line of model A (off → on mode)"))
         _scales(ax, xlog, ylog)
         ax.set_xlim(_edges(xs, xlog)[[0, -1]])

@@ -125,6 +125,7 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
                                                   "units": "1/m"})
         ds["hopf_eps"] = ("hopf_point", hopf[1], {"long_name": "Hopf line of model A (fixed rod): adaption rate ε",
                                                     "units": "1/s"})
+        ds["hopf_component"] = ("hopf_point", hopf[2], {"long_name": "connected piece of the Hopf line"})
     ds.attrs.update(provenance(job), kind="phase_diagram", title=f"phase diagram of {job.model}",
                     grid_dims=list(grid.names))
     return ds
@@ -141,8 +142,11 @@ def _hopf_line(job, grid: _Grid):
     params = model.default_params().replace(**shared)
     a_axis, eps_axis = grid.axes[grid.names.index("a")], grid.axes[grid.names.index("eps")]
     curve = hopf_curve(model, params, a_range=(float(a_axis.min()), float(a_axis.max())),
-                       eps_range=(float(eps_axis.min()), float(eps_axis.max())))
-    return np.asarray(curve.a, dtype=float), np.asarray(curve.eps, dtype=float)
+                       eps_range=(float(eps_axis.min()), float(eps_axis.max())), lyapunov=False)
+    a, eps = np.asarray(curve.a, dtype=float), np.asarray(curve.eps, dtype=float)
+    gap = ~(np.isfinite(a) & np.isfinite(eps))  # NaN rows separate the curve's components
+    component = np.cumsum(gap)[~gap]
+    return a[~gap], eps[~gap], component.astype(np.int16)
 
 
 def _seeds(prev: dict | None, j: int, n_seed: int) -> np.ndarray:

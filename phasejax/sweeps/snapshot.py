@@ -53,9 +53,12 @@ def compare(stored: dict, fresh: dict) -> tuple[list[str], int]:
 
 
 def label_agreement(stored: dict, fresh: dict) -> float:
-    """Fraction of initial conditions that reach the same class (information: basin boundaries move)."""
+    """Fraction of initial conditions that reach the same class, in the cells compared
+    (basin boundaries may still move an initial condition or two)."""
     same = total = 0
     for old, new in zip(stored["cells"], fresh["cells"]):
+        if old["near_boundary"] or new["near_boundary"]:
+            continue
         same += sum(a == b for a, b in zip(old["labels"], new["labels"]))
         total += len(old["labels"])
     return same / max(total, 1)
