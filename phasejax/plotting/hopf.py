@@ -22,8 +22,9 @@ def plot_hopf_curve(curves, *, points=(), title: str = "", log_eps: bool = True,
         color = f"C{k}"
         l1 = curve.lyapunov if curve.lyapunov is not None else np.full(len(curve.a), -1.0)
         sub = np.where(l1 > 0, curve.eps, np.nan)
-        ax.plot(curve.a, np.where(l1 > 0, np.nan, curve.eps), color=color, lw=2.0 - 0.6 * k,
-                label=f"Hopf curve, {label}")
+        # later curves thinner, on top, so that coinciding curves stay visible
+        ax.plot(curve.a, np.where(l1 > 0, np.nan, curve.eps), color=color, lw=max(1.0, 4.0 - 2.5 * k),
+                alpha=0.6 if k == 0 else 1.0, label=f"Hopf curve, {label}")
         if np.any(np.isfinite(sub)):
             ax.plot(curve.a, sub, color=color, lw=1.6, ls="--", label=f"subcritical (l1 > 0), {label}")
         if curve.turning_points is not None and len(curve.turning_points):
