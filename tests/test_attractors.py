@@ -138,3 +138,13 @@ def test_catalogue_grid_matches_cell_by_cell(barrel1):
         assert got.params["eps"] == eps
         assert [(a.kind, a.label, a.direction, a.count) for a in got.attractors] == \
             [(a.kind, a.label, a.direction, a.count) for a in alone.attractors]
+
+
+def test_orbit_settling_along_a_multiplier_near_minus_one_keeps_its_fundamental_period(barrel1):
+    # here trajectories still settling repeat better every second return than every
+    # return: without the divisor reduction the 1:1 mode read 2:2 and the 1:3 mode 3:9
+    params = barrel1.default_params().replace(a=1.9142857142857144, eps=0.358385887189059)
+    cat = catalogue(barrel1, params, n_ic=64, seed=0,
+                    options=MappingOptions(t_transient=150.0, window=50.0, max_time=800.0))
+    rolling = {a.label for a in cat.attractors if a.kind == "rolling"}
+    assert rolling == {"1:1", "1:3"} and cat.n_r == 2
