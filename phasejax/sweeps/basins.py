@@ -39,12 +39,18 @@ def _template(job, model, params) -> xr.Dataset:
         {"label": ((ydim, xdim), np.full((len(ys), len(xs)), NO_CLASS, np.int32),
                    {"long_name": "attractor class reached from each initial condition",
                     "description": "index into the class coordinate"})},
-        coords={ydim: (ydim, ys, {"long_name": f"initial {ic.y.coordinate}", "units": _unit(ic.y.coordinate)}),
-                xdim: (xdim, xs, {"long_name": f"initial {ic.x.coordinate}", "units": _unit(ic.x.coordinate)})})
+        coords={ydim: (ydim, ys, {"long_name": f"initial {_symbol(ic.y.coordinate)}", "units": _unit(ic.y.coordinate)}),
+                xdim: (xdim, xs, {"long_name": f"initial {_symbol(ic.x.coordinate)}", "units": _unit(ic.x.coordinate)})})
     ds.attrs.update(provenance(job), kind="basins", title=f"basins of {job.model}",
                     params=json.dumps(params.as_dict()), fixed=json.dumps(_fixed(job, model)), grid_dims=[ydim, xdim],
                     parameter_point=f"a = {float(params.a):g}, ε = {float(params.eps):g}")
     return ds
+
+
+def _symbol(coordinate: str) -> str:
+    name, index = coordinate.rstrip("0123456789"), coordinate[len(coordinate.rstrip("0123456789")):]
+    symbol = {"phi": "φ", "dphi": "φ'", "x": "x", "dx": "x'", "v": "v", "b": "b"}.get(name, name)
+    return symbol.replace("'", f"{index}'") if index and "'" in symbol else symbol + index
 
 
 def _unit(coordinate: str) -> str:
