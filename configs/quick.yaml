@@ -7,7 +7,7 @@ name: quick
 model: barrel1
 grid:
   a: {linspace: [1.0, 2.6, 12]}        # neuron gain (1/m): rows
-  eps: {logspace: [0.01, 1.5, 12]}     # adaption rate (1/s): columns, log-spaced
+  eps: {logspace: [0.01, 1.5, 12]}     # adaption rate (m²/s): columns, log-spaced
 initial_conditions:
   count: 48
   seed: 0

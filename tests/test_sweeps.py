@@ -39,7 +39,7 @@ def phase(tmp_path_factory):
 def test_phase_diagram_dataset_is_labelled_and_consistent(phase):
     ds, summary, _ = phase
     assert ds.attrs["complete"] and ds["n_r"].dims == ("a", "eps") and ds.sizes["ic"] == 12
-    assert ds["a"].attrs["units"] == "1/m" and ds["eps"].attrs["units"] == "1/s"
+    assert ds["a"].attrs["units"] == "1/m" and ds["eps"].attrs["units"] == "m²/s"
     assert json.loads(ds.attrs["config"])["initial_conditions"]["seed"] == 3 and ds.attrs["seed"] == 3
     assert ds.attrs["jax_version"] and ds.attrs["diffrax_version"]
     names = list(ds["class"].values)

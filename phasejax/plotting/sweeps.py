@@ -17,7 +17,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 from matplotlib.ticker import NullFormatter
 
-_UNITS = {"a": "1/m", "eps": "1/s", "psi": "N·m·s", "omega2": "1/s²", "gamma": "1/s", "m": "kg", "M": "kg",
+_UNITS = {"a": "1/m", "eps": "m²/s", "psi": "N·m·s", "omega2": "1/s²", "gamma": "1/s", "m": "kg", "M": "kg",
           "R": "m", "g": "m/s²"}
 _SYMBOL = {"a": "gain a", "eps": "adaption rate ε", "psi": "rolling friction Ψ", "omega2": "Ω²", "gamma": "Γ"}
 

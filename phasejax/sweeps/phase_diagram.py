@@ -117,14 +117,14 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
                   coordinate=list(model.state_names))
     for name in ("a", "eps"):
         if name in coords:
-            coords[name][2].update(units="1/m" if name == "a" else "1/s",
+            coords[name][2].update(units="1/m" if name == "a" else "m²/s",
                                    long_name="neuron gain a" if name == "a" else "adaption rate ε")
     ds = xr.Dataset(data, coords=coords)
     if hopf is not None:
         ds["hopf_a"] = ("hopf_point", hopf[0], {"long_name": "Hopf line of model A (fixed rod): gain a",
                                                   "units": "1/m"})
         ds["hopf_eps"] = ("hopf_point", hopf[1], {"long_name": "Hopf line of model A (fixed rod): adaption rate ε",
-                                                    "units": "1/s"})
+                                                    "units": "m²/s"})
         ds["hopf_component"] = ("hopf_point", hopf[2], {"long_name": "connected piece of the Hopf line"})
     ds.attrs.update(provenance(job), kind="phase_diagram", title=f"phase diagram of {job.model}",
                     grid_dims=list(grid.names))
@@ -135,6 +135,8 @@ def _hopf_line(job, grid: _Grid):
     """Model A's Hopf line over the grid's (a, ε) range, where the grid sweeps both."""
     if not job.hopf_line or set(grid.names) != {"a", "eps"}:
         return None
+    if min(len(axis) for axis in grid.axes) < 2 or min(grid.axes[grid.names.index("eps")]) <= 0:
+        return None  # no box to trace the curve in (one value on an axis, or ε from 0)
     from ..bifurcations import hopf_curve
 
     model = get_model("fixed_rod")
