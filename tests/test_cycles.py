@@ -155,7 +155,6 @@ def test_test_functions_change_sign_at_their_bifurcations():
     assert np.sign(special.psi_pd(inside)) == np.sign(special.psi_pd(outside))
     assert special._is_torus(_FakePoint([1, 0.6 + 0.8j, 0.6 - 0.8j, 0.1]))
     assert not special._is_torus(_FakePoint([1, 2.0, 0.5, 0.1]))  # a neutral saddle
-    assert np.sign(special.psi_bp(_FakePoint([1, 0.9, 0.1]))) != np.sign(special.psi_bp(_FakePoint([1, 1.1, 0.1])))
 
 
 def test_stable_barrel_branch_agrees_with_the_catalogue(barrel1, rolling11):

@@ -61,11 +61,14 @@ def correct(model, opts: ShootingOptions, field: str, X_pred, tangent, params, s
     return sol.value, ok, residual, sol.stats["num_steps"]
 
 
-def tangent_from(J: np.ndarray, previous: np.ndarray) -> np.ndarray:
-    """Unit kernel vector of J (n × (n+1)), oriented along `previous`."""
+def tangent_from(J: np.ndarray, previous: np.ndarray) -> tuple[np.ndarray, float]:
+    """Unit kernel vector t of J (n × (n+1)), oriented along `previous`, and
+    det [J; tᵀ]: nonzero at regular points and at folds (where t merely turns),
+    it changes sign at a branch point, where the kernel of J is two-dimensional."""
     A = np.vstack([J, previous[None]])
     rhs = np.zeros(A.shape[0])
     rhs[-1] = 1.0
     t = np.linalg.solve(A, rhs)
     t /= np.linalg.norm(t)
-    return t if np.dot(t, previous) >= 0 else -t
+    t = t if np.dot(t, previous) >= 0 else -t
+    return t, float(np.linalg.det(np.vstack([J, t[None]])))

@@ -87,6 +87,7 @@ class BranchPoint:
     stable: bool
     X: np.ndarray = dataclasses.field(repr=False)
     tangent: np.ndarray = dataclasses.field(repr=False)
+    orientation: float = 1.0  # det [DF; tᵀ], the branch-point test function
     outside: bool = False  # some of the orbit lies outside the model's domain
 
 
@@ -144,7 +145,8 @@ class _Stepper:
                                     ref, ref_direction))
         return ext.tangent_from(J, previous)
 
-    def point(self, X, tangent) -> BranchPoint:
+    def point(self, X, tangent_and_det) -> BranchPoint:
+        tangent, orientation = tangent_and_det
         value = float(X[-1])
         params = ext.with_value(self.params, self.field, jnp.asarray(value))
         segments, T = np.asarray(X[:-2]).reshape(-1, self.dim), float(X[-2])
@@ -160,13 +162,14 @@ class _Stepper:
                          amplitude=amplitude(self.model, samples) if not outside else math.nan,
                          multipliers=fl.multipliers, trivial=fl.trivial, trivial_error=fl.trivial_error,
                          max_multiplier=fl.max_multiplier, stable=fl.stable, X=np.asarray(X), tangent=tangent,
-                         outside=outside)
+                         orientation=orientation, outside=outside)
         return bp
 
 
 def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opts: ContinuationOptions, max_period):
     lo, hi = bounds
-    start = dataclasses.replace(start, tangent=start.tangent * sign)  # oriented along the travel
+    # oriented along the travel (flipping t flips the sign of det [DF; tᵀ] too)
+    start = dataclasses.replace(start, tangent=start.tangent * sign, orientation=start.orientation * sign)
     points, specials = [start], []
     t = start.tangent
     ds = opts.ds
@@ -189,7 +192,7 @@ def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opt
         else:
             X, ok, _, steps = stepper.correct(current.X, X_pred, t)
         if ok:
-            t_new = stepper.tangent(X, t)
+            t_new, orientation = stepper.tangent(X, t)
             turn = math.acos(min(1.0, abs(float(np.dot(t_new, t)))))
             ok = turn <= opts.max_turn and X[-2] > 0
         if not ok:
@@ -197,7 +200,7 @@ def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opt
             if ds < opts.ds_min:
                 return points, specials, "no_convergence"
             continue
-        new = stepper.point(X, t_new)
+        new = stepper.point(X, (t_new, orientation))
         if new.outside:
             return points, specials, "left_domain"
         found = detect_between(stepper, current, new, t, ds if not hit_bound else None, opts)

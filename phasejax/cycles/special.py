@@ -7,9 +7,12 @@ Test functions, evaluated at every branch point, change sign at
   tangent is the robust detector, since at the fold the trivial and the
   critical multiplier merge into a Jordan block and cannot be told apart);
 - a branch point, a real multiplier through +1 while λ does not turn back:
-  ψ_BP = Re Π_i (μ_i − 1) changes sign without ψ_fold (a pitchfork of cycles:
-  the barrel's rolling cycles can be symmetric under the rod flip composed
-  with half a period, and such symmetric cycles bifurcate this way);
+  ψ_BP = det [DF; tᵀ], which stays nonzero through a fold but changes sign
+  where the kernel of DF becomes two-dimensional (a pitchfork of cycles: the
+  barrel's rolling cycles are symmetric under the rod flip composed with half
+  a period, y(t + T/2) = S y(t), and such cycles bifurcate this way). Testing
+  Π(μ_i − 1) instead proved unreliable: next to the trivial multiplier a
+  second one near 1 makes the trivial one ambiguous;
 - a period doubling (flip), a real multiplier through −1:
   ψ_PD = Re Π_i (1 + μ_i) over the nontrivial μ_i (a complex pair contributes
   |1 + μ|² > 0, so only real multipliers can flip its sign);
@@ -22,9 +25,11 @@ Test functions, evaluated at every branch point, change sign at
 Location: between consecutive points X_k and X_{k+1} = X(Δs) of the branch,
 X(s) is the arclength correction from X_k + s t_k, and the zero of ψ(X(s)) on
 (0, Δs) is bracketed by the Illinois variant of regula falsi until the bracket
-is narrower than `locate_tol` in arclength. The reported tolerance is the
-difference of λ across the final bracket (at a fold λ is quadratic in s, so
-it is far below the bracket width).
+is narrower than `locate_tol` in arclength, or a correction fails. The
+reported tolerance is the difference of λ across the final bracket (at a fold
+λ is quadratic in s, so it is far below the bracket width). Branch points are
+located less well (≈ 1e-4 in λ on the barrel): next to them the corrector's
+matrix is singular, and corrections fail or jump onto the crossing branch.
 """
 
 from __future__ import annotations
@@ -64,7 +69,7 @@ def psi_fold(point) -> float:
 
 
 def psi_bp(point) -> float:
-    return float(np.real(np.prod(nontrivial(point) - 1.0)))
+    return float(point.orientation)
 
 
 def psi_pd(point) -> float:
@@ -125,7 +130,7 @@ def detect_between(stepper, a, b, t, ds, opts) -> list[SpecialPoint]:
     found = []
     changed = {kind: np.sign(test(a)) != np.sign(test(b)) for kind, test in TESTS.items()}
     for kind, test in TESTS.items():
-        if not changed[kind] or s_end <= 0 or (kind == "branch_point" and changed["fold"]):
+        if not changed[kind] or s_end <= 0:
             continue
         p, tolerance = _locate(stepper, a, b, t, s_end, test, opts.locate_tol)
         if kind == "torus" and not _is_torus(p):
