@@ -8,7 +8,7 @@ import math
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from toy_models import DrivenPendulum, StuartLandau, SubcriticalHopf
+from toy_models import DrivenPendulum, FlipCycle, StuartLandau, SubcriticalHopf, TorusCycle
 
 import phasejax
 from phasejax.attractors import catalogue
@@ -229,3 +229,24 @@ def test_flow_map_derivative_in_time_is_the_vector_field(barrel1, rolling11):
     dT = jax.jacfwd(lambda T: flow_map(barrel1, p, y0, T))(T)
     expected = barrel1.vector_field(0.0, flow_map(barrel1, p, y0, T), p)
     assert np.max(np.abs(np.asarray(dT - expected))) < 1e-8
+
+
+@pytest.mark.parametrize("model,kind", [(FlipCycle(), "period_doubling"), (TorusCycle(), "torus")],
+                         ids=["flip", "torus"])
+def test_period_doubling_and_torus_points_located(model, kind):
+    p = model.default_params()
+    orbit = shoot(model, p, [1.0, 0.0, 0.0, 0.0], 2 * math.pi, options=ContinuationOptions().shooting)
+    branch = continue_orbit(model, p, orbit, "lam", (-0.3, 0.2), directions="up",
+                            options=ContinuationOptions(ds_max=0.1))
+    assert branch.stop_reason == "parameter_bound"
+    assert [s.type for s in branch.special_points] == [kind]
+    point = branch.special_points[0]
+    assert point.value == pytest.approx(0.0, abs=1e-9)
+    mu = np.delete(point.multipliers, np.argmin(np.abs(point.multipliers - 1.0)))
+    critical = mu[np.argmin(np.abs(np.abs(mu) - 1.0))]
+    if kind == "period_doubling":
+        assert critical == pytest.approx(-1.0, abs=1e-8)
+    else:
+        assert abs(critical) == pytest.approx(1.0, abs=1e-8)
+        assert abs(np.angle(critical)) == pytest.approx(2 * math.pi * (p.nu - 1), abs=1e-7)
+    assert [pt.stable for pt in branch.points] == [pt.value < 0 for pt in branch.points]

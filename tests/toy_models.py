@@ -169,3 +169,60 @@ class DrivenPendulum(AbstractModel):
     def vector_field(self, t, s, p):
         theta, omega = s[0], s[1]
         return jnp.stack([omega, p.torque - p.damping * omega - jnp.sin(theta)])
+
+
+class NormalParams(AbstractParams):
+    lam: float = -0.2  # the normal rate that crosses 0
+    lam2: float = -1.0  # the other normal rate (FlipCycle)
+    nu: float = 1.3  # rotation of the normal plane (TorusCycle)
+
+
+def _unit_circle_cycle(x, y):
+    r2 = x * x + y * y
+    return (1.0 - r2) * x - y, (1.0 - r2) * y + x
+
+
+class FlipCycle(AbstractModel):
+    """The cycle x² + y² = 1 (period 2π) with a normal plane (u, w) that turns by
+    half a revolution per period (a Möbius band): in the frame rotated by θ/2 the
+    normal rates are diag(λ, λ2), so the multipliers are 1, e^{−4π} (radial),
+    −e^{2πλ} and −e^{2πλ2}. At λ = 0 one passes −1: a period doubling."""
+
+    name: ClassVar[str] = "flip_cycle"
+
+    @property
+    def state_names(self):
+        return ("x", "y", "u", "w")
+
+    def default_params(self):
+        return NormalParams()
+
+    def vector_field(self, t, s, p):
+        x, y, u, w = s[0], s[1], s[2], s[3]
+        r = jnp.sqrt(x * x + y * y)
+        c, sn = x / r, y / r  # cos θ, sin θ: R(θ/2) diag(λ, λ2) R(−θ/2) needs only these
+        mean, half = 0.5 * (p.lam + p.lam2), 0.5 * (p.lam - p.lam2)
+        du = -0.5 * w + mean * u + half * (c * u + sn * w)
+        dw = 0.5 * u + mean * w + half * (sn * u - c * w)
+        dx, dy = _unit_circle_cycle(x, y)
+        return jnp.stack([dx, dy, du, dw])
+
+
+class TorusCycle(AbstractModel):
+    """The cycle x² + y² = 1 (period 2π) times a focus (u, w)' = (λ I + ν J)(u, w):
+    multipliers 1, e^{−4π}, e^{2π(λ ± iν)}; at λ = 0 the complex pair crosses the
+    unit circle: a Neimark–Sacker (torus) point."""
+
+    name: ClassVar[str] = "torus_cycle"
+
+    @property
+    def state_names(self):
+        return ("x", "y", "u", "w")
+
+    def default_params(self):
+        return NormalParams()
+
+    def vector_field(self, t, s, p):
+        x, y, u, w = s[0], s[1], s[2], s[3]
+        dx, dy = _unit_circle_cycle(x, y)
+        return jnp.stack([dx, dy, p.lam * u - p.nu * w, p.nu * u + p.lam * w])
