@@ -148,3 +148,12 @@ def test_orbit_settling_along_a_multiplier_near_minus_one_keeps_its_fundamental_
                     options=MappingOptions(t_transient=150.0, window=50.0, max_time=800.0))
     rolling = {a.label for a in cat.attractors if a.kind == "rolling"}
     assert rolling == {"1:1", "1:3"} and cat.n_r == 2
+
+
+def test_barrel_rocking_to_rest_is_a_fixpoint_not_a_cycle(barrel1):
+    # the rod swings about the off mode, damped only by rolling friction (decay
+    # ~0.06 /s): its tiny returns repeat to settle_tol while the swing still shrinks
+    params = barrel1.default_params().replace(a=1.1959, eps=0.2921)
+    cat = catalogue(barrel1, params, n_ic=64, seed=0,
+                    options=MappingOptions(t_transient=150.0, window=50.0, max_time=800.0))
+    assert [a.kind for a in cat.attractors] == ["fixpoint"]

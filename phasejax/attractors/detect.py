@@ -4,7 +4,9 @@ The window (states y_j at equally spaced times t_j, and the vector field
 f(y_j) there) is read in three steps:
 
 1. **Fixpoint.** Every coordinate on the cylinder (angles as cos, sin) varies
-   by less than `settle_tol` over the second half of the window.
+   by less than `settle_tol` over the second half of the window. A window
+   whose extent over its second half is less than `SHRINK` of that over its
+   first half is still closing in on something and counts as unsettled.
 2. **Poincaré section.** Upward crossings of the first ball's position x_1
    through the midpoint of its range in the window, located by cubic Hermite
    interpolation between samples (the vector field gives the derivatives, so
@@ -44,6 +46,9 @@ VELOCITY_TOL = 1e-3
 # Section points of a period-k orbit that agree this well after d | k returns
 # make d the period (see describe_windows, step 2'').
 DIVISOR_TOL = 0.02
+# An orbit whose extent over the window's second half is below this fraction of
+# its extent over the first half is still shrinking: not yet periodic.
+SHRINK = 0.5
 
 
 @dataclasses.dataclass
@@ -160,7 +165,12 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
     amplitude = 0.5 * ranges.max(axis=1)
     duration = t[-1] - t[0]
     window_velocity = R * (ys[:, -1, 0] - ys[:, 0, 0]) / duration if rolls else np.zeros(n)
-    fixpoint = np.max(np.ptp(z[:, T // 2:], axis=1), axis=1) < settle_tol
+    late_size = np.max(np.ptp(z[:, T // 2:], axis=1), axis=1)
+    fixpoint = late_size < settle_tol
+    # a spiral still closing in on a fixpoint (e.g. the barrel rocking, its swing
+    # damped by rolling friction over tens of seconds) can repeat its tiny
+    # returns to settle_tol; an orbit that shrinks across the window is not periodic
+    shrinking = late_size < SHRINK * np.max(np.ptp(z[:, :T // 2], axis=1), axis=1)
 
     # 2. section crossings of all trajectories at once, sorted by trajectory then time
     x = ys[:, :, coord]
@@ -210,6 +220,7 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
             later, _ = _return_errors(points, counts, e, d)
             found[e[later < DIVISOR_TOL]] = d
 
+    found[shrinking] = 0
     out: list[Features] = []
     periodic = np.nonzero(~fixpoint & (found > 0))[0]
     period = np.zeros(n)
