@@ -75,9 +75,10 @@ def rolling11(barrel1, barrel_catalogue):
 
 def test_barrel_cycles_agree_with_the_catalogue(barrel1, barrel_catalogue, rolling11):
     p = barrel1.default_params()
-    for mode, orbit in (("1:1", rolling11), ("1:3", seed_orbit(barrel1, p, "1:3", cat=barrel_catalogue))):
+    for mode, orbit in (("1:1", rolling11), ("1:3", seed_orbit(barrel1, p, "1:3", cat=barrel_catalogue)),
+                        ("0:1", seed_orbit(barrel1, p, "0:1", cat=barrel_catalogue))):
         entry = find_entry(barrel_catalogue, mode)
-        assert orbit.converged and orbit.winding == 1
+        assert orbit.converged and orbit.winding == entry.p
         assert orbit.period == pytest.approx(entry.period, rel=1e-4)
         assert orbit.mean_velocity(barrel1) == pytest.approx(entry.mean_velocity, rel=1e-4)
 
@@ -250,3 +251,16 @@ def test_period_doubling_and_torus_points_located(model, kind):
         assert abs(critical) == pytest.approx(1.0, abs=1e-8)
         assert abs(np.angle(critical)) == pytest.approx(2 * math.pi * (p.nu - 1), abs=1e-7)
     assert [pt.stable for pt in branch.points] == [pt.value < 0 for pt in branch.points]
+
+
+def test_two_rod_barrel_cycle(barrel2):
+    """Shooting in 8 dimensions from a rounded guess of the 1:3 mode at ε = 1
+    (what `phasejax cycle --model barrel2 --eps 1 --mode 1:3` starts from)."""
+    p = barrel2.default_params().replace(eps=1.0)
+    guess = [5.436, 3.93, 0.0, 3.78, -0.065, 0.421, 3.016, -0.043]
+    orbit = shoot(barrel2, p, guess, 2.27, winding=1)
+    assert orbit.converged
+    assert orbit.period == pytest.approx(2.270684, abs=1e-5)
+    assert orbit.mean_velocity(barrel2) == pytest.approx(2 * math.pi / orbit.period)
+    fl = floquet(barrel2, p, orbit)
+    assert fl.trivial_error < 1e-9 and fl.stable and len(fl.multipliers) == 8
