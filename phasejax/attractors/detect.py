@@ -81,6 +81,17 @@ def embed(model: AbstractModel, ys: np.ndarray) -> np.ndarray:
     return np.stack(cols, axis=-1)
 
 
+def _extent(model: AbstractModel, ys: np.ndarray) -> np.ndarray:
+    """max over the cylinder coordinates of their peak-to-peak range along axis 1
+    (the same as on `embed(ys)`, without building it: windows are large)."""
+    size = np.zeros(ys.shape[0])
+    for i in range(model.dim):
+        columns = (np.cos(ys[:, :, i]), np.sin(ys[:, :, i])) if i in model.angle_indices else (ys[:, :, i],)
+        for c in columns:
+            size = np.maximum(size, c.max(axis=1) - c.min(axis=1))
+    return size
+
+
 def actuator_indices(model: AbstractModel) -> list[int]:
     return [i for i, name in enumerate(model.state_names) if name.startswith("x")]
 
@@ -156,7 +167,6 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
     docstring, vectorised over trajectories."""
     n, T, _ = ys.shape
     rows = np.arange(n)
-    z = embed(model, ys)
     rods = actuator_indices(model)
     coord = rods[0]
     rolls = model.rolls
@@ -165,12 +175,12 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
     amplitude = 0.5 * ranges.max(axis=1)
     duration = t[-1] - t[0]
     window_velocity = R * (ys[:, -1, 0] - ys[:, 0, 0]) / duration if rolls else np.zeros(n)
-    late_size = np.max(np.ptp(z[:, T // 2:], axis=1), axis=1)
+    late_size = _extent(model, ys[:, T // 2:])
     fixpoint = late_size < settle_tol
     # a spiral still closing in on a fixpoint (e.g. the barrel rocking, its swing
     # damped by rolling friction over tens of seconds) can repeat its tiny
     # returns to settle_tol; an orbit that shrinks across the window is not periodic
-    shrinking = late_size < SHRINK * np.max(np.ptp(z[:, :T // 2], axis=1), axis=1)
+    shrinking = late_size < SHRINK * _extent(model, ys[:, :T // 2])
 
     # 2. section crossings of all trajectories at once, sorted by trajectory then time
     x = ys[:, :, coord]
@@ -190,7 +200,7 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
     first = np.concatenate([[0], np.cumsum(counts)[:-1]])
     m_max = max(int(counts.max()) if n else 0, 1)
     position = np.arange(len(traj)) - first[traj]
-    points = np.full((n, m_max, z.shape[-1]), np.nan)
+    points = np.full((n, m_max, model.dim + len(model.angle_indices)), np.nan)
     points[traj, position] = embed(model, states)
     times = np.full((n, m_max), np.nan)
     times[traj, position] = t[j] + theta * h
