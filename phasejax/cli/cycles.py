@@ -137,7 +137,7 @@ def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_outpu
     if plot is not None:
         from ..plotting.branches import plot_branch
 
-        plot_branch(branch, plot, title=f"{model} {orbit.label}, a = {params.a:g}, eps = {params.eps:g} start; "
+        plot_branch(branch, plot, title=f"{model}: {orbit.label} branch from a = {params.a:g}, eps = {params.eps:g}\n"
                     f"stop: {branch.stop_reason}")
     if json_output:
         print(json.dumps(out))

@@ -61,7 +61,8 @@ def plot_branch(branch, path=None, *, title: str = ""):
     draw_branch(ax, branch, color="C0", label=f"{branch.label or 'cycle'} branch")
     types = sorted({sp.type for sp in branch.special_points if sp.type in MARKERS})
     ax.set(xlabel=PARAM_LABELS.get(branch.param, branch.param), ylabel=r"mean velocity $\langle v_b\rangle$ (m/s)",
-           title=title or f"{branch.label or 'cycle'} branch: stop — {branch.stop_reason}")
+           title=title or f"{branch.label or 'cycle'} branch\nstop: {branch.stop_reason}")
+    ax.title.set_fontsize(10)
     ax.legend(handles=ax.get_legend_handles_labels()[0] + legend_handles(types), fontsize=8)
     ax.grid(alpha=0.3)
     if path is not None:
