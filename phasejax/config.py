@@ -160,7 +160,11 @@ class OutputConfig(_Strict):
 
 
 class ExecutorConfig(_Strict):
-    kind: Literal["local"] = Field("local", description="local: in this process, over all cores.")
+    kind: Literal["local", "dask"] = Field(
+        "local", description="local: in this process, over all cores; dask: a Dask distributed cluster.")
+    address: str | None = Field(None, description="dask: the scheduler's address; null starts a local cluster.")
+    n_workers: Annotated[int, Field(ge=1)] = Field(2, description="dask, local cluster: worker processes.")
+    processes: bool = Field(True, description="dask, local cluster: workers as processes (false: threads).")
     cells_per_tile: Annotated[int, Field(ge=1)] | None = Field(
         None, description="Cells integrated (and written) together, in whole rows; default: one row when seeding from "
                     "neighbours (seeds cross tile boundaries only), else rows making about 4096 trajectories.")

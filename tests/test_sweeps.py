@@ -132,3 +132,17 @@ def test_basin_map(tmp_path):
             assert name.split()[2] in "+-" and np.sign(v) == (1 if name.split()[2] == "+" else -1)
     [figure] = plot_dataset(ds, tmp_path)
     assert figure.name == "slice.png" and figure.stat().st_size > 10_000
+
+
+def test_dask_executor_gives_the_local_result(phase, tmp_path):
+    # a local Dask cluster of two thread workers: each takes half of a row's cells
+    # as its own batch, so arithmetic differs at round-off; compare away from boundaries
+    local = phase[0]
+    spec = dict(PHASE, executor={"kind": "dask", "n_workers": 2, "processes": False, "cells_per_tile": 2})
+    ds, summary = run_job(parse_job(spec), tmp_path, log=lambda _: None)
+    assert summary["tiles_computed_now"] == summary["tiles"] == 4
+    quiet = ~(local["near_boundary"].values | ds["near_boundary"].values)
+    assert quiet.sum() >= 2
+    np.testing.assert_array_equal(ds["n_r"].values[quiet], local["n_r"].values[quiet])
+    assert set(ds["class"].values[ds["found"].values[quiet].any(axis=0)]) == \
+        set(local["class"].values[local["found"].values[quiet].any(axis=0)])

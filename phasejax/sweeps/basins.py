@@ -3,8 +3,9 @@
 Two state coordinates vary on a grid (`y` indexes rows, `x` columns; the
 dimensions are named ``<coordinate>_0``: initial values), the others are
 fixed, at one parameter point. Rows are computed in tiles of about
-`TRAJECTORIES_PER_TILE` pixels; each tile's attractors are matched to the
-classes of earlier tiles by mode family, direction and features
+`TRAJECTORIES_PER_TILE` pixels, one catalogue per pixel row; each row's
+attractors are matched to the classes found before by mode family, direction
+and features
 (`classes.ClassRegistry` with `fold_mirror=False`: a left and a right 1:1
 mode are different basins).
 """
@@ -19,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..attractors import catalogue
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
+from .executors import make_executor
 from .phase_diagram import TRAJECTORIES_PER_TILE, mapping_options
 from .provenance import provenance
 from .store import TileStore
@@ -39,8 +40,8 @@ def _template(job, model, params) -> xr.Dataset:
         {"label": ((ydim, xdim), np.full((len(ys), len(xs)), NO_CLASS, np.int32),
                    {"long_name": "attractor class reached from each initial condition",
                     "description": "index into the class coordinate"})},
-        coords={ydim: (ydim, ys, {"long_name": f"initial {_symbol(ic.y.coordinate)}", "units": _unit(ic.y.coordinate)}),
-                xdim: (xdim, xs, {"long_name": f"initial {_symbol(ic.x.coordinate)}", "units": _unit(ic.x.coordinate)})})
+        coords={dim: (dim, values, {"long_name": f"initial {_symbol(name)}", "units": _unit(name)})
+                for dim, values, name in ((ydim, ys, ic.y.coordinate), (xdim, xs, ic.x.coordinate))})
     ds.attrs.update(provenance(job), kind="basins", title=f"basins of {job.model}",
                     params=json.dumps(params.as_dict()), fixed=json.dumps(_fixed(job, model)), grid_dims=[ydim, xdim],
                     parameter_point=f"a = {float(params.a):g}, ε = {float(params.eps):g}")
@@ -85,22 +86,32 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     base_state = np.array([_fixed(job, model).get(n, 0.0) for n in model.state_names])
     iy, ix = model.state_names.index(ic.y.coordinate), model.state_names.index(ic.x.coordinate)
     start, pixels, total = time.perf_counter(), 0, len(ys) * len(xs)
-    for t, rows in enumerate(tiles):
-        if done[t]:
-            continue
-        y0 = np.tile(base_state, (len(rows) * len(xs), 1))
-        y0[:, iy] = np.repeat(ys[list(rows)], len(xs))
-        y0[:, ix] = np.tile(xs, len(rows))
-        cat = catalogue(model, params, y0, options=options)
-        ids = registry.assign(cat.attractors)
-        labels = np.asarray(ids, dtype=np.int32)[cat.labels].reshape(len(rows), len(xs))
-        store.write_tile(t, slice(rows[0], rows[-1] + 1), xr.Dataset({"label": ((ydim, xdim), labels)}),
-                         registry.as_dict())
-        pixels += len(y0)
-        elapsed = time.perf_counter() - start
-        left = sum(len(tiles[k]) for k in range(t + 1, len(tiles)) if not done[k]) * len(xs)
-        log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {pixels} pixels now, {pixels / elapsed:,.0f} trajectories/s, "
-            f"ETA {elapsed / pixels * left:.0f} s")
+    executor = None
+    try:
+        for t, rows in enumerate(tiles):
+            if done[t]:
+                continue
+            # one catalogue per pixel row, all rows of the tile in one batch
+            row_y0 = []
+            for i in rows:
+                y0 = np.tile(base_state, (len(xs), 1))
+                y0[:, iy], y0[:, ix] = ys[i], xs
+                row_y0.append(y0)
+            if executor is None:
+                executor = make_executor(job.executor)
+            cats = executor.catalogues(model, [params] * len(rows), row_y0, seed=None, options=options)
+            labels = np.stack([np.asarray(registry.assign(cat.attractors), dtype=np.int32)[cat.labels]
+                               for cat in cats])
+            store.write_tile(t, slice(rows[0], rows[-1] + 1), xr.Dataset({"label": ((ydim, xdim), labels)}),
+                             registry.as_dict())
+            pixels += labels.size
+            elapsed = time.perf_counter() - start
+            left = sum(len(tiles[k]) for k in range(t + 1, len(tiles)) if not done[k]) * len(xs)
+            log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {pixels} pixels now, {pixels / elapsed:,.0f} "
+                f"trajectories/s, ETA {elapsed / pixels * left:.0f} s")
+    finally:
+        if executor is not None:
+            executor.close()
     wall = time.perf_counter() - start
     if store.complete:
         ds = store.read()

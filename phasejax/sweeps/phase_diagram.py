@@ -25,10 +25,11 @@ import time
 import numpy as np
 import xarray as xr
 
-from ..attractors import MappingOptions, catalogue_cells, default_box, sample_box
+from ..attractors import MappingOptions, default_box, sample_box
 from ..flow import Solver
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
+from .executors import make_executor
 from .provenance import provenance
 from .store import TileStore
 
@@ -281,45 +282,50 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
 
     start, trajectories, cells_done = time.perf_counter(), 0, 0
     total_cells = grid.n_rows * grid.n_cols
-    prev = None
-    for t, rows in enumerate(tiles):
-        if done[t]:
-            prev = None
+    prev, executor = None, None
+    try:
+        for t, rows in enumerate(tiles):
+            if done[t]:
+                prev = None
+                cells_done += len(rows) * grid.n_cols
+                continue
+            if prev is None:
+                prev = _previous_row(store, rows[0] - 1, grid)
+            cell_params, cell_y0 = [], []
+            for i in rows:
+                for j in range(grid.n_cols):
+                    c = i * grid.n_cols + j
+                    p = base.replace(**grid.cell(i, j)).validate()
+                    y0 = sample_box(model, box, n_ic, [job.initial_conditions.seed, c])
+                    seeds = _seeds(prev, j, n_seed) if i == rows[0] else np.empty((0, model.dim))
+                    cell_params.append(p)
+                    cell_y0.append(np.concatenate([y0, seeds.reshape(-1, model.dim)]))
+            if executor is None:
+                executor = make_executor(job.executor)
+            cats = executor.catalogues(model, cell_params, cell_y0, seed=job.initial_conditions.seed, options=options)
+            records = []
+            for r, i in enumerate(rows):
+                row = []
+                for j in range(grid.n_cols):
+                    cat = cats[r * grid.n_cols + j]
+                    row.append(_cell_record(cat, registry.assign(cat.attractors), n_ic, n_seed, model.dim))
+                records.append(row)
+            last = records[-1]
+            prev = _seed_source([r["attractor_class"] for r in last], [r["attractor_direction"] for r in last],
+                                [r["attractor_state"] for r in last], grid)
+            store.write_tile(t, slice(rows[0], rows[-1] + 1), _tile_dataset(records, dims, grid, rows),
+                             registry.as_dict())
+            trajectories += sum(len(y) for y in cell_y0)
             cells_done += len(rows) * grid.n_cols
-            continue
-        if prev is None:
-            prev = _previous_row(store, rows[0] - 1, grid)
-        cell_params, cell_y0, n_seeds = [], [], []
-        for i in rows:
-            for j in range(grid.n_cols):
-                c = i * grid.n_cols + j
-                p = base.replace(**grid.cell(i, j)).validate()
-                y0 = sample_box(model, box, n_ic, [job.initial_conditions.seed, c])
-                seeds = _seeds(prev, j, n_seed) if i == rows[0] else np.empty((0, model.dim))
-                cell_params.append(p)
-                cell_y0.append(np.concatenate([y0, seeds.reshape(-1, model.dim)]))
-                n_seeds.append(len(seeds))
-        cats = catalogue_cells(model, cell_params, cell_y0, seed=job.initial_conditions.seed, options=options)
-        records = []
-        for r, i in enumerate(rows):
-            row = []
-            for j in range(grid.n_cols):
-                cat = cats[r * grid.n_cols + j]
-                row.append(_cell_record(cat, registry.assign(cat.attractors), n_ic, n_seed, model.dim))
-            records.append(row)
-        last = records[-1]
-        prev = _seed_source([r["attractor_class"] for r in last], [r["attractor_direction"] for r in last],
-                            [r["attractor_state"] for r in last], grid)
-        store.write_tile(t, slice(rows[0], rows[-1] + 1), _tile_dataset(records, dims, grid, rows),
-                         registry.as_dict())
-        trajectories += sum(len(y) for y in cell_y0)
-        cells_done += len(rows) * grid.n_cols
-        elapsed = time.perf_counter() - start
-        computed = sum(len(tiles[k]) for k in range(t + 1) if not done[k]) * grid.n_cols
-        remaining = total_cells - cells_done
-        eta = elapsed / computed * remaining if computed else math.nan
-        log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {cells_done}/{total_cells} cells, "
-            f"{trajectories / elapsed:,.0f} trajectories/s, ETA {eta:.0f} s")
+            elapsed = time.perf_counter() - start
+            computed = sum(len(tiles[k]) for k in range(t + 1) if not done[k]) * grid.n_cols
+            remaining = total_cells - cells_done
+            eta = elapsed / computed * remaining if computed else math.nan
+            log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {cells_done}/{total_cells} cells, "
+                f"{trajectories / elapsed:,.0f} trajectories/s, ETA {eta:.0f} s")
+    finally:
+        if executor is not None:
+            executor.close()
     wall = time.perf_counter() - start
     if store.complete:
         ds = store.read()
