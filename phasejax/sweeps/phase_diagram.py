@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -259,14 +260,32 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry, dims) -> xr.Dataset:
     }, coords={"class": ("class", list(registry.names), {"long_name": "attractor class (mode family)"})})
 
 
+def _compute_tile(job, model, grid: _Grid, rows, base, box, prev, executor, registry: ClassRegistry, options):
+    """The stored records of the tile's cells, the seed source for the next tile,
+    and the number of trajectories integrated."""
+    n_ic, n_seed = job.initial_conditions.count, job.initial_conditions.seed_from_neighbours
+    cell_params, cell_y0 = [], []
+    for i in rows:
+        for j in range(grid.n_cols):
+            p = base.replace(**grid.cell(i, j)).validate()
+            y0 = sample_box(model, box, n_ic, [job.initial_conditions.seed, i * grid.n_cols + j])
+            seeds = _seeds(prev, j, n_seed) if i == rows[0] else np.empty((0, model.dim))
+            cell_params.append(p)
+            cell_y0.append(np.concatenate([y0, seeds.reshape(-1, model.dim)]))
+    cats = executor.catalogues(model, cell_params, cell_y0, seed=job.initial_conditions.seed, options=options)
+    records = [[_cell_record(cat, registry.assign(cat.attractors), n_ic, n_seed, model.dim)
+                for cat in cats[r * grid.n_cols:(r + 1) * grid.n_cols]] for r in range(len(rows))]
+    last = records[-1]
+    source = _seed_source([r["attractor_class"] for r in last], [r["attractor_direction"] for r in last],
+                          [r["attractor_state"] for r in last], grid)
+    return records, source, sum(len(y) for y in cell_y0)
+
+
 def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     """Compute (or resume) the job into `directory`/<name>.zarr; return the dataset and a run summary."""
-    from pathlib import Path
-
     model = get_model(job.model)
     grid = _Grid(job)
     options = mapping_options(job)
-    n_ic, n_seed = job.initial_conditions.count, job.initial_conditions.seed_from_neighbours
     rows_per_tile = _rows_per_tile(job, grid)
     tiles = [range(r, min(r + rows_per_tile, grid.n_rows)) for r in range(0, grid.n_rows, rows_per_tile)]
     dims = tuple(grid.names) if len(grid.names) == 2 else (grid.names[0],)
@@ -291,31 +310,13 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
                 continue
             if prev is None:
                 prev = _previous_row(store, rows[0] - 1, grid)
-            cell_params, cell_y0 = [], []
-            for i in rows:
-                for j in range(grid.n_cols):
-                    c = i * grid.n_cols + j
-                    p = base.replace(**grid.cell(i, j)).validate()
-                    y0 = sample_box(model, box, n_ic, [job.initial_conditions.seed, c])
-                    seeds = _seeds(prev, j, n_seed) if i == rows[0] else np.empty((0, model.dim))
-                    cell_params.append(p)
-                    cell_y0.append(np.concatenate([y0, seeds.reshape(-1, model.dim)]))
             if executor is None:
                 executor = make_executor(job.executor)
-            cats = executor.catalogues(model, cell_params, cell_y0, seed=job.initial_conditions.seed, options=options)
-            records = []
-            for r, i in enumerate(rows):
-                row = []
-                for j in range(grid.n_cols):
-                    cat = cats[r * grid.n_cols + j]
-                    row.append(_cell_record(cat, registry.assign(cat.attractors), n_ic, n_seed, model.dim))
-                records.append(row)
-            last = records[-1]
-            prev = _seed_source([r["attractor_class"] for r in last], [r["attractor_direction"] for r in last],
-                                [r["attractor_state"] for r in last], grid)
+            records, prev, n_traj = _compute_tile(job, model, grid, rows, base, box, prev, executor, registry,
+                                                  options)
             store.write_tile(t, slice(rows[0], rows[-1] + 1), _tile_dataset(records, dims, grid, rows),
                              registry.as_dict())
-            trajectories += sum(len(y) for y in cell_y0)
+            trajectories += n_traj
             cells_done += len(rows) * grid.n_cols
             elapsed = time.perf_counter() - start
             computed = sum(len(tiles[k]) for k in range(t + 1) if not done[k]) * grid.n_cols
