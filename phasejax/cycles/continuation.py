@@ -42,7 +42,7 @@ import numpy as np
 
 from ..models import AbstractModel, ParameterError
 from . import _extended as ext
-from .floquet import multipliers_of, segment_jacobians
+from .floquet import floquet
 from .shooting import (
     PeriodicOrbit,
     ShootingOptions,
@@ -150,12 +150,8 @@ class _Stepper:
         value = float(X[-1])
         params = ext.with_value(self.params, self.field, jnp.asarray(value))
         segments, T = np.asarray(X[:-2]).reshape(-1, self.dim), float(X[-2])
-        jac = np.asarray(segment_jacobians(self.model, self.sh, jnp.asarray(segments), jnp.asarray(T), params))
-        M = jac[0]
-        for j in jac[1:]:
-            M = j @ M
-        fl = multipliers_of(self.model, params, segments[0], M)
         orbit = PeriodicOrbit(segments[0], T, self.winding, segments, True, 0.0, 0, params)
+        fl = floquet(self.model, params, orbit, self.sh)
         samples = orbit_samples(self.model, params, orbit, 64, self.sh)
         outside = bool(np.any(np.asarray(self.model.outside_domain(jnp.asarray(samples.T), params))))
         bp = BranchPoint(value=value, state=segments[0], period=T, mean_velocity=orbit.mean_velocity(self.model),
@@ -264,5 +260,5 @@ def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: st
     reasons = {name: run[2] for name, run in runs.items()}
     reason = "; ".join(f"{name}: {why}" for name, why in reasons.items()) if len(reasons) > 1 else \
         next(iter(reasons.values()))
-    return Branch(param, label if label is not None else getattr(orbit, "label", None), points, specials,
+    return Branch(param, label if label is not None else orbit.label, points, specials,
                   reason, reasons)

@@ -33,5 +33,5 @@ def seed_orbit(model: AbstractModel, params, mode: str, *, direction: int = 1, n
     entry = find_entry(cat, mode, direction)
     winding = (entry.p or 0) * (entry.direction if entry.direction else 1)
     orbit = shoot(model, params, entry.state, entry.period, winding, options=options)
-    orbit.label = entry.label  # type: ignore[attr-defined]
+    orbit.label = entry.label
     return orbit

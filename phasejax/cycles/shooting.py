@@ -80,6 +80,7 @@ class PeriodicOrbit:
     residual: float
     n_newton: int
     params: object = None
+    label: str | None = None  # the p:q label of the catalogue entry it was seeded from
 
     def mean_velocity(self, model: AbstractModel) -> float | None:
         """⟨v_b⟩ = R · 2πp / T for a rolling model (exactly: φ advances 2πp per period)."""
