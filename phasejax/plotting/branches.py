@@ -56,11 +56,15 @@ def legend_handles(special_types=("fold", "branch_point", "period_doubling", "to
 
 
 def plot_branch(branch, path=None, *, title: str = ""):
-    """⟨v_b⟩ along one branch, for `phasejax continue --plot`."""
+    """⟨v_b⟩ along one branch (the amplitude for a model that does not roll), for
+    `phasejax continue --plot`."""
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
-    draw_branch(ax, branch, color="C0", label=f"{branch.label or 'cycle'} branch")
+    rolls = any(v is not None for v in branch.column("mean_velocity"))
+    y, ylabel = ("mean_velocity", r"mean velocity $\langle v_b\rangle$ (m/s)") if rolls else \
+        ("amplitude", "amplitude of the ball position (m)")
+    draw_branch(ax, branch, color="C0", label=f"{branch.label or 'cycle'} branch", y=y)
     types = sorted({sp.type for sp in branch.special_points if sp.type in MARKERS})
-    ax.set(xlabel=PARAM_LABELS.get(branch.param, branch.param), ylabel=r"mean velocity $\langle v_b\rangle$ (m/s)",
+    ax.set(xlabel=PARAM_LABELS.get(branch.param, branch.param), ylabel=ylabel,
            title=title or f"{branch.label or 'cycle'} branch\nstop: {branch.stop_reason}")
     ax.title.set_fontsize(10)
     ax.legend(handles=ax.get_legend_handles_labels()[0] + legend_handles(types), fontsize=8)
