@@ -264,3 +264,19 @@ def test_two_rod_barrel_cycle(barrel2):
     assert orbit.mean_velocity(barrel2) == pytest.approx(2 * math.pi / orbit.period)
     fl = floquet(barrel2, p, orbit)
     assert fl.trivial_error < 1e-9 and fl.stable and len(fl.multipliers) == 8
+
+
+def test_on_mode_branch_of_the_fixed_rod_ends_at_the_hopf_point(fixed_rod):
+    """The 0:1 cycle of model A, continued down in ε, shrinks onto the off mode
+    where phasejax.bifurcations puts its Hopf point."""
+    from phasejax.bifurcations import hopf_points
+
+    p = fixed_rod.default_params()
+    orbit = seed_orbit(fixed_rod, p, "0:1", n_ic=32, options=ContinuationOptions().shooting)
+    branch = continue_orbit(fixed_rod, p, orbit, "eps", (0.01, 0.25), directions="down")
+    assert branch.stop_reason == "amplitude_vanished"
+    assert all(pt.stable for pt in branch.points)
+    (hopf,) = hopf_points(fixed_rod, p, "eps", 0.01, 0.25)
+    end = branch.points[0]
+    assert end.amplitude < 0.03 and 0 < end.value - hopf.value < 1e-3
+    assert end.period == pytest.approx(hopf.period, rel=1e-3)
