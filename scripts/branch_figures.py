@@ -1,7 +1,8 @@
 """The paper's figure (MODEL.md §7 item 3), computed: ⟨v_b⟩ of every stable
 rolling branch of the one-rod barrel against ε at a = 1.9, and against a at
 ε = 0.25, each branch continued both ways to its ends, unstable parts dashed,
-folds and other special points marked, the off mode's Hopf point marked.
+folds and other special points marked, the off mode's Hopf point marked, and
+the 0:1 (on) mode's branch drawn at ⟨v_b⟩ = 0 with its stability.
 
     python scripts/branch_figures.py [--cut eps|a|both] [--n-ic 128]
 
@@ -87,11 +88,14 @@ def run_cut(name: str, n_ic: int):
     base = model.default_params().replace(**cut["fixed"])
     lo, hi = cut["range"]
     branches, found = [], []
+    on_mode = None  # (value, params, catalogue) where the 0:1 mode was first seen
     start = time.perf_counter()
     for value in cut["samples"]:
         params = base.replace(**{name: value})
         cat = catalogue(model, params, n_ic=n_ic, seed=0)
         rolling = [a for a in cat.attractors if a.kind == "rolling" and a.direction == 1]
+        if on_mode is None and any(a.label == "0:1" for a in cat.attractors):
+            on_mode = (value, params, cat)
         log(f"{name} = {value}: " + ", ".join(f"{a.label} {a.mean_velocity:.4f}" for a in rolling))
         for entry in rolling:
             found.append((value, entry))
@@ -119,8 +123,18 @@ def run_cut(name: str, n_ic: int):
                 if r is not None]
         checks.append({name: value, "label": entry.label, "catalogue_mean_velocity": entry.mean_velocity,
                        "relative_difference": min(rels) if rels else None})
+    resting = None
+    if on_mode is not None:  # the 0:1 (on) mode, barrel at rest: drawn at <v_b> = 0
+        value, params, cat = on_mode
+        orbit = seed_orbit(model, params, "0:1", cat=cat, options=CONTINUATION_SHOOTING)
+        resting = continue_orbit(model, params, orbit, name, (lo, hi), label="0:1",
+                                 options=ContinuationOptions(max_steps=500, ds_max=0.25, max_period=MAX_PERIOD))
+        resting.start, resting.modes = (value, "0:1"), {"0:1"}  # type: ignore[attr-defined]
+        log(f"  continued 0:1 from {name} = {value}: {len(resting.points)} points, stop {resting.stop_reason}")
+        for sp in resting.special_points:
+            log(f"    {sp.type} {name} = {sp.value:.6f} T = {sp.period:.4f}")
     log(f"cut {name}: {time.perf_counter() - start:.0f} s")
-    return model, base, branches, checks, found
+    return model, base, branches, checks, found, resting
 
 
 def hopf_marks(model, base, name):
@@ -132,8 +146,10 @@ def hopf_marks(model, base, name):
     return hopf_points(model, base, name, lo, hi)
 
 
-def figure(name, base, branches, hopfs, found, path):
+def figure(name, base, branches, hopfs, found, resting, path):
     fig, ax = plt.subplots(figsize=(8.5, 5.5), constrained_layout=True)
+    if resting is not None:
+        draw_branch(ax, resting, color="0.45", label="0:1 mode (barrel at rest, on mode)")
     for k, b in enumerate(branches):
         modes = " and ".join(sorted(b.modes, key=lambda m: int(m.split(":")[1])))
         draw_branch(ax, b, color=f"C{k}", label=f"branch of the {modes} mode{'s' if len(b.modes) > 1 else ''}")
@@ -156,7 +172,7 @@ def figure(name, base, branches, hopfs, found, path):
                               label=f"Hopf point of the off mode ({name} = {hopfs[0].value:.4f})"))
     handles.append(Line2D([], [], marker="+", ms=9, mew=1.4, color="C3", ls="none",
                           label="attractor catalogue (stable, from random starts)"))
-    types = sorted({sp.type for b in branches for sp in b.special_points})
+    types = sorted({sp.type for b in branches + ([resting] if resting else []) for sp in b.special_points})
     ax.legend(handles=handles + legend_handles(types), fontsize=8, loc="best")
     fixed = ", ".join(f"{k} = {v:g}" for k, v in CUTS[name]["fixed"].items())
     ax.set(xlabel=PARAM_LABELS[name], ylabel=r"mean velocity $\langle v_b\rangle$ (m/s)",
@@ -189,10 +205,11 @@ def main():
     args = parser.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
     for name in (("eps", "a") if args.cut == "both" else (args.cut,)):
-        model, base, branches, checks, found = run_cut(name, args.n_ic)
+        model, base, branches, checks, found, resting = run_cut(name, args.n_ic)
         hopfs = hopf_marks(model, base, name)
-        figure(name, base, branches, hopfs, found, OUT / f"branches_{name}.png")
-        (OUT / f"branches_{name}.json").write_text(json.dumps(summary(name, branches, checks, hopfs), indent=1))
+        figure(name, base, branches, hopfs, found, resting, OUT / f"branches_{name}.png")
+        everything = branches + ([resting] if resting is not None else [])
+        (OUT / f"branches_{name}.json").write_text(json.dumps(summary(name, everything, checks, hopfs), indent=1))
         log(f"wrote {OUT / f'branches_{name}.png'}")
 
 
