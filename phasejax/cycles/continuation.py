@@ -163,6 +163,8 @@ class _Stepper:
 
 
 def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opts: ContinuationOptions, max_period):
+    """Step from `start` along sign · tangent until a stop condition; returns
+    (points from the start on, special points found, stop reason)."""
     lo, hi = bounds
     # oriented along the travel (flipping t flips the sign of det [DF; tᵀ] too)
     start = dataclasses.replace(start, tangent=start.tangent * sign, orientation=start.orientation * sign)
