@@ -68,13 +68,14 @@ def accuracy(n=64):
     return out
 
 
+# VmHWM of the child itself: getrusage's ru_maxrss would carry this process's peak over fork and exec
 _MEMORY = """
-import resource, numpy as np, phasejax
+import numpy as np, phasejax
 from phasejax.models import get_model
 m = get_model("barrel1")
 y0 = np.random.default_rng(0).uniform(-0.4, 0.4, size=({n}, 5))
 phasejax.integrate(m, m.default_params(), y0, t1=5.0)
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024)
+print(next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM")) // 1024)
 """
 
 

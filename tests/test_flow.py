@@ -191,15 +191,18 @@ def test_bad_input_is_refused_by_name(barrel1):
         Solver(rtol=0.0)
 
 
+# VmHWM, not getrusage's ru_maxrss: Linux carries ru_maxrss over fork and exec,
+# so a child of a big pytest process would report the parent's peak.
 _MEMORY_SCRIPT = """
-import resource, numpy as np, phasejax
+import numpy as np, phasejax
 from phasejax.models import get_model
 m = get_model("barrel1")
 rng = np.random.default_rng(0)
 y0 = rng.uniform(-0.4, 0.4, size=(100_000, 5))
 r = phasejax.integrate(m, m.default_params(), y0, t1=2.0)
 assert r.final_state.shape == (100_000, 5)
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss // 1024, r.status_counts()["ok"])
+peak_kb = next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM"))
+print(peak_kb // 1024, r.status_counts()["ok"])
 """
 
 
