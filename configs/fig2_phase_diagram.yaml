@@ -11,6 +11,9 @@ grid:
 initial_conditions:
   count: 64
   seed: 0
+  # the default box's |dphi| <= 4 rad/s misses the 1:1 mode at eps >~ 0.9, which rolls
+  # at ~6 rad/s before its fold at eps = 0.975 (found by continuation, docs/cycles.md)
+  box: {dphi: [-7.0, 7.0]}
   seed_from_neighbours: 8
 mapping:
   t_transient: 150

@@ -4,6 +4,8 @@ symmetries."""
 import math
 
 import jax
+
+import phasejax
 import numpy as np
 import pytest
 
@@ -157,3 +159,15 @@ def test_barrel_rocking_to_rest_is_a_fixpoint_not_a_cycle(barrel1):
     cat = catalogue(barrel1, params, n_ic=64, seed=0,
                     options=MappingOptions(t_transient=150.0, window=50.0, max_time=800.0))
     assert [a.kind for a in cat.attractors] == ["fixpoint"]
+
+
+def test_sharp_cycle_is_periodic_although_coarse_samples_blur_its_returns(barrel1):
+    # the ball swings to 0.92 R: section points interpolated from 0.04 s samples
+    # scatter by 2.5e-3 > settle_tol on the settled cycle; the fine second look sees it
+    params = barrel1.default_params().replace(a=2.3, eps=0.25)
+    cat = catalogue(barrel1, params, n_ic=64, seed=0, options=MappingOptions(
+        t_transient=150.0, window=50.0, max_time=800.0, solver=phasejax.Solver(dt=0.02)))
+    kinds = {a.kind for a in cat.attractors}
+    assert "quasiperiodic" not in kinds and "chaotic" not in kinds
+    drifting = [a for a in cat.attractors if a.kind == "backforth_drifting"]
+    assert {a.label for a in drifting} == {"1:1"} and abs(abs(drifting[0].mean_velocity) - 3.2536) < 1e-3

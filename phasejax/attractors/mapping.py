@@ -4,7 +4,9 @@ only the trajectories that have not settled.
 Round r integrates every still-active trajectory for `t_transient` and then
 records a `window`; those whose window shows a fixpoint or a periodic orbit
 (`detect.describe_windows`) are done, the rest go on from where they stopped,
-until `max_time` of integration per trajectory is spent. Trajectories still
+until `max_time` of integration per trajectory is spent (a trajectory that
+misses the settle tolerance only narrowly is first looked at again, finely
+sampled: `_refine`). Trajectories still
 unsettled then get a largest-Lyapunov-exponent estimate (two nearby copies,
 renormalised every `lyapunov_segment` s, Benettin-style) to tell chaos from a
 torus.
@@ -39,12 +41,14 @@ class MappingOptions:
     lyapunov_time: float = 200.0
     lyapunov_segment: float = 10.0
     lyapunov_tol: float = 0.02
+    refine_factor: float = 20.0
+    refine_window: float = 30.0
     solver: Solver = Solver()
     chunk_size: int = 4096
 
     def __post_init__(self):
         for name in ("t_transient", "window", "save_dt", "max_time", "settle_tol", "hysteresis",
-                     "lyapunov_time", "lyapunov_segment", "lyapunov_tol"):
+                     "lyapunov_time", "lyapunov_segment", "lyapunov_tol", "refine_factor", "refine_window"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ParameterError(name, value, "a finite number > 0")
@@ -105,14 +109,15 @@ def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: M
         elapsed[active] += result.t_final
         state[active] = result.final_state
         ok = result.status == Status.OK
+        last_round = elapsed[active[0]] + round_length > opts.max_time + 1e-9
         features = iter(())
         if ok.any():
             ok_params = _take(active_params, ok)
-            features = iter(describe_windows(model, ok_params, result.window_t, result.window[ok],
-                                             _field_of(model, ok_params),
-                                             settle_tol=opts.settle_tol, k_max=opts.k_max,
-                                             hysteresis=opts.hysteresis))
-        last_round = elapsed[active[0]] + round_length > opts.max_time + 1e-9
+            described = describe_windows(model, ok_params, result.window_t, result.window[ok],
+                                         _field_of(model, ok_params), settle_tol=opts.settle_tol,
+                                         k_max=opts.k_max, hysteresis=opts.hysteresis)
+            _refine(model, ok_params, active[ok], described, state, elapsed, opts)
+            features = iter(described)
         still = []
         for j, i in enumerate(active):
             if not ok[j]:
@@ -133,6 +138,36 @@ def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: M
         for i, lam in zip(unsettled, exponents):
             outcomes[i] = classify_unsettled(outcomes[i].features, float(lam), opts.lyapunov_tol)
     return MappingResult(outcomes, float(elapsed.sum()), n * opts.max_time, rounds)
+
+
+def _refine(model, params, rows, features: list[Features], state, elapsed, opts: MappingOptions) -> None:
+    """Look again, finely sampled, at trajectories that missed `settle_tol` by
+    less than `refine_factor`: on a sharp orbit the section points interpolated
+    from the window's samples are off by ~h⁴ y⁽⁴⁾, which can exceed the
+    tolerance on a settled cycle (seen at a = 2.3, ε = 0.25: return error
+    2.5e-3 at save_dt = 0.05, 1.5e-5 at 0.01). They are integrated on for
+    `refine_window` with a step of at most 0.005 s sampled every 0.01 s, and
+    take those features if they settle. Updates `features`, `state`, `elapsed`."""
+    near = [j for j, f in enumerate(features)
+            if f.kind == "unsettled" and f.return_error < opts.refine_factor * opts.settle_tol]
+    if not near:
+        return
+    near = np.asarray(near)
+    fine = dataclasses.replace(opts.solver, dt=min(opts.solver.dt, 0.005)) if not opts.solver.adaptive \
+        else opts.solver
+    sub = _take(params, near)
+    result = integrate(model, sub, state[rows[near]], opts.refine_window, window=opts.refine_window, save_dt=0.01,
+                       solver=fine, chunk_size=opts.chunk_size)
+    ok = result.status == Status.OK
+    settled = _take(sub, ok)
+    again = describe_windows(model, settled, result.window_t, result.window[ok], _field_of(model, settled),
+                             settle_tol=opts.settle_tol, k_max=opts.k_max, hysteresis=opts.hysteresis) if ok.any() \
+        else []
+    for j, f in zip(near[ok], again):
+        if f.kind != "unsettled":
+            features[j] = f
+            state[rows[j]] = result.final_state[np.searchsorted(near, j)]
+            elapsed[rows[j]] += opts.refine_window
 
 
 def largest_lyapunov(model: AbstractModel, params, states: np.ndarray, opts: MappingOptions,
