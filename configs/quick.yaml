@@ -1,13 +1,13 @@
 # A coarse phase diagram of the one-rod barrel: the README's main-job command.
 #   phasejax run configs/quick.yaml
-# 12 x 12 cells x 48 random initial conditions (+ up to 8 seeded from neighbours);
-# a few minutes on 2 cores. Writes results/quick/quick.zarr and the figures.
+# 20 x 20 cells x 48 random initial conditions (+ up to 8 seeded from neighbours);
+# about a minute on 2 cores. Writes results/quick/quick.zarr and the figures.
 kind: phase_diagram
 name: quick
 model: barrel1
 grid:
-  a: {linspace: [1.0, 2.6, 12]}        # neuron gain (1/m): rows
-  eps: {logspace: [0.01, 1.5, 12]}     # adaption rate (m²/s): columns, log-spaced
+  a: {linspace: [1.0, 2.6, 20]}        # neuron gain (1/m): rows
+  eps: {logspace: [0.01, 1.5, 20]}     # adaption rate (m²/s): columns, log-spaced
 initial_conditions:
   count: 48
   seed: 0
