@@ -66,9 +66,11 @@ class DaskExecutor(AbstractExecutor):
         return [cat for part in self.client.gather(futures) for cat in part]
 
     def close(self) -> None:
-        self.client.close()
         if self._cluster is not None:
-            self._cluster.close()
+            self.client.shutdown()  # scheduler and workers first, then this client: no dangling comms
+            self._cluster.close(timeout=30)
+        else:
+            self.client.close(timeout=30)
 
 
 def make_executor(config) -> AbstractExecutor:
