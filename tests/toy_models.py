@@ -14,23 +14,34 @@ class OscillatorParams(AbstractParams):
     omega2: float = 2.0 ** 0.5  # second oscillator (QuasiPeriodic only)
 
 
-class StuartLandau(AbstractModel):
-    """ż = (μ + iω) z − |z|² z, z = x + i y: for μ > 0 a circular limit cycle of
-    radius √μ and period 2π/ω; for μ < 0 a stable focus at 0."""
-
-    name: ClassVar[str] = "stuart_landau"
+class _RadialOscillator(AbstractModel):
+    """ż = g(|z|²) z + iω z, z = x + i y: a planar normal form whose cycles are
+    the circles where g = 0, each of period 2π/ω."""
 
     @property
     def state_names(self):
         return ("x", "y")
 
-    def default_params(self):
-        return OscillatorParams()
+    def growth(self, r2, p):
+        raise NotImplementedError
 
     def vector_field(self, t, s, p):
         x, y = s[0], s[1]
-        r2 = x * x + y * y
-        return jnp.stack([(p.mu - r2) * x - p.omega * y, (p.mu - r2) * y + p.omega * x])
+        g = self.growth(x * x + y * y, p)
+        return jnp.stack([g * x - p.omega * y, g * y + p.omega * x])
+
+
+class StuartLandau(_RadialOscillator):
+    """ż = (μ + iω) z − |z|² z, z = x + i y: for μ > 0 a circular limit cycle of
+    radius √μ and period 2π/ω; for μ < 0 a stable focus at 0."""
+
+    name: ClassVar[str] = "stuart_landau"
+
+    def default_params(self):
+        return OscillatorParams()
+
+    def growth(self, r2, p):
+        return p.mu - r2
 
 
 class QuasiPeriodic(AbstractModel):
@@ -121,7 +132,7 @@ class HopfParams(AbstractParams):
     omega: float = 1.0
 
 
-class SubcriticalHopf(AbstractModel):
+class SubcriticalHopf(_RadialOscillator):
     """r' = r (μ + r² − r⁴), θ' = ω in Cartesian form: cycles at
     r² = (1 ± √(1 + 4μ))/2 for −1/4 < μ (the outer one stable), meeting in a
     fold of cycles at μ = −1/4, r² = 1/2; period 2π/ω on the whole branch; the
@@ -129,18 +140,11 @@ class SubcriticalHopf(AbstractModel):
 
     name: ClassVar[str] = "subcritical_hopf"
 
-    @property
-    def state_names(self):
-        return ("x", "y")
-
     def default_params(self):
         return HopfParams()
 
-    def vector_field(self, t, s, p):
-        x, y = s[0], s[1]
-        r2 = x * x + y * y
-        g = p.mu + r2 - r2 * r2
-        return jnp.stack([g * x - p.omega * y, g * y + p.omega * x])
+    def growth(self, r2, p):
+        return p.mu + r2 - r2 * r2
 
 
 class PendulumParams(AbstractParams):

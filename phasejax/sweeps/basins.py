@@ -22,7 +22,7 @@ import xarray as xr
 
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
-from .executors import make_executor
+from .executors import executor_for
 from .phase_diagram import TRAJECTORIES_PER_TILE, mapping_options
 from .provenance import provenance
 from .store import TileStore
@@ -86,8 +86,7 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     base_state = np.array([_fixed(job, model).get(n, 0.0) for n in model.state_names])
     iy, ix = model.state_names.index(ic.y.coordinate), model.state_names.index(ic.x.coordinate)
     start, pixels, total = time.perf_counter(), 0, len(ys) * len(xs)
-    executor = None
-    try:
+    with executor_for(job.executor, needed=not all(done)) as executor:
         for t, rows in enumerate(tiles):
             if done[t]:
                 continue
@@ -97,8 +96,6 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
                 y0 = np.tile(base_state, (len(xs), 1))
                 y0[:, iy], y0[:, ix] = ys[i], xs
                 row_y0.append(y0)
-            if executor is None:
-                executor = make_executor(job.executor)
             cats = executor.catalogues(model, [params] * len(rows), row_y0, seed=None, options=options)
             labels = np.stack([np.asarray(registry.assign(cat.attractors), dtype=np.int32)[cat.labels]
                                for cat in cats])
@@ -109,14 +106,8 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
             left = sum(len(tiles[k]) for k in range(t + 1, len(tiles)) if not done[k]) * len(xs)
             log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {pixels} pixels now, {pixels / elapsed:,.0f} "
                 f"trajectories/s, ETA {elapsed / pixels * left:.0f} s")
-    finally:
-        if executor is not None:
-            executor.close()
     wall = time.perf_counter() - start
-    if store.complete:
-        ds = store.read()
-    else:
-        ds = store.finish(_derived(store.read(), registry))
+    ds = store.result(lambda stored: _derived(stored, registry))
     summary = {"job": job.name, "dataset": str(path), "pixels": total, "tiles": len(tiles),
                "tiles_computed_now": sum(1 for d in done if not d), "wall_s": round(wall, 2),
                "trajectories_per_s": round(pixels / wall, 1) if pixels else None,

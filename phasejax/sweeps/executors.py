@@ -17,6 +17,7 @@ a row is seeded from the row before.
 from __future__ import annotations
 
 import abc
+import contextlib
 
 import numpy as np
 
@@ -71,6 +72,18 @@ class DaskExecutor(AbstractExecutor):
             self._cluster.close(timeout=30)
         else:
             self.client.close(timeout=30)
+
+
+@contextlib.contextmanager
+def executor_for(config, needed: bool = True):
+    """The executor a job's `executor` section names, closed on leaving; None
+    if `needed` is false (every tile already done: no cluster is started)."""
+    executor = make_executor(config) if needed else None
+    try:
+        yield executor
+    finally:
+        if executor is not None:
+            executor.close()
 
 
 def make_executor(config) -> AbstractExecutor:

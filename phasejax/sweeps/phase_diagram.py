@@ -30,7 +30,7 @@ from ..attractors import MappingOptions, default_box, sample_box
 from ..flow import Solver
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
-from .executors import make_executor
+from .executors import executor_for
 from .provenance import provenance
 from .store import TileStore
 
@@ -301,8 +301,8 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
 
     start, trajectories, cells_done = time.perf_counter(), 0, 0
     total_cells = grid.n_rows * grid.n_cols
-    prev, executor = None, None
-    try:
+    prev = None
+    with executor_for(job.executor, needed=not all(done)) as executor:
         for t, rows in enumerate(tiles):
             if done[t]:
                 prev = None
@@ -310,8 +310,6 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
                 continue
             if prev is None:
                 prev = _previous_row(store, rows[0] - 1, grid)
-            if executor is None:
-                executor = make_executor(job.executor)
             records, prev, n_traj = _compute_tile(job, model, grid, rows, base, box, prev, executor, registry,
                                                   options)
             store.write_tile(t, slice(rows[0], rows[-1] + 1), _tile_dataset(records, dims, grid, rows),
@@ -324,14 +322,8 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
             eta = elapsed / computed * remaining if computed else math.nan
             log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {cells_done}/{total_cells} cells, "
                 f"{trajectories / elapsed:,.0f} trajectories/s, ETA {eta:.0f} s")
-    finally:
-        if executor is not None:
-            executor.close()
     wall = time.perf_counter() - start
-    if store.complete:
-        ds = store.read()
-    else:
-        ds = store.finish(_derived(store.read(), registry, dims))
+    ds = store.result(lambda stored: _derived(stored, registry, dims))
     summary = {"job": job.name, "dataset": str(path), "cells": total_cells, "tiles": len(tiles),
                "tiles_computed_now": sum(1 for d in done if not d), "wall_s": round(wall, 2),
                "trajectories_now": trajectories,

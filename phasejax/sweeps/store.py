@@ -94,6 +94,10 @@ class TileStore:
     def read(self) -> xr.Dataset:
         return xr.open_zarr(self.path, consolidated=False).load()
 
+    def result(self, derive) -> xr.Dataset:
+        """The finished dataset: `derive(stored)`'s variables added once, when every tile is in."""
+        return self.read() if self.complete else self.finish(derive(self.read()))
+
     def finish(self, derived: xr.Dataset) -> xr.Dataset:
         """Add the variables derived from all tiles, mark the dataset complete."""
         derived = derived.copy()
