@@ -146,3 +146,24 @@ def test_dask_executor_gives_the_local_result(phase, tmp_path):
     np.testing.assert_array_equal(ds["n_r"].values[quiet], local["n_r"].values[quiet])
     assert set(ds["class"].values[ds["found"].values[quiet].any(axis=0)]) == \
         set(local["class"].values[local["found"].values[quiet].any(axis=0)])
+
+
+def test_a_tile_is_marked_done_with_its_registry_in_one_write(tmp_path, monkeypatch):
+    # written key by key, a kill between "tiles_done" and "registry" left a tile done
+    # with the registry of before it (seen once in CI: labels then named wrong classes)
+    from zarr.core.attributes import Attributes
+
+    from phasejax.sweeps.store import TileStore
+
+    template = xr.Dataset({"label": ("row", np.full(2, -1, np.int32))})
+    store = TileStore.open_or_create(tmp_path / "s.zarr", template, "row", 2, {"job": 1}, {"names": []})
+    writes = []
+    for name in ("put", "__setitem__"):
+        original = getattr(Attributes, name)
+        def counted(self, *args, _original=original, _name=name):
+            writes.append(_name)
+            return _original(self, *args)
+        monkeypatch.setattr(Attributes, name, counted)
+    store.write_tile(0, slice(0, 1), xr.Dataset({"label": ("row", np.array([3], np.int32))}), {"names": ["x"]})
+    assert writes == ["put"]
+    assert store.tiles_done == [True, False] and store.registry == {"names": ["x"]}

@@ -87,9 +87,13 @@ class TileStore:
         """Write one tile's variables into their region, then mark it done."""
         data.to_zarr(self.path, region={self.tile_dim: region}, consolidated=False)
         group = zarr.open_group(str(self.path), mode="r+")
-        done = list(group.attrs["tiles_done"])
-        done[tile] = True
-        group.attrs.update(tiles_done=done, registry=json.dumps(registry))
+        attrs = group.attrs.asdict()
+        attrs["tiles_done"] = [bool(d) or k == tile for k, d in enumerate(attrs["tiles_done"])]
+        attrs["registry"] = json.dumps(registry)
+        # one atomic write (zarr writes a temporary file and renames it): `attrs.update`
+        # would write key by key, and a kill between the two left a tile marked done
+        # with the registry of before it, so its labels named the wrong classes
+        group.attrs.put(attrs)
 
     def read(self) -> xr.Dataset:
         return xr.open_zarr(self.path, consolidated=False).load()
