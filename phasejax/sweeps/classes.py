@@ -105,11 +105,6 @@ class ClassRegistry:
         return cls(data["fold_mirror"], list(data["names"]), [list(f) for f in data["features"]])
 
 
-ROLLING = "rolling"
-BACKFORTH = ("backforth_stationary", "backforth_drifting")
-NONROLLING = ("fixpoint", "cycle")
-
-
 def kind_of(name: str) -> str:
     """The attractor kind a class name starts with."""
     return name.split(" ")[0]
