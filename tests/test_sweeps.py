@@ -156,7 +156,7 @@ def test_a_tile_is_marked_done_with_its_registry_in_one_write(tmp_path, monkeypa
     from phasejax.sweeps.store import TileStore
 
     template = xr.Dataset({"label": ("row", np.full(2, -1, np.int32))})
-    store = TileStore.open_or_create(tmp_path / "s.zarr", template, "row", 2, {"job": 1}, {"names": []})
+    store = TileStore.open_or_create(tmp_path / "s.zarr", lambda: template, "row", 2, {"job": 1}, {"names": []})
     writes = []
     for name in ("put", "__setitem__"):
         original = getattr(Attributes, name)
@@ -167,3 +167,13 @@ def test_a_tile_is_marked_done_with_its_registry_in_one_write(tmp_path, monkeypa
     store.write_tile(0, slice(0, 1), xr.Dataset({"label": ("row", np.array([3], np.int32))}), {"names": ["x"]})
     assert writes == ["put"]
     assert store.tiles_done == [True, False] and store.registry == {"names": ["x"]}
+
+
+def test_a_store_whose_creation_was_interrupted_is_made_again(tmp_path):
+    from phasejax.sweeps.store import TileStore
+
+    path = tmp_path / "s.zarr"
+    zarr.open_group(str(path), mode="w")  # a group, but no config: killed while creating it
+    template = xr.Dataset({"label": ("row", np.full(2, -1, np.int32))})
+    store = TileStore.open_or_create(path, lambda: template, "row", 2, {"job": 1}, {"names": []})
+    assert store.tiles_done == [False, False] and json.loads(store.attrs["config"]) == {"job": 1}

@@ -78,8 +78,7 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     path = Path(directory) / f"{job.name}.zarr"
     from ..config import resolved
 
-    template = None if path.exists() else _template(job, model, params)
-    store = TileStore.open_or_create(path, template, ydim, len(tiles), resolved(job),
+    store = TileStore.open_or_create(path, lambda: _template(job, model, params), ydim, len(tiles), resolved(job),
                                      ClassRegistry(fold_mirror=False).as_dict())
     registry = ClassRegistry.from_dict(store.registry)
     done = store.tiles_done

@@ -291,9 +291,8 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     dims = tuple(grid.names) if len(grid.names) == 2 else (grid.names[0],)
     path = Path(directory) / f"{job.name}.zarr"
     registry = ClassRegistry(fold_mirror=True)
-    hopf = None if path.exists() else _hopf_line(job, grid)
-    template = None if path.exists() else _template(job, grid, model, hopf)
-    store = TileStore.open_or_create(path, template, grid.names[0], len(tiles), _config(job), registry.as_dict())
+    store = TileStore.open_or_create(path, lambda: _template(job, grid, model, _hopf_line(job, grid)), grid.names[0],
+                                     len(tiles), _config(job), registry.as_dict())
     registry = ClassRegistry.from_dict(store.registry)
     done = store.tiles_done
     base = model.default_params().replace(**job.params)

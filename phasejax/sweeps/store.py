@@ -44,8 +44,10 @@ class TileStore:
         self.n_tiles = n_tiles
 
     @classmethod
-    def open_or_create(cls, path: Path, template: xr.Dataset, tile_dim: str, n_tiles: int, config: dict,
+    def open_or_create(cls, path: Path, make_template, tile_dim: str, n_tiles: int, config: dict,
                        registry: dict) -> TileStore:
+        """Open the store of this config at `path`, or create it from
+        `make_template()` (called only when the store has to be made)."""
         store = cls(path, tile_dim, n_tiles)
         config_json = json.dumps(config, sort_keys=True)
         if store.path.exists():
@@ -60,7 +62,7 @@ class TileStore:
                                   "or write this job elsewhere with --out")
             else:
                 return store
-        template = template.copy()
+        template = make_template().copy()
         template.attrs.update(config=config_json, tiles_done=[False] * n_tiles,
                               registry=json.dumps(registry), complete=False)
         store.path.parent.mkdir(parents=True, exist_ok=True)
