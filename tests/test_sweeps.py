@@ -164,7 +164,7 @@ def test_a_tile_is_marked_done_with_its_registry_in_one_write(tmp_path, monkeypa
             writes.append(_name)
             return _original(self, *args)
         monkeypatch.setattr(Attributes, name, counted)
-    store.write_tile(0, slice(0, 1), xr.Dataset({"label": ("row", np.array([3], np.int32))}), {"names": ["x"]})
+    store.write_tile(0, slice(0, 1), {"label": np.array([3], np.int32)}, {"names": ["x"]})
     assert writes == ["put"]
     assert store.tiles_done == [True, False] and store.registry == {"names": ["x"]}
 

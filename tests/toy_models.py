@@ -186,13 +186,8 @@ def _unit_circle_cycle(x, y):
     return (1.0 - r2) * x - y, (1.0 - r2) * y + x
 
 
-class FlipCycle(AbstractModel):
-    """The cycle x² + y² = 1 (period 2π) with a normal plane (u, w) that turns by
-    half a revolution per period (a Möbius band): in the frame rotated by θ/2 the
-    normal rates are diag(λ, λ2), so the multipliers are 1, e^{−4π} (radial),
-    −e^{2πλ} and −e^{2πλ2}. At λ = 0 one passes −1: a period doubling."""
-
-    name: ClassVar[str] = "flip_cycle"
+class _CycleWithNormalPlane(AbstractModel):
+    """The unit-circle cycle in (x, y) with a normal plane (u, w) of the subclass's making."""
 
     @property
     def state_names(self):
@@ -200,6 +195,15 @@ class FlipCycle(AbstractModel):
 
     def default_params(self):
         return NormalParams()
+
+
+class FlipCycle(_CycleWithNormalPlane):
+    """The cycle x² + y² = 1 (period 2π) with a normal plane (u, w) that turns by
+    half a revolution per period (a Möbius band): in the frame rotated by θ/2 the
+    normal rates are diag(λ, λ2), so the multipliers are 1, e^{−4π} (radial),
+    −e^{2πλ} and −e^{2πλ2}. At λ = 0 one passes −1: a period doubling."""
+
+    name: ClassVar[str] = "flip_cycle"
 
     def vector_field(self, t, s, p):
         x, y, u, w = s[0], s[1], s[2], s[3]
@@ -212,19 +216,12 @@ class FlipCycle(AbstractModel):
         return jnp.stack([dx, dy, du, dw])
 
 
-class TorusCycle(AbstractModel):
+class TorusCycle(_CycleWithNormalPlane):
     """The cycle x² + y² = 1 (period 2π) times a focus (u, w)' = (λ I + ν J)(u, w):
     multipliers 1, e^{−4π}, e^{2π(λ ± iν)}; at λ = 0 the complex pair crosses the
     unit circle: a Neimark–Sacker (torus) point."""
 
     name: ClassVar[str] = "torus_cycle"
-
-    @property
-    def state_names(self):
-        return ("x", "y", "u", "w")
-
-    def default_params(self):
-        return NormalParams()
 
     def vector_field(self, t, s, p):
         x, y, u, w = s[0], s[1], s[2], s[3]

@@ -98,7 +98,7 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
             cats = executor.catalogues(model, [params] * len(rows), row_y0, seed=None, options=options)
             labels = np.stack([np.asarray(registry.assign(cat.attractors), dtype=np.int32)[cat.labels]
                                for cat in cats])
-            store.write_tile(t, slice(rows[0], rows[-1] + 1), xr.Dataset({"label": ((ydim, xdim), labels)}),
+            store.write_tile(t, slice(rows[0], rows[-1] + 1), {"label": labels},
                              registry.as_dict())
             pixels += labels.size
             elapsed = time.perf_counter() - start

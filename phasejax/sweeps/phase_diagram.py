@@ -72,7 +72,7 @@ def _rows_per_tile(job, grid: _Grid) -> int:
 
 def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
     n_ic, n_seed = job.initial_conditions.count, job.initial_conditions.seed_from_neighbours
-    dims = tuple(grid.names) if len(grid.names) == 2 else (grid.names[0],)
+    dims = tuple(grid.names)
     cell_shape = grid.shape
 
     def full(extra_shape, fill, dtype):
@@ -153,10 +153,10 @@ def _hopf_line(job, grid: _Grid):
     return a[~gap], eps[~gap], component.astype(np.int16)
 
 
-def _seeds(prev: dict | None, j: int, n_seed: int) -> np.ndarray:
-    """States on the attractors of cells (prev row, j − 1 .. j + 1), one per (class, direction)."""
+def _seeds(prev: dict | None, j: int, n_seed: int, dim: int) -> np.ndarray:
+    """States (m, dim) on the attractors of cells (prev row, j − 1 .. j + 1), one per (class, direction)."""
     if prev is None or n_seed == 0:
-        return np.empty((0, prev["state"].shape[-1] if prev else 0))
+        return np.empty((0, dim))
     out, seen = [], set()
     for jj in (j, j - 1, j + 1):
         if not 0 <= jj < prev["cls"].shape[0]:
@@ -167,7 +167,7 @@ def _seeds(prev: dict | None, j: int, n_seed: int) -> np.ndarray:
                 continue
             seen.add(key)
             out.append(prev["state"][jj, s])
-    return np.asarray(out[:n_seed]).reshape(-1, prev["state"].shape[-1])
+    return np.asarray(out[:n_seed]).reshape(-1, dim)
 
 
 def _cell_record(cat, ids, n_ic, n_seed, dim):
@@ -207,23 +207,20 @@ def _cell_record(cat, ids, n_ic, n_seed, dim):
     return rec
 
 
-def _tile_dataset(records, dims, grid: _Grid, rows) -> xr.Dataset:
-    names = records[0][0].keys()
-    data = {}
-    for name in names:
+def _tile_arrays(records, grid: _Grid, rows) -> dict[str, np.ndarray]:
+    """The records of a tile's cells stacked into arrays over (rows, columns, ...)."""
+    out = {}
+    for name in records[0][0]:
         stacked = np.stack([np.asarray(r[name]) for row in records for r in row])
-        stacked = stacked.reshape((len(rows),) + grid.shape[1:] + stacked.shape[1:])
-        extra = {"label": ("ic",), "seed_label": ("seed",), "attractor_state": ("slot", "coordinate")}.get(
-            name, ("slot",) if name.startswith("attractor_") and name != "attractors_truncated" else ())
-        data[name] = (dims + extra, stacked)
-    return xr.Dataset(data)
+        out[name] = stacked.reshape((len(rows),) + grid.shape[1:] + stacked.shape[1:])
+    return out
 
 
 def _previous_row(store: TileStore, row: int, grid: _Grid) -> dict | None:
     """The attractors of grid row `row` as stored (to seed the next row after a resume)."""
     if row < 0:
         return None
-    ds = store.read().isel({grid.names[0]: row})
+    ds = store.read_index(row, ["attractor_class", "attractor_direction", "attractor_state"])
     return _seed_source(ds["attractor_class"].values, ds["attractor_direction"].values,
                         ds["attractor_state"].values, grid)
 
@@ -235,15 +232,16 @@ def _seed_source(cls, direction, state, grid: _Grid) -> dict:
             "seedable": np.isfinite(state).all(axis=-1)}
 
 
-def _derived(ds: xr.Dataset, registry: ClassRegistry, dims) -> xr.Dataset:
+def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
     """Per-class basin fractions, mean speeds and presence from the stored cells."""
+    dims = ds["n_r"].dims
     n_class = len(registry.names)
     label = ds["label"].values
     fraction = np.stack([(label == k).mean(axis=-1) for k in range(n_class)], axis=-1)
     cls = ds["attractor_class"].values
     speed = np.abs(ds["attractor_velocity"].values)
-    found = np.stack([(cls == k).any(axis=-1) for k in range(n_class)], axis=-1)
     in_class = cls[..., None] == np.arange(n_class)  # (..., slot, class)
+    found = in_class.any(axis=-2)
     with_speed = in_class & np.isfinite(speed)[..., None]
     count = with_speed.sum(axis=-2)
     total = np.where(with_speed, np.nan_to_num(speed)[..., None], 0.0).sum(axis=-2)
@@ -269,9 +267,9 @@ def _compute_tile(job, model, grid: _Grid, rows, base, box, prev, executor, regi
         for j in range(grid.n_cols):
             p = base.replace(**grid.cell(i, j)).validate()
             y0 = sample_box(model, box, n_ic, [job.initial_conditions.seed, i * grid.n_cols + j])
-            seeds = _seeds(prev, j, n_seed) if i == rows[0] else np.empty((0, model.dim))
+            seeds = _seeds(prev if i == rows[0] else None, j, n_seed, model.dim)
             cell_params.append(p)
-            cell_y0.append(np.concatenate([y0, seeds.reshape(-1, model.dim)]))
+            cell_y0.append(np.concatenate([y0, seeds]))
     cats = executor.catalogues(model, cell_params, cell_y0, seed=job.initial_conditions.seed, options=options)
     records = [[_cell_record(cat, registry.assign(cat.attractors), n_ic, n_seed, model.dim)
                 for cat in cats[r * grid.n_cols:(r + 1) * grid.n_cols]] for r in range(len(rows))]
@@ -288,7 +286,6 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     options = mapping_options(job)
     rows_per_tile = _rows_per_tile(job, grid)
     tiles = [range(r, min(r + rows_per_tile, grid.n_rows)) for r in range(0, grid.n_rows, rows_per_tile)]
-    dims = tuple(grid.names) if len(grid.names) == 2 else (grid.names[0],)
     path = Path(directory) / f"{job.name}.zarr"
     registry = ClassRegistry(fold_mirror=True)
     store = TileStore.open_or_create(path, lambda: _template(job, grid, model, _hopf_line(job, grid)), grid.names[0],
@@ -311,8 +308,7 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
                 prev = _previous_row(store, rows[0] - 1, grid)
             records, prev, n_traj = _compute_tile(job, model, grid, rows, base, box, prev, executor, registry,
                                                   options)
-            store.write_tile(t, slice(rows[0], rows[-1] + 1), _tile_dataset(records, dims, grid, rows),
-                             registry.as_dict())
+            store.write_tile(t, slice(rows[0], rows[-1] + 1), _tile_arrays(records, grid, rows), registry.as_dict())
             trajectories += n_traj
             cells_done += len(rows) * grid.n_cols
             elapsed = time.perf_counter() - start
@@ -322,7 +318,7 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
             log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {cells_done}/{total_cells} cells, "
                 f"{trajectories / elapsed:,.0f} trajectories/s, ETA {eta:.0f} s")
     wall = time.perf_counter() - start
-    ds = store.result(lambda stored: _derived(stored, registry, dims))
+    ds = store.result(lambda stored: _derived(stored, registry))
     summary = {"job": job.name, "dataset": str(path), "cells": total_cells, "tiles": len(tiles),
                "tiles_computed_now": sum(1 for d in done if not d), "wall_s": round(wall, 2),
                "trajectories_now": trajectories,

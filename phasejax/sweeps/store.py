@@ -85,9 +85,15 @@ class TileStore:
     def complete(self) -> bool:
         return bool(self.attrs.get("complete", False))
 
-    def write_tile(self, tile: int, region: slice, data: xr.Dataset, registry: dict) -> None:
-        """Write one tile's variables into their region, then mark it done."""
-        data.to_zarr(self.path, region={self.tile_dim: region}, consolidated=False)
+    def _lazy(self) -> xr.Dataset:
+        return xr.open_zarr(self.path, consolidated=False)
+
+    def write_tile(self, tile: int, region: slice, data: dict[str, np.ndarray], registry: dict) -> None:
+        """Write one tile's arrays (name -> values over the region, in the stored
+        variable's dimensions) into their region, then mark the tile done."""
+        stored = self._lazy()
+        xr.Dataset({name: (stored[name].dims, values) for name, values in data.items()}).to_zarr(
+            self.path, region={self.tile_dim: region}, consolidated=False)
         group = zarr.open_group(str(self.path), mode="r+")
         attrs = group.attrs.asdict()
         attrs["tiles_done"] = [bool(d) or k == tile for k, d in enumerate(attrs["tiles_done"])]
@@ -98,7 +104,11 @@ class TileStore:
         group.attrs.put(attrs)
 
     def read(self) -> xr.Dataset:
-        return xr.open_zarr(self.path, consolidated=False).load()
+        return self._lazy().load()
+
+    def read_index(self, index: int, names: list[str]) -> xr.Dataset:
+        """Variables `names` at one position of the tile dimension (only that is read)."""
+        return self._lazy()[names].isel({self.tile_dim: index}).load()
 
     def result(self, derive) -> xr.Dataset:
         """The finished dataset: `derive(stored)`'s variables added once, when every tile is in."""
