@@ -177,6 +177,8 @@ class _JobBase(_Strict):
     mapping: MappingConfig = MappingConfig()
     output: OutputConfig = OutputConfig()
     executor: ExecutorConfig = ExecutorConfig()
+    certify: bool = Field(True, description="Refine every fixpoint and cycle found by Newton and decide its "
+                                            "stability (docs/jobs.md); n_r then counts certified stable rolling cycles.")
 
     @pydantic.field_validator("model")
     @classmethod
@@ -186,6 +188,20 @@ class _JobBase(_Strict):
         return value
 
 
+class BordersConfig(_Strict):
+    """Borders of the n_r regions by continuation (docs/jobs.md, "Borders")."""
+
+    modes: list[Annotated[str, Field(pattern=r"^[1-9][0-9]*:[1-9][0-9]*$")]] | Literal["auto"] = Field(
+        "auto", description="p:q labels of the rolling modes whose borders to compute, e.g. ['1:1', '1:3']; auto: "
+                            "every rolling mode the certified map holds.")
+    start: dict[str, float] | None = Field(
+        None, description="Start each mode's branch in the cell nearest this point of the grid's parameters; "
+                          "default: the cell where the mode has its largest basin.")
+    max_period: Annotated[float, Field(gt=0)] = Field(20.0, description="Branches stop at this period (s).")
+    max_steps: Annotated[int, Field(ge=1)] = Field(300, description="Points per direction of a branch at most.")
+    tolerance: Annotated[float, Field(gt=0, lt=1e-4)] = Field(1e-9, description="Shooting tolerance (rtol = atol).")
+
+
 class PhaseDiagramJob(_JobBase):
     """Attractor catalogues over a grid of one or two parameters."""
 
@@ -193,6 +209,22 @@ class PhaseDiagramJob(_JobBase):
     grid: dict[str, Axis] = Field(description="Swept parameter -> axis; one or two parameters (first = rows).")
     initial_conditions: BoxSampler = BoxSampler()
     hopf_line: bool = Field(True, description="Compute model A's Hopf line over the grid and store it.")
+    borders: BordersConfig | None = Field(None, description="Compute the borders of the n_r regions by "
+                                                            "continuation and compare them with the map.")
+
+    @pydantic.model_validator(mode="after")
+    def _borders_need_two_parameters(self):
+        if self.borders is not None:
+            if len(self.grid) != 2:
+                raise ValueError(f"borders = {self.borders.model_dump()} must come with a grid of two parameters")
+            if not self.certify:
+                raise ValueError("borders = ... must come with certify: true (they are compared with certified n_r)")
+            if self.borders.start is not None:
+                unknown = sorted(set(self.borders.start) - set(self.grid))
+                if unknown:
+                    raise ValueError(f"borders.start = {self.borders.start} must name grid parameters only "
+                                     f"({', '.join(self.grid)}), not {', '.join(unknown)}")
+        return self
 
     @pydantic.field_validator("grid")
     @classmethod

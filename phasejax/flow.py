@@ -387,7 +387,7 @@ def integrate(
 
 
 def flow_map(model: AbstractModel, params, y0, T, *, fractions=None, method: str = "dopri8",
-             rtol: float = 1e-11, atol: float = 1e-11, max_steps: int = 100_000):
+             rtol: float = 1e-11, atol: float = 1e-11, max_steps: int = 100_000, dt: float = 0.01):
     """Φ_T(y0), the state at time T of the solution from y0 (shape (dim,)).
 
     Traceable and differentiable in forward mode (`jax.jvp`, `jax.jacfwd`) in
@@ -400,12 +400,19 @@ def flow_map(model: AbstractModel, params, y0, T, *, fractions=None, method: str
     discrete solution, which at these tolerances equals the variational
     equation's to about the tolerance.
 
+    ``method="rk4"`` is the fixed-step alternative (`rtol`, `atol`,
+    `max_steps` unused): classical RK4 with n = ⌈T/dt⌉ equal steps of T/n, n
+    traced, so one compiled function serves every period and a vmapped batch
+    of orbits of different periods (`rk4_flow_map`).
+
     With `fractions` (a sorted 1-D array in [0, 1]) it returns the states at
     times `fractions * T`, shape (n, dim). A failed solve (out of `max_steps`,
     or non-finite) returns NaN, so that Newton iterations see it.
     """
+    if method == "rk4":
+        return rk4_flow_map(model, params, y0, T, dt=dt, fractions=fractions, max_steps=max_steps)
     if method not in _ADAPTIVE:
-        raise ParameterError("method", method, f"one of {', '.join(_ADAPTIVE)}")
+        raise ParameterError("method", method, f"one of rk4, {', '.join(_ADAPTIVE)}")
     y0 = jnp.asarray(y0)
 
     def rescaled(s, y, args):
@@ -421,3 +428,53 @@ def flow_map(model: AbstractModel, params, y0, T, *, fractions=None, method: str
     ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(sol.ys))
     ys = jnp.where(ok, sol.ys, jnp.nan)
     return ys[-1] if fractions is None else ys
+
+
+def rk4_flow_map(model: AbstractModel, params, y0, T, *, dt: float = 0.01, fractions=None,
+                 max_steps: int = 100_000):
+    """Φ_T(y0) by classical RK4 in equal steps, differentiable in y0, T and the parameters.
+
+    Between consecutive output times (0 → T, or the `fractions` f_j · T) it
+    takes n_j = ⌈(f_j − f_{j−1}) T / dt⌉ steps of (f_j − f_{j−1}) T / n_j:
+    the step counts are traced (a `while_loop`, which forward mode and vmap
+    go through), so the compiled function does not depend on T, and the
+    result is a smooth function of T at fixed n_j. Its derivative is the
+    exact derivative of the discrete map; the error against the flow is
+    O(dt⁴) (docs/attractors.md, "Certification"). A stretch that would
+    need more than `max_steps` steps (a Newton iterate whose T ran away) is
+    not integrated: the result is NaN."""
+    y0 = jnp.asarray(y0)
+    T = jnp.asarray(T, dtype=y0.dtype)
+
+    def f(y):
+        return model.vector_field(0.0, y, params)
+
+    def advance(y, duration):
+        wanted = jnp.ceil(jnp.abs(jax.lax.stop_gradient(duration)) / dt)
+        too_long = ~(wanted <= max_steps)  # also NaN
+        n = jnp.where(too_long, 1, jnp.maximum(1, wanted)).astype(jnp.int32)
+        h = duration / n
+
+        def step(_, y):
+            k1 = f(y)
+            k2 = f(y + 0.5 * h * k1)
+            k3 = f(y + 0.5 * h * k2)
+            k4 = f(y + h * k3)
+            return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+        return jnp.where(too_long, jnp.nan, jax.lax.fori_loop(0, n, step, y))
+
+    def finite(y):
+        return jnp.where(jnp.all(jnp.isfinite(y)), y, jnp.nan)
+
+    if fractions is None:
+        return finite(advance(y0, T))
+    times = jnp.asarray(fractions, dtype=y0.dtype) * T
+    gaps = jnp.diff(jnp.concatenate([jnp.zeros(1, dtype=y0.dtype), times]))
+
+    def sample(y, gap):
+        y = advance(y, gap)
+        return y, y
+
+    _, ys = jax.lax.scan(sample, y0, gaps)
+    return jax.vmap(finite)(ys)

@@ -59,6 +59,24 @@ def test_phase_diagram_dataset_is_labelled_and_consistent(phase):
     assert summary["cells"] == 8 and summary["tiles"] == 4
 
 
+def test_phase_diagram_certification_variables(phase):
+    ds, summary, _ = phase
+    verdict = ds["attractor_certified"].values
+    cls = ds["attractor_class"].values
+    assert set(np.unique(verdict)) <= {1, 0, -1, -2}
+    assert np.all(verdict[cls < 0] == -2)  # empty slots: not applicable
+    mu = ds["attractor_max_multiplier"].values
+    periodic = np.isfinite(mu)
+    assert np.all((mu[verdict == 1] < 1) | ~periodic[verdict == 1])  # stable cycles: every |mu| < 1
+    assert np.all(mu[(verdict == 0) & periodic] > 1)
+    assert np.all(ds["attractor_trivial_error"].values[periodic] < 1e-6)
+    assert np.all(ds["n_r"].values <= ds["n_r_sampled"].values)  # Newton only removes or merges
+    assert summary["certified"]["stable"] > 0
+    changed = ds["n_r"].values != ds["n_r_sampled"].values
+    assert np.all(ds["near_boundary"].values[changed])
+    assert summary["cells_n_r_changed_by_certification"] == int(changed.sum())
+
+
 def test_first_row_has_no_seeds_later_rows_are_seeded(phase):
     ds = phase[0]
     seeds = ds["seed_label"].values

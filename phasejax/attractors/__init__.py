@@ -1,12 +1,14 @@
 """Attractors at one parameter point: mapping initial conditions to outcomes
 (`mapping`), reading a trajectory's window (`detect`), naming what it found
 (`classify`), grouping into distinct attractors modulo symmetries (`group`),
-and the catalogue that puts it together (`catalogue`)."""
+certifying them by Newton's method (`certify`), and the catalogue that puts it
+together (`catalogue`)."""
 
 from .catalogue import Attractor, Catalogue, catalogue, catalogue_cells, catalogue_grid
+from .certify import Certificate, CertifyOptions, certify_cells
 from .classify import KINDS
 from .mapping import MappingOptions
 from .sampling import default_box, sample_box
 
-__all__ = ["Attractor", "Catalogue", "catalogue", "catalogue_cells", "catalogue_grid", "KINDS", "MappingOptions",
+__all__ = ["Attractor", "Catalogue", "Certificate", "CertifyOptions", "certify_cells", "catalogue", "catalogue_cells", "catalogue_grid", "KINDS", "MappingOptions",
            "default_box", "sample_box"]

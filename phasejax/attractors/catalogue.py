@@ -12,7 +12,7 @@ import numpy as np
 
 from ..models import AbstractModel
 from .classify import Outcome
-from .group import group_outcomes, symmetry_classes
+from .group import group_outcomes, same_motion_group, symmetry_classes
 from .mapping import MappingOptions, map_initial_conditions
 from .sampling import default_box, sample_box
 
@@ -35,6 +35,12 @@ class Attractor:
     basin_fraction_se: float
     symmetry_class: int
     state: list[float]
+    certified: str | None = None  # "stable" | "unstable" | "not_converged"; None: not applicable or not certified
+    max_multiplier: float | None = None  # largest nontrivial Floquet |mu| of the refined cycle
+    multipliers: list | None = None  # Floquet multipliers of the refined cycle, [[re, im], ...] by decreasing |mu|
+    trivial_multiplier_error: float | None = None
+    leading_eigenvalue: float | None = None  # largest Re(lambda) of a refined fixpoint (1/s)
+    note: str | None = None
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -49,13 +55,18 @@ class Catalogue:
     attractors: list[Attractor]
     labels: np.ndarray  # attractor index of each initial condition
     stats: dict
+    certified: bool = False  # entries refined by Newton (`certify`), merged where one orbit
+    n_r_sampled: int | None = None  # n_r before certification (None: not certified, then n_r)
 
     def _classes(self, kinds) -> int:
-        return len({a.symmetry_class for a in self.attractors if a.kind in kinds})
+        """Symmetry classes of these kinds; once certified, of certified stable entries only."""
+        return len({a.symmetry_class for a in self.attractors
+                    if a.kind in kinds and (not self.certified or a.certified == "stable")})
 
     @property
     def n_r(self) -> int:
-        """Distinct stable rolling limit cycles, a mode and its mirror image once."""
+        """Distinct stable rolling limit cycles, a mode and its mirror image once
+        (certified stable ones, if the catalogue is certified)."""
         return self._classes(("rolling",))
 
     @property
@@ -66,13 +77,17 @@ class Catalogue:
     def n_nonrolling(self) -> int:
         return self._classes(("fixpoint", "cycle"))
 
+    def n_certified(self, verdict: str) -> int:
+        return sum(1 for a in self.attractors if a.certified == verdict)
+
     def _count(self, kind) -> int:
         return sum(a.count for a in self.attractors if a.kind == kind)
 
     def as_dict(self) -> dict:
         return {
             "model": self.model, "params": self.params, "n_ic": self.n_ic, "seed": self.seed,
-            "n_r": self.n_r, "n_backforth": self.n_backforth, "n_nonrolling": self.n_nonrolling,
+            "n_r": self.n_r, "n_r_sampled": self.n_r if self.n_r_sampled is None else self.n_r_sampled,
+            "certified": self.certified, "n_backforth": self.n_backforth, "n_nonrolling": self.n_nonrolling,
             "n_unresolved": self._count("unresolved"), "n_diverged": self._count("diverged"),
             "attractors": [a.as_dict() for a in self.attractors], "stats": self.stats,
         }
@@ -119,6 +134,60 @@ def _assemble(model: AbstractModel, params_dict: dict, outcomes: list[Outcome], 
     return Catalogue(model.name, params_dict, n, seed, attractors, labels, stats)
 
 
+def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes: dict, samples: dict,
+                        options, wall: float) -> Catalogue:
+    """`cat` with each entry's certificate applied (`certify.py`): refined
+    period, state and p:q where Newton converged, verdict and multipliers; then
+    the entries that refined to one orbit merged (basins added; the larger
+    basin names the merged entry), classes renumbered in order of appearance."""
+    from .certify import NOT_CONVERGED, same_orbit
+
+    atts = [dataclasses.replace(a) for a in cat.attractors]
+    for k, a in enumerate(atts):
+        c, a.note = certs.get(k), notes.get(k)
+        if c is None:
+            continue
+        a.certified, a.max_multiplier, a.trivial_multiplier_error = c.verdict, c.max_multiplier, c.trivial_error
+        a.leading_eigenvalue = c.leading_real
+        if c.verdict == NOT_CONVERGED or c.state is None:
+            continue
+        a.state = _wrap_state(model, c.state)
+        if c.orbit is not None:
+            a.multipliers = [[float(z.real), float(z.imag)] for z in c.multipliers]
+            a.period = c.period
+            a.mean_velocity = c.orbit.mean_velocity(model)
+            if c.q and (abs(c.winding), c.q) != (a.p, a.q):
+                a.p, a.q = abs(c.winding), c.q
+                a.label = f"{a.p}:{a.q}"
+    # merge: the entry with the larger basin absorbs the other
+    maps = same_motion_group(model)
+    into = list(range(len(atts)))
+    order = sorted(range(len(atts)), key=lambda k: -atts[k].count)
+    for x, i in enumerate(order):
+        if into[i] != i or samples.get(i) is None:
+            continue
+        for j in order[x + 1:]:
+            if into[j] == j and samples.get(j) is not None and atts[i].direction == atts[j].direction \
+                    and same_orbit(model, certs[j], certs[i], samples[i], maps, options):
+                into[j] = i
+    keep = [k for k in range(len(atts)) if into[k] == k]
+    n = cat.n_ic
+    for k in keep:
+        a = atts[k]
+        a.count = sum(atts[j].count for j in range(len(atts)) if into[j] == k)
+        a.basin_fraction = a.count / n
+        a.basin_fraction_se = math.sqrt(a.basin_fraction * (1 - a.basin_fraction) / n)
+    new_index = {k: i for i, k in enumerate(keep)}
+    labels = np.array([new_index[into[k]] for k in cat.labels], dtype=int) if len(cat.labels) else cat.labels
+    merged = [atts[k] for k in keep]
+    class_ids: dict[int, int] = {}
+    for a in merged:
+        a.symmetry_class = class_ids.setdefault(a.symmetry_class, len(class_ids))
+    stats = dict(cat.stats, certify_wall_s=round(wall, 3), merged_entries=len(atts) - len(keep))
+    return Catalogue(cat.model, cat.params, cat.n_ic, cat.seed, merged, labels, stats, certified=True,
+                     n_r_sampled=cat.n_r)
+
+
 def _stats(mapped, wall: float) -> dict:
     return {
         "wall_s": round(wall, 3), "rounds": mapped.rounds,
@@ -128,9 +197,13 @@ def _stats(mapped, wall: float) -> dict:
 
 
 def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: int = 256, seed: int = 0,
-              box=None, options: MappingOptions = MappingOptions()) -> Catalogue:
+              box=None, options: MappingOptions = MappingOptions(), certify=True) -> Catalogue:
     """Every attractor reached from `initial_conditions` (or from `n_ic` samples
-    of `box`, default `sampling.default_box`, with `seed`) at one parameter point."""
+    of `box`, default `sampling.default_box`, with `seed`) at one parameter point.
+
+    `certify`: True (default) or a `CertifyOptions` refines every fixpoint and
+    cycle by Newton and decides its stability (`certify.py`); False keeps the
+    sampled catalogue."""
     params = params.validate()
     if initial_conditions is None:
         y0 = sample_box(model, box if box is not None else default_box(model, params), n_ic, seed)
@@ -141,12 +214,21 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
     mapped = map_initial_conditions(model, params, y0, options)
     stats = _stats(mapped, 0.0)
     cat = _assemble(model, params.as_dict(), mapped.outcomes, seed, stats)
-    stats["wall_s"] = round(time.perf_counter() - start, 3)
+    if certify:
+        cat = _certify(model, [params], [cat], certify)[0]
+    cat.stats["wall_s"] = round(time.perf_counter() - start, 3)
     return cat
 
 
+def _certify(model, cell_params, cats, certify):
+    from .certify import CertifyOptions, certify_cells
+
+    return certify_cells(model, cell_params, cats, options=certify if isinstance(certify, CertifyOptions)
+                         else CertifyOptions())
+
+
 def catalogue_cells(model: AbstractModel, cell_params: list, cell_y0: list[np.ndarray], *,
-                     seed=None, options: MappingOptions = MappingOptions()) -> list[Catalogue]:
+                     seed=None, options: MappingOptions = MappingOptions(), certify=True) -> list[Catalogue]:
     """One catalogue per cell, every cell's initial conditions integrated as one batch.
 
     `cell_params[c]` is cell c's (validated, scalar) parameter point and
@@ -164,11 +246,13 @@ def catalogue_cells(model: AbstractModel, cell_params: list, cell_y0: list[np.nd
     out = [_assemble(model, p.as_dict(), mapped.outcomes[bounds[c]:bounds[c + 1]], seed, stats)
            for c, p in enumerate(cell_params)]
     stats["wall_s"] = round(time.perf_counter() - start, 3)
+    if certify:
+        out = _certify(model, cell_params, out, certify)
     return out
 
 
 def catalogue_grid(model: AbstractModel, params, *, n_ic: int = 64, seed: int = 0, box=None,
-                   options: MappingOptions = MappingOptions()) -> np.ndarray:
+                   options: MappingOptions = MappingOptions(), certify=True) -> np.ndarray:
     """A catalogue for every cell of a parameter grid, all cells integrated as one batch.
 
     `params` fields broadcast to the grid's shape (e.g. a of shape (n_a, 1) and
@@ -186,5 +270,5 @@ def catalogue_grid(model: AbstractModel, params, *, n_ic: int = 64, seed: int = 
     y0 = [sample_box(model, box if box is not None else default_box(model, p), n_ic, [seed, c])
           for c, p in enumerate(per_cell)]
     out = np.empty(cells, dtype=object)
-    out[:] = catalogue_cells(model, per_cell, y0, seed=seed, options=options)
+    out[:] = catalogue_cells(model, per_cell, y0, seed=seed, options=options, certify=certify)
     return out.reshape(shape)

@@ -10,7 +10,7 @@ The method and its checks are in docs/bifurcations.md.
 """
 
 from .curve import HopfCurve, hopf_curve
-from .equilibria import Equilibrium, characterise, find_equilibrium, off_mode
+from .equilibria import Equilibrium, characterise, find_equilibria, find_equilibrium, off_mode
 from .hopf import HopfPoint, hopf_points, hopf_test_function
 from .lyapunov import first_lyapunov_coefficient
 
@@ -19,6 +19,7 @@ __all__ = [
     "HopfCurve",
     "HopfPoint",
     "characterise",
+    "find_equilibria",
     "find_equilibrium",
     "first_lyapunov_coefficient",
     "hopf_curve",

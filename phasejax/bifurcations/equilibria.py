@@ -55,8 +55,7 @@ class Equilibrium:
         return complex(self.eigenvalues[0])
 
 
-@eqx.filter_jit
-def _solve(model, params, guess, rtol, atol):
+def _newton_equilibrium(model, params, guess, rtol, atol):
     """Newton from `guess`, then the residual and Jacobian there, in one compiled call."""
     f = field(model, params)
     start = jnp.max(jnp.abs(f(guess)))
@@ -68,6 +67,37 @@ def _solve(model, params, guess, rtol, atol):
     y = jnp.where(done, guess, sol.value)
     ok = done | ((sol.result == optx.RESULTS.successful) & jnp.all(jnp.isfinite(sol.value)))
     return y, ok, jnp.max(jnp.abs(f(y))), jax.jacfwd(f)(y)
+
+
+_solve = eqx.filter_jit(_newton_equilibrium)
+
+
+@eqx.filter_jit
+def _solve_batch(model, params, guesses, rtol, atol):
+    return jax.vmap(lambda p, y: _newton_equilibrium(model, p, y, rtol, atol))(params, guesses)
+
+
+def find_equilibria(model, params, guesses, *, rtol: float = 1e-12, atol: float = 1e-12,
+                    batch: int = 16) -> list[Equilibrium]:
+    """`find_equilibrium` for many guesses (n, dim) at once, `params` leaves of
+    shape (n,) (one parameter point each): one compiled, vmapped Newton solve
+    per `batch` guesses (padded), without the least-squares fallback."""
+    guesses = np.asarray(guesses, dtype=float).reshape(-1, model.dim)
+    n = len(guesses)
+    params = params.broadcast((n,))
+    out = []
+    for start in range(0, n, batch):
+        idx = np.arange(start, min(start + batch, n))
+        take = np.concatenate([idx, np.repeat(idx[-1:], batch - len(idx))])
+        p = as_arrays(jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[take], params))
+        y, ok, residual, jac = (np.asarray(v) for v in _solve_batch(model, p, jnp.asarray(guesses[take]), rtol, atol))
+        for row in range(len(idx)):
+            if not np.all(np.isfinite(jac[row])):
+                out.append(Equilibrium(y[row], np.full(model.dim, np.nan + 0j), False, float(residual[row]), False,
+                                       jac[row]))
+            else:
+                out.append(_verdict(y[row], jac[row], float(residual[row]), bool(ok[row])))
+    return out
 
 
 def sorted_eigenvalues(matrix) -> np.ndarray:

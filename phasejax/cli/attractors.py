@@ -24,30 +24,37 @@ from ._app import app, model_and_params
 @click.option("--max-time", type=float, default=1600.0, show_default=True,
               help="Integration budget per trajectory (s); unsettled ones are integrated up to it.")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE", help="Any other parameter (repeatable).")
+@click.option("--certify/--no-certify", default=True, show_default=True,
+              help="Refine every fixpoint and cycle by Newton and decide its stability.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
-def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, json_output):
+def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, certify, json_output):
     """Catalogue every attractor reached from random initial conditions at one (a, ε)."""
     from ..attractors import MappingOptions, catalogue
 
     m, params = model_and_params(model, a, eps, set_)
     options = MappingOptions(t_transient=t_transient, window=window, max_time=max_time)
-    cat = catalogue(m, params, n_ic=n_ic, seed=seed, options=options)
+    cat = catalogue(m, params, n_ic=n_ic, seed=seed, options=options, certify=certify)
     out = cat.as_dict()
     out["model"] = model
     stats = out["stats"]
     print(f"{stats['rounds']} round(s), {stats['wall_s']:.1f} s; early stopping saved "
-          f"{100 * stats['early_stop_saving']:.0f} % of the integration budget", file=sys.stderr)
+          f"{100 * stats['early_stop_saving']:.0f} % of the integration budget"
+          + (f"; certification {stats['certify_wall_s']:.1f} s, {stats['merged_entries']} entries merged"
+             if cat.certified else ""), file=sys.stderr)
     if json_output:
         print(json.dumps(out))
         return
     print(f"{model} at a = {params.a:g}, eps = {params.eps:g}: {n_ic} initial conditions, seed {seed}")
-    print(f"n_r = {out['n_r']}  n_backforth = {out['n_backforth']}  n_nonrolling = {out['n_nonrolling']}  "
+    sampled = f" (sampled: {out['n_r_sampled']})" if cat.certified and out["n_r_sampled"] != out["n_r"] else ""
+    print(f"n_r = {out['n_r']}{sampled}  n_backforth = {out['n_backforth']}  n_nonrolling = {out['n_nonrolling']}  "
           f"unresolved = {out['n_unresolved']}  diverged = {out['n_diverged']}")
     print(f"{'class':>5} {'kind':<21} {'label':>6} {'dir':>4} {'<v_b> m/s':>10} {'period s':>9} {'ampl m':>7} "
-          f"{'basin':>14}")
+          f"{'basin':>14}  {'certified':<13} {'max|mu|':>7}")
     fmt = lambda v, spec: "-" if v is None else format(v, spec)
     for att in out["attractors"]:
         basin = f"{att['basin_fraction']:.3f} ± {att['basin_fraction_se']:.3f}"
         print(f"{att['symmetry_class']:>5} {att['kind']:<21} {fmt(att['label'], '>6')} {att['direction']:>4} "
               f"{fmt(att['mean_velocity'], '>10.4f')} {fmt(att['period'], '>9.3f')} {fmt(att['amplitude'], '>7.3f')} "
-              f"{basin:>14}")
+              f"{basin:>14}  {fmt(att['certified'], '<13')} {fmt(att['max_multiplier'], '>7.4f')}")
+        if att["note"]:
+            print(f"{'':>5} note: {att['note']}")

@@ -69,9 +69,33 @@ def segment_jacobians(model, opts: ShootingOptions, segments, period, params):
     m = segments.shape[0]
 
     def phi(y):
-        return flow_map(model, params, y, period / m, method=opts.method, rtol=opts.rtol, atol=opts.atol)
+        return flow_map(model, params, y, period / m, **opts.flow)
 
     return jax.vmap(jax.jacfwd(phi))(segments)
+
+
+@eqx.filter_jit
+def _monodromy_batch(model, opts: ShootingOptions, states, periods, params):
+    """∂Φ_T/∂y for single-shooting orbits, (n, dim, dim), and f at each state, (n, dim)."""
+    def one(y, T, p):
+        return jax.jacfwd(lambda y: flow_map(model, p, y, T, **opts.flow))(y), model.vector_field(0.0, y, p)
+
+    return jax.vmap(one)(states, periods, params)
+
+
+def floquet_batch(model, orbits: list[PeriodicOrbit], options: ShootingOptions = DEFAULT_SHOOTING,
+                  batch: int = 16) -> list[Floquet]:
+    """`floquet` of many single-shooting orbits (each with its own `params`), `batch` per compiled call."""
+    out = []
+    for start in range(0, len(orbits), batch):
+        group = orbits[start:start + batch]
+        take = group + [group[-1]] * (batch - len(group))
+        states = jnp.asarray(np.stack([o.state for o in take]))
+        periods = jnp.asarray([o.period for o in take])
+        params = jax.tree_util.tree_map(lambda *leaves: jnp.asarray(np.stack(leaves)), *[o.params for o in take])
+        M, flow = (np.asarray(v) for v in _monodromy_batch(model, options, states, periods, params))
+        out += [multipliers_from(M[k], flow[k]) for k in range(len(group))]
+    return out
 
 
 def monodromy(model, params, orbit: PeriodicOrbit, options: ShootingOptions = DEFAULT_SHOOTING) -> np.ndarray:
@@ -86,10 +110,16 @@ def monodromy(model, params, orbit: PeriodicOrbit, options: ShootingOptions = DE
 
 def multipliers_of(model, params, state, M: np.ndarray) -> Floquet:
     """Multipliers, trivial one and verdict from a monodromy matrix M at `state`."""
+    return multipliers_from(M, np.asarray(model.vector_field(0.0, jnp.asarray(state), jax_params(params)),
+                                          dtype=float))
+
+
+def multipliers_from(M: np.ndarray, flow: np.ndarray) -> Floquet:
+    """Multipliers, trivial one and verdict from a monodromy matrix M and the
+    vector field `flow` at the orbit point it was computed from."""
     mu, vecs = np.linalg.eig(M)
     order = np.argsort(-np.abs(mu), kind="stable")
     mu, vecs = mu[order], vecs[:, order]
-    flow = np.asarray(model.vector_field(0.0, jnp.asarray(state), jax_params(params)), dtype=float)
     alignment = np.abs(vecs.conj().T @ flow) / (np.linalg.norm(vecs, axis=0) * np.linalg.norm(flow))
     trivial = int(np.argmax(alignment))
     rest = np.abs(np.delete(mu, trivial))

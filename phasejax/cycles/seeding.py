@@ -4,7 +4,6 @@ the guess and refines it by shooting."""
 
 from __future__ import annotations
 
-from ..attractors import catalogue as run_catalogue
 from ..models import AbstractModel, ParameterError
 from .shooting import DEFAULT_SHOOTING, PeriodicOrbit, ShootingOptions, shoot
 
@@ -29,6 +28,8 @@ def seed_orbit(model: AbstractModel, params, mode: str, *, direction: int = 1, n
     at `params` unless `cat` is given). The winding p is the entry's p times its
     direction (a leftward rotation winds φ by −2πp)."""
     if cat is None:
+        from ..attractors import catalogue as run_catalogue  # attractors imports cycles (certification)
+
         cat = run_catalogue(model, params, n_ic=n_ic, seed=seed)
     entry = find_entry(cat, mode, direction)
     winding = (entry.p or 0) * (entry.direction if entry.direction else 1)

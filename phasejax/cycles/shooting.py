@@ -43,9 +43,9 @@ from ..models import AbstractModel, ParameterError
 
 @dataclasses.dataclass(frozen=True)
 class ShootingOptions:
-    """Accuracy of the flow map (`method`, `rtol`, `atol`) and of the Newton
-    solve (`newton_tol`: max-norm of the residual and of the last Newton step,
-    `max_newton` iterations)."""
+    """Accuracy of the flow map (`method`; `rtol`, `atol` for the adaptive
+    methods, `dt` for ``rk4``) and of the Newton solve (`newton_tol`: max-norm
+    of the residual and of the last Newton step, `max_newton` iterations)."""
 
     n_segments: int = 1
     method: str = "dopri8"
@@ -53,14 +53,22 @@ class ShootingOptions:
     atol: float = 1e-11
     newton_tol: float = 1e-9
     max_newton: int = 20
+    dt: float = 0.01
+    max_steps: int = 100_000  # of the flow map over one segment
 
     def __post_init__(self):
         if self.n_segments < 1:
             raise ParameterError("n_segments", self.n_segments, "an integer >= 1")
-        for name in ("rtol", "atol", "newton_tol"):
+        for name in ("rtol", "atol", "newton_tol", "dt"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ParameterError(name, value, "finite and > 0")
+
+    @property
+    def flow(self) -> dict:
+        """Keyword arguments of `phasejax.flow.flow_map`."""
+        return {"method": self.method, "rtol": self.rtol, "atol": self.atol, "dt": self.dt,
+                "max_steps": self.max_steps}
 
 
 DEFAULT_SHOOTING = ShootingOptions()
@@ -114,8 +122,7 @@ def return_residual(model: AbstractModel, opts: ShootingOptions, u, params, shif
     of length m·dim + 1."""
     segments, T = unpack(u, model.dim)
     m = segments.shape[0]
-    ends = jax.vmap(lambda y: flow_map(model, params, y, T / m, method=opts.method, rtol=opts.rtol,
-                                       atol=opts.atol))(segments)
+    ends = jax.vmap(lambda y: flow_map(model, params, y, T / m, **opts.flow))(segments)
     targets = jnp.concatenate([segments[1:], (segments[0] + shift)[None]], axis=0)
     phase = jnp.dot(ref_direction, segments[0] - ref)
     return jnp.concatenate([jnp.ravel(ends - targets), phase[None]])
@@ -127,8 +134,7 @@ def jax_params(params):
     return jax.tree_util.tree_map(jnp.asarray, params)
 
 
-@eqx.filter_jit
-def _newton(model, opts: ShootingOptions, u0, params, shift, ref, ref_direction):
+def _newton_solve(model, opts: ShootingOptions, u0, params, shift, ref, ref_direction):
     def fn(u, args):
         return return_residual(model, opts, u, *args)
 
@@ -137,6 +143,66 @@ def _newton(model, opts: ShootingOptions, u0, params, shift, ref, ref_direction)
     sol = optx.root_find(fn, solver, u0, args, max_steps=opts.max_newton, throw=False)
     residual = jnp.max(jnp.abs(fn(sol.value, args)))
     return sol.value, sol.result == optx.RESULTS.successful, residual, sol.stats["num_steps"]
+
+
+_newton = eqx.filter_jit(_newton_solve)
+
+
+@eqx.filter_jit
+def _newton_batch(model, opts: ShootingOptions, u0, params, shift, ref, ref_direction):
+    return jax.vmap(lambda *args: _newton_solve(model, opts, *args))(u0, params, shift, ref, ref_direction)
+
+
+@eqx.filter_jit
+def _unit_field_rows(model, states, params):
+    f = jax.vmap(lambda y, p: model.vector_field(0.0, y, p))(states, params)
+    return f / jnp.linalg.norm(f, axis=-1, keepdims=True)
+
+
+#: orbits solved together by `shoot_batch` (a batch is padded to a multiple of it,
+#: so that one compiled function serves every batch)
+BATCH = 16
+
+
+def shoot_batch(model: AbstractModel, params, states, periods, windings, *,
+                options: ShootingOptions = DEFAULT_SHOOTING) -> list[PeriodicOrbit]:
+    """`shoot` for many orbits in one compiled, vmapped Newton solve (single shooting).
+
+    `params` has leaves of shape (n,) (one parameter point per orbit, e.g.
+    `params.replace(a=..., eps=...)` with arrays), `states` (n, dim),
+    `periods` (n,), `windings` (n,) integers. Orbits are solved `BATCH` at a
+    time, in order of period, so that the fixed-step flow's loop runs about as
+    long for every member of a batch (a vmapped loop runs until its longest
+    member is done).
+    """
+    if options.n_segments != 1:
+        raise ParameterError("n_segments", options.n_segments, "1 (shoot_batch shoots single segments)")
+    states = np.asarray(states, dtype=float).reshape(-1, model.dim)
+    n = len(states)
+    periods = np.asarray(periods, dtype=float).reshape(n)
+    windings = np.asarray(windings, dtype=int).reshape(n)
+    if n == 0:
+        return []
+    if not np.all(np.isfinite(periods) & (periods > 0)):
+        raise ParameterError("period", periods.tolist(), "finite and > 0 for every orbit")
+    params = params.broadcast((n,))
+    shifts = np.stack([np.asarray(angle_shift(model, int(w))) for w in windings])
+    out: list[PeriodicOrbit | None] = [None] * n
+    order = np.argsort(periods, kind="stable")
+    for start in range(0, n, BATCH):
+        idx = order[start:start + BATCH]
+        take = np.concatenate([idx, np.repeat(idx[-1:], BATCH - len(idx))])
+        p = jax_params(jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[take], params))
+        ref = jnp.asarray(states[take])
+        u0 = jnp.concatenate([ref, jnp.asarray(periods[take])[:, None]], axis=1)
+        ref_direction = _unit_field_rows(model, ref, p)
+        u, ok, residual, steps = _newton_batch(model, options, u0, p, jnp.asarray(shifts[take]), ref, ref_direction)
+        u, ok, residual, steps = (np.asarray(v) for v in (u, ok, residual, steps))
+        for row, i in enumerate(idx):
+            point = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[i], params)
+            out[i] = orbit_from_u(model, point, u[row], int(windings[i]), bool(ok[row]), float(residual[row]),
+                                  int(steps[row]))
+    return out
 
 
 def initial_segments(model: AbstractModel, params, state, period, n_segments: int, opts: ShootingOptions):
@@ -180,8 +246,7 @@ def orbit_from_u(model, params, u, winding, converged, residual, n_newton) -> Pe
 
 @eqx.filter_jit
 def _samples(model, opts: ShootingOptions, n: int, state, period, params):
-    return flow_map(model, params, state, period, fractions=jnp.arange(n) / n, method=opts.method,
-                    rtol=opts.rtol, atol=opts.atol)
+    return flow_map(model, params, state, period, fractions=jnp.arange(n) / n, **opts.flow)
 
 
 def orbit_samples(model: AbstractModel, params, orbit: PeriodicOrbit, n: int = 128,

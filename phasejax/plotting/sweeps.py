@@ -86,7 +86,7 @@ def plot_phase_diagram(ds, path: str | Path) -> Path:
         if near.any():
             ax.scatter(xs[jj[near]], ys[ii[near]], s=6, c="w", edgecolors="k", linewidths=0.3)
             handles.append(plt.Line2D([], [], ls="", marker="o", ms=4, mfc="w", mec="k",
-                                      label="cell near a boundary (small basin or unresolved)"))
+                                      label="cell near a boundary (docs/jobs.md)"))
         if "hopf_a" in ds and len(ds["hopf_a"]):
             a, eps = ds["hopf_a"].values, ds["hopf_eps"].values
             pieces = ds["hopf_component"].values if "hopf_component" in ds else np.zeros(len(a), int)
@@ -95,13 +95,16 @@ def plot_phase_diagram(ds, path: str | Path) -> Path:
                 hx, hy = (eps[on], a[on]) if (row, col) == ("a", "eps") else (a[on], eps[on])
                 ax.plot(hx, hy, color="red", lw=2)
             handles.append(plt.Line2D([], [], color="red", lw=2, label="Hopf line of model A (off → on mode)"))
+        if "border_curve" in ds and ds.sizes.get("border_point", 0):
+            handles += _draw_borders(ax, ds, row, col)
         _scales(ax, xlog, ylog)
         ax.set_xlim(_edges(xs, xlog)[[0, -1]])
         ax.set_ylim(_edges(ys, ylog)[[0, -1]])
         ax.set_xlabel(_axis_label(ds, col))
         ax.set_ylabel(_axis_label(ds, row))
         if handles:
-            ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.9)
+            ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.12), ncol=2, fontsize=8,
+                      framealpha=0.9)
     cfg = ds.attrs.get("job_name", "")
     ax.set_title(f"{ds.attrs.get('model', '')} phase diagram ({cfg}): {ds.sizes.get('ic', 0)} random initial "
                  "conditions per cell")
@@ -109,6 +112,33 @@ def plot_phase_diagram(ds, path: str | Path) -> Path:
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+BORDER_STYLE = {"fold": ("black", "-"), "period_doubling": ("tab:orange", "-"), "torus": ("tab:pink", "-"),
+                "branch_point": ("tab:cyan", "--"), "period_blowup": ("tab:gray", ":")}
+_LABEL_LINES = ["-", "--", "-.", ":"]
+
+
+def _draw_borders(ax, ds, row, col) -> list:
+    """The border curves (by continuation) over the map: colour by type; a curve that does not bound a
+    region of stability is drawn thin."""
+    curve = ds["border_curve"].values
+    types, labels = ds["border_type"].values, ds["border_label"].values
+    bounds = ds["border_bounds_stability"].values
+    ys, xs = ds[f"border_{row}"].values, ds[f"border_{col}"].values
+    handles, seen = [], set()
+    for c in np.unique(curve):
+        on = curve == c
+        kind, label = str(types[on][0]), str(labels[on][0])
+        colour, line = BORDER_STYLE.get(kind, ("k", "-"))
+        strong = bool(bounds[on][0])
+        ax.plot(xs[on], ys[on], color=colour, ls=line, lw=2.2 if strong else 0.9,
+                path_effects=None, zorder=3 if strong else 2)
+        if (kind, strong) not in seen:
+            seen.add((kind, strong))
+            what = kind.replace("_", " ") + (" curve (bounds a stable branch)" if strong else " curve (unstable side)")
+            handles.append(plt.Line2D([], [], color=colour, ls=line, lw=2.2 if strong else 0.9, label=what))
+    return handles
 
 
 def plot_basin_fractions(ds, path: str | Path, *, max_panels: int = 9) -> Path:

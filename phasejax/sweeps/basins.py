@@ -23,7 +23,7 @@ import xarray as xr
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
 from .executors import executor_for
-from .phase_diagram import TRAJECTORIES_PER_TILE, mapping_options
+from .phase_diagram import TRAJECTORIES_PER_TILE, certify_options, mapping_options
 from .provenance import provenance
 from .store import TileStore
 
@@ -95,7 +95,8 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
                 y0 = np.tile(base_state, (len(xs), 1))
                 y0[:, iy], y0[:, ix] = ys[i], xs
                 row_y0.append(y0)
-            cats = executor.catalogues(model, [params] * len(rows), row_y0, seed=None, options=options)
+            cats = executor.catalogues(model, [params] * len(rows), row_y0, seed=None, options=options,
+                                       certify=certify_options(job))
             labels = np.stack([np.asarray(registry.assign(cat.attractors), dtype=np.int32)[cat.labels]
                                for cat in cats])
             store.write_tile(t, slice(rows[0], rows[-1] + 1), {"label": labels},

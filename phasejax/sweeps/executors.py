@@ -26,16 +26,16 @@ from ..attractors import catalogue_cells
 
 class AbstractExecutor(abc.ABC):
     @abc.abstractmethod
-    def catalogues(self, model, cell_params: list, cell_y0: list, *, seed, options) -> list:
-        """One `Catalogue` per cell."""
+    def catalogues(self, model, cell_params: list, cell_y0: list, *, seed, options, certify=True) -> list:
+        """One `Catalogue` per cell (certified unless `certify` is false)."""
 
     def close(self) -> None:
         """Release what the executor holds (workers, connections)."""
 
 
 class LocalExecutor(AbstractExecutor):
-    def catalogues(self, model, cell_params, cell_y0, *, seed, options):
-        return catalogue_cells(model, cell_params, cell_y0, seed=seed, options=options)
+    def catalogues(self, model, cell_params, cell_y0, *, seed, options, certify=True):
+        return catalogue_cells(model, cell_params, cell_y0, seed=seed, options=options, certify=certify)
 
 
 class DaskExecutor(AbstractExecutor):
@@ -58,11 +58,12 @@ class DaskExecutor(AbstractExecutor):
             self._cluster = None
             self.client = Client(address)
 
-    def catalogues(self, model, cell_params, cell_y0, *, seed, options):
+    def catalogues(self, model, cell_params, cell_y0, *, seed, options, certify=True):
         workers = max(1, len(self.client.scheduler_info()["workers"]))
         parts = [p for p in np.array_split(np.arange(len(cell_params)), workers) if len(p)]
         futures = [self.client.submit(catalogue_cells, model, [cell_params[c] for c in part],
-                                      [cell_y0[c] for c in part], seed=seed, options=options, pure=False)
+                                      [cell_y0[c] for c in part], seed=seed, options=options, certify=certify,
+                                      pure=False)
                    for part in parts]
         return [cat for part in self.client.gather(futures) for cat in part]
 

@@ -12,9 +12,16 @@ with a small basin is not lost between cells where it was found. Seeded
 initial conditions count towards which attractors exist (n_r), never towards
 basin fractions, which are over the random samples alone.
 
+With `certify` on (the default) every fixpoint and cycle of a cell is
+refined by Newton (`attractors.certify`) and n_r counts the certified stable
+rolling cycles; `n_r_sampled` keeps the count of the sampled catalogue.
+
 A cell is flagged `near_boundary` when its catalogue is sensitive to sampling
 or round-off: some of its random initial conditions stayed unresolved, or
-some attractor was reached by at most `FEW` of them (or only by seeds).
+(certified) a certified attractor is within `MARGIN` of losing stability
+(|1 - max |mu|| < 0.05 for a cycle, |max Re lambda| < 0.05 /s for a fixpoint),
+or the sampled and the certified n_r differ; (not certified) some attractor
+was reached by at most `FEW` random initial conditions (or only by seeds).
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ import numpy as np
 import xarray as xr
 
 from ..attractors import MappingOptions, default_box, sample_box
+from ..attractors.certify import CODES, NOT_CONVERGED, UNSTABLE, CertifyOptions
 from ..flow import Solver
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
@@ -36,6 +44,7 @@ from .store import TileStore
 
 MAX_SLOTS = 24  # attractors stored per cell (a cell with more keeps the largest basins and says so)
 FEW = 2
+MARGIN = 0.05
 TRAJECTORIES_PER_TILE = 4096
 
 
@@ -44,6 +53,14 @@ def mapping_options(job) -> MappingOptions:
     solver = Solver(method=m.solver.method, dt=m.solver.dt, rtol=m.solver.rtol, atol=m.solver.atol)
     return MappingOptions(t_transient=m.t_transient, window=m.window, save_dt=m.save_dt, max_time=m.max_time,
                           settle_tol=m.settle_tol, solver=solver)
+
+
+def certify_options(job):
+    """False, or the certification of a job: its RK4 step when the job integrates with RK4."""
+    if not job.certify:
+        return False
+    solver = job.mapping.solver
+    return CertifyOptions(dt=solver.dt) if solver.method == "rk4" else CertifyOptions()
 
 
 class _Grid:
@@ -81,7 +98,10 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
     counts = "number of distinct attractors, a mode and its mirror image once"
     data = {
         "n_r": (dims, full((), 0, np.int16), {"long_name": "stable rolling limit cycles (n_r)", "units": "1",
-                                             "description": counts}),
+                                             "description": counts + (", certified stable by Newton" if job.certify
+                                                                      else ", as sampled")}),
+        "n_r_sampled": (dims, full((), 0, np.int16), {"long_name": "rolling limit cycles of the sampled catalogue",
+                                                      "units": "1", "description": counts + ", before certification"}),
         "n_backforth": (dims, full((), 0, np.int16), {"long_name": "back-and-forth modes", "units": "1",
                                                       "description": counts}),
         "n_nonrolling": (dims, full((), 0, np.int16), {"long_name": "non-rolling attractors (fixpoints, 0:q cycles)",
@@ -111,6 +131,17 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
                              {"long_name": "period", "units": "s", "description": "NaN: empty slot or not periodic"}),
         "attractor_state": (dims + ("slot", "coordinate"), full((MAX_SLOTS, model.dim), np.nan, float),
                             {"long_name": "a state on the attractor", "description": "NaN: empty slot"}),
+        "attractor_certified": (dims + ("slot",), full((MAX_SLOTS,), CODES[None], np.int8),
+                                {"long_name": "Newton's verdict on the attractor",
+                                 "description": "1 stable, 0 unstable, -1 not converged, -2 not applicable "
+                                                "(quasi-periodic, chaotic, unresolved, diverged, empty slot, "
+                                                "or certification off)"}),
+        "attractor_max_multiplier": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
+                                     {"long_name": "largest nontrivial Floquet multiplier |mu| of the refined cycle",
+                                      "units": "1", "description": "NaN: not a certified cycle"}),
+        "attractor_trivial_error": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
+                                    {"long_name": "|mu_trivial - 1| of the refined cycle", "units": "1",
+                                     "description": "NaN: not a certified cycle"}),
         "attractors_truncated": (dims, full((), False, bool),
                                  {"long_name": f"more than {MAX_SLOTS} attractors: the smallest basins not stored"}),
     }
@@ -178,7 +209,8 @@ def _cell_record(cat, ids, n_ic, n_seed, dim):
     hits = np.bincount(cat.labels[:n_ic], minlength=len(atts))
     order = sorted(range(len(atts)), key=lambda k: -hits[k])[:MAX_SLOTS]
     rec = {
-        "n_r": cat.n_r, "n_backforth": cat.n_backforth, "n_nonrolling": cat.n_nonrolling,
+        "n_r": cat.n_r, "n_r_sampled": cat.n_r if cat.n_r_sampled is None else cat.n_r_sampled,
+        "n_backforth": cat.n_backforth, "n_nonrolling": cat.n_nonrolling,
         "n_unresolved": int(sum(hits[k] for k, a in enumerate(atts) if a.kind == "unresolved")),
         "n_diverged": int(sum(hits[k] for k, a in enumerate(atts) if a.kind == "diverged")),
         "label": random_labels,
@@ -187,12 +219,20 @@ def _cell_record(cat, ids, n_ic, n_seed, dim):
         "attractor_class": np.full(MAX_SLOTS, NO_CLASS), "attractor_direction": np.zeros(MAX_SLOTS, np.int8),
         "attractor_fraction": np.zeros(MAX_SLOTS), "attractor_velocity": np.full(MAX_SLOTS, np.nan),
         "attractor_period": np.full(MAX_SLOTS, np.nan), "attractor_state": np.full((MAX_SLOTS, dim), np.nan),
+        "attractor_certified": np.full(MAX_SLOTS, CODES[None], np.int8),
+        "attractor_max_multiplier": np.full(MAX_SLOTS, np.nan), "attractor_trivial_error": np.full(MAX_SLOTS, np.nan),
     }
     real = [k for k, a in enumerate(atts) if a.kind not in ("unresolved", "diverged")]
     class_hits: dict[int, int] = {}
     for k in real:
         class_hits[ids[k]] = class_hits.get(ids[k], 0) + int(hits[k])
-    rec["near_boundary"] = rec["n_unresolved"] > 0 or any(h <= FEW for h in class_hits.values())
+    if cat.certified:
+        margins = [m for a in atts if a.certified in ("stable", "unstable")
+                   for m in [_margin(a)] if m is not None]
+        rec["near_boundary"] = (rec["n_unresolved"] > 0 or any(m < MARGIN for m in margins)
+                                or rec["n_r"] != rec["n_r_sampled"])
+    else:
+        rec["near_boundary"] = rec["n_unresolved"] > 0 or any(h <= FEW for h in class_hits.values())
     for s, k in enumerate(order):
         a = atts[k]
         rec["attractor_class"][s] = ids[k]
@@ -204,7 +244,21 @@ def _cell_record(cat, ids, n_ic, n_seed, dim):
             rec["attractor_period"][s] = a.period
         if a.state:
             rec["attractor_state"][s] = a.state
+        rec["attractor_certified"][s] = CODES[a.certified]
+        if a.max_multiplier is not None:
+            rec["attractor_max_multiplier"][s] = a.max_multiplier
+        if a.trivial_multiplier_error is not None:
+            rec["attractor_trivial_error"][s] = a.trivial_multiplier_error
     return rec
+
+
+def _margin(att) -> float | None:
+    """How far a certified attractor is from losing stability (see the module docstring)."""
+    if att.max_multiplier is not None:
+        return abs(1.0 - att.max_multiplier)
+    if att.leading_eigenvalue is not None:
+        return abs(att.leading_eigenvalue)
+    return None
 
 
 def _tile_arrays(records, grid: _Grid, rows) -> dict[str, np.ndarray]:
@@ -220,16 +274,19 @@ def _previous_row(store: TileStore, row: int, grid: _Grid) -> dict | None:
     """The attractors of grid row `row` as stored (to seed the next row after a resume)."""
     if row < 0:
         return None
-    ds = store.read_index(row, ["attractor_class", "attractor_direction", "attractor_state"])
+    ds = store.read_index(row, ["attractor_class", "attractor_direction", "attractor_state", "attractor_certified"])
     return _seed_source(ds["attractor_class"].values, ds["attractor_direction"].values,
-                        ds["attractor_state"].values, grid)
+                        ds["attractor_state"].values, ds["attractor_certified"].values, grid)
 
 
-def _seed_source(cls, direction, state, grid: _Grid) -> dict:
+def _seed_source(cls, direction, state, certified, grid: _Grid) -> dict:
+    """Seeds are states on the attractors of a row: not on those Newton found
+    unstable (an exact unstable equilibrium, seeded, would stay on it)."""
     cls = np.asarray(cls).reshape(grid.n_cols, MAX_SLOTS)
     state = np.asarray(state).reshape(grid.n_cols, MAX_SLOTS, -1)
+    certified = np.asarray(certified).reshape(grid.n_cols, MAX_SLOTS)
     return {"cls": cls, "dir": np.asarray(direction).reshape(grid.n_cols, MAX_SLOTS), "state": state,
-            "seedable": np.isfinite(state).all(axis=-1)}
+            "seedable": np.isfinite(state).all(axis=-1) & (certified != CODES[UNSTABLE])}
 
 
 def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
@@ -238,7 +295,10 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
     n_class = len(registry.names)
     label = ds["label"].values
     fraction = np.stack([(label == k).mean(axis=-1) for k in range(n_class)], axis=-1)
-    cls = ds["attractor_class"].values
+    # an entry Newton found unstable, or could not confirm, is not counted as present (as in n_r)
+    verdict = ds["attractor_certified"].values
+    cls = np.where((verdict == CODES[UNSTABLE]) | (verdict == CODES[NOT_CONVERGED]), NO_CLASS,
+                   ds["attractor_class"].values)
     speed = np.abs(ds["attractor_velocity"].values)
     in_class = cls[..., None] == np.arange(n_class)  # (..., slot, class)
     found = in_class.any(axis=-2)
@@ -251,11 +311,25 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
                            {"long_name": "basin fraction of each attractor class (random initial conditions)",
                             "units": "1"}),
         "found": (dims + ("class",), found, {"long_name": "the class has an attractor in the cell",
-                                             "description": "from random or neighbour-seeded initial conditions"}),
+                                             "description": "from random or neighbour-seeded initial conditions; "
+                                                            "not counting entries certified unstable or not converged"}),
         "mean_speed": (dims + ("class",), mean_speed,
                        {"long_name": "|<v_b>| of the class's attractors in the cell", "units": "m/s",
                         "description": "NaN: the class is absent, or has no mean velocity (chaos, unresolved)"}),
     }, coords={"class": ("class", list(registry.names), {"long_name": "attractor class (mode family)"})})
+
+
+def _finished(job, model, stored: xr.Dataset, registry: ClassRegistry, log) -> xr.Dataset:
+    """What is added to the store once every tile is in: per-class variables, and the borders if asked for."""
+    derived = _derived(stored, registry)
+    if job.borders is None:
+        return derived
+    from .borders import borders_dataset
+
+    start = time.perf_counter()
+    borders = borders_dataset(job, xr.merge([stored, derived], combine_attrs="override"), model, log)
+    log(f"[{job.name}] borders computed in {time.perf_counter() - start:.0f} s")
+    return xr.merge([derived, borders], combine_attrs="drop_conflicts")
 
 
 def _compute_tile(job, model, grid: _Grid, rows, base, box, prev, executor, registry: ClassRegistry, options):
@@ -270,12 +344,13 @@ def _compute_tile(job, model, grid: _Grid, rows, base, box, prev, executor, regi
             seeds = _seeds(prev if i == rows[0] else None, j, n_seed, model.dim)
             cell_params.append(p)
             cell_y0.append(np.concatenate([y0, seeds]))
-    cats = executor.catalogues(model, cell_params, cell_y0, seed=job.initial_conditions.seed, options=options)
+    cats = executor.catalogues(model, cell_params, cell_y0, seed=job.initial_conditions.seed, options=options,
+                               certify=certify_options(job))
     records = [[_cell_record(cat, registry.assign(cat.attractors), n_ic, n_seed, model.dim)
                 for cat in cats[r * grid.n_cols:(r + 1) * grid.n_cols]] for r in range(len(rows))]
     last = records[-1]
     source = _seed_source([r["attractor_class"] for r in last], [r["attractor_direction"] for r in last],
-                          [r["attractor_state"] for r in last], grid)
+                          [r["attractor_state"] for r in last], [r["attractor_certified"] for r in last], grid)
     return records, source, sum(len(y) for y in cell_y0)
 
 
@@ -317,14 +392,22 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
             eta = elapsed / computed * remaining if computed else math.nan
             log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {cells_done}/{total_cells} cells, "
                 f"{trajectories / elapsed:,.0f} trajectories/s, ETA {eta:.0f} s")
+    ds = store.result(lambda stored: _finished(job, model, stored, registry, log))
     wall = time.perf_counter() - start
-    ds = store.result(lambda stored: _derived(stored, registry))
     summary = {"job": job.name, "dataset": str(path), "cells": total_cells, "tiles": len(tiles),
                "tiles_computed_now": sum(1 for d in done if not d), "wall_s": round(wall, 2),
                "trajectories_now": trajectories,
                "trajectories_per_s": round(trajectories / wall, 1) if trajectories else None,
                "n_r_cells": {int(k): int((ds["n_r"].values == k).sum()) for k in np.unique(ds["n_r"].values)},
                "near_boundary_cells": int(ds["near_boundary"].values.sum()), "classes": list(ds["class"].values)}
+    if "border_agreement" in ds:
+        from .borders import agreement_summary
+
+        summary["border_agreement"] = agreement_summary(ds)
+    if job.certify:
+        verdicts = ds["attractor_certified"].values
+        summary["certified"] = {name: int((verdicts == code).sum()) for name, code in CODES.items() if name}
+        summary["cells_n_r_changed_by_certification"] = int((ds["n_r"].values != ds["n_r_sampled"].values).sum())
     return ds, summary
 
 

@@ -1,0 +1,349 @@
+"""Certified attractors: every fixpoint and periodic attractor of a catalogue
+refined by Newton's method, with a stability verdict.
+
+The catalogue's entries are sampled: a trajectory's window repeated to
+`settle_tol`. Certification solves for the exact object near each sampled
+state and decides its stability from the linearisation:
+
+- **fixpoints**: f(y*) = 0 by Newton (`bifurcations.find_equilibria`), stable
+  if every eigenvalue of ∂f/∂y has Re λ < 0. One eigenvalue at 0 (|λ| below
+  1e-7 of the largest) is allowed: a circle of equilibria, as the two-rod
+  barrel's off mode, is stable normal to itself.
+- **cycles** (`cycle`, `rolling`, `backforth_*`): single shooting from the
+  sampled state and period with the entry's winding p (direction × p), all
+  orbits of a batch in one vmapped Newton solve (`cycles.shoot_batch`), then
+  the monodromy matrix and its multipliers (`cycles.floquet_batch`); stable
+  if every nontrivial |μ| < 1. The flow map is fixed-step RK4 with
+  ⌈T/dt⌉ steps (`flow.rk4_flow_map`; dt = 0.01 s by default): on the
+  barrel its periods and multipliers differ from Dopri8 at 1e-11 by about
+  6e-7 (4e-8 at dt = 0.005), and one compiled function serves every orbit.
+
+Verdicts: ``stable``, ``unstable``, ``not_converged`` (Newton did not meet
+its tolerance, or the orbit left the model's domain); ``None`` where
+certification does not apply (quasi-periodic, chaotic, unresolved,
+diverged).
+
+Afterwards, per catalogue:
+
+- **minimal period**: a converged cycle labelled p:q with g = gcd(p, q) > 1
+  (e.g. ``3:9``, ``10:10``) is checked for a shorter period T/d, d | g:
+  Φ_{T/d}(y*) = y* + 2π(p/d) e_angle to 1e-6 makes it a (p/d):(q/d) orbit,
+  with its period and multipliers recomputed;
+- **merging**: entries that refine to the same orbit (same winding and
+  direction, periods to `period_tol`, largest multipliers to
+  `multiplier_tol`, and the state of one within two sample spacings of the
+  other's orbit, modulo the same-motion symmetries) become one, their basins
+  added; the entry with the larger basin gives the merged one its kind and
+  label;
+- **irregular entries** (quasi-periodic, chaotic) of a rolling model are
+  probed with one shooting from their state with period 2πR/|⟨v_b⟩| (one
+  turn): where that converges to a stable cycle, the entry gets a `note`
+  (most likely a slowly settling cycle). They keep their kind.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..bifurcations.equilibria import find_equilibria
+from ..cycles.floquet import floquet_batch
+from ..cycles.shooting import PeriodicOrbit, ShootingOptions, angle_shift, jax_params, shoot_batch
+from ..flow import flow_map
+from ..models import AbstractModel, ParameterError
+from .detect import embed
+
+STABLE, UNSTABLE, NOT_CONVERGED = "stable", "unstable", "not_converged"
+#: certified int8 codes of the phase-diagram datasets
+CODES = {STABLE: 1, UNSTABLE: 0, NOT_CONVERGED: -1, None: -2}
+CYCLE_KINDS = ("cycle", "rolling", "backforth_stationary", "backforth_drifting")
+IRREGULAR_KINDS = ("quasiperiodic", "chaotic")
+
+
+@dataclasses.dataclass(frozen=True)
+class CertifyOptions:
+    """`dt`: RK4 step of the certification flow map (s); `newton_tol`,
+    `max_newton`: the shooting Newton solve; `period_tol` (relative) and
+    `multiplier_tol` (absolute, on the largest nontrivial |μ|): when two
+    refined orbits are one; `minimal_tol`: the closing error that makes T/d a
+    period; `max_period` (s): longer guesses are not shot (``not_converged``):
+    the fixed-step flow's cost grows with T, and a vmapped batch waits for its
+    longest member."""
+
+    dt: float = 0.01
+    newton_tol: float = 1e-9
+    max_newton: int = 12
+    period_tol: float = 1e-6
+    multiplier_tol: float = 1e-4
+    minimal_tol: float = 1e-6
+    max_period: float = 60.0
+
+    def __post_init__(self):
+        for name in ("dt", "newton_tol", "period_tol", "multiplier_tol", "minimal_tol", "max_period"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ParameterError(name, value, "finite and > 0")
+        if self.max_newton < 1:
+            raise ParameterError("max_newton", self.max_newton, "an integer >= 1")
+
+    @property
+    def shooting(self) -> ShootingOptions:
+        return ShootingOptions(method="rk4", dt=self.dt, newton_tol=self.newton_tol, max_newton=self.max_newton,
+                               max_steps=math.ceil(2 * self.max_period / self.dt))
+
+
+@dataclasses.dataclass
+class Certificate:
+    """Newton's word on one catalogue entry.
+
+    `period`, `state`: the refined orbit (a point on it) or equilibrium;
+    `winding`, `q`: its (possibly reduced) p:q; `max_multiplier`: the largest
+    nontrivial |μ| (cycles); `leading_real`: the largest Re λ (fixpoints);
+    `trivial_error`: |μ_trivial − 1|."""
+
+    verdict: str
+    state: np.ndarray | None = None
+    period: float | None = None
+    winding: int | None = None
+    q: int | None = None
+    max_multiplier: float | None = None
+    leading_real: float | None = None
+    trivial_error: float | None = None
+    multipliers: np.ndarray | None = None
+    orbit: PeriodicOrbit | None = None
+
+    @property
+    def stable(self) -> bool:
+        return self.verdict == STABLE
+
+
+@dataclasses.dataclass
+class _Job:
+    cell: int
+    entry: int
+    kind: str  # "fixpoint" | "cycle" | "probe"
+    state: np.ndarray
+    period: float = 0.0
+    winding: int = 0
+    q: int = 0
+
+
+def _fixpoint_certificates(model, params, jobs: list[_Job]) -> list[Certificate]:
+    """`params` leaves hold one parameter point per job."""
+    out = []
+    equilibria = find_equilibria(model, params, np.stack([j.state for j in jobs]))
+    inside = _inside(model, params, np.stack([eq.state for eq in equilibria])[:, None, :])
+    for job, eq, ok in zip(jobs, equilibria, inside):
+        lam = eq.eigenvalues
+        if not (eq.converged and np.all(np.isfinite(lam))) or not ok:
+            out.append(Certificate(NOT_CONVERGED, state=eq.state))
+            continue
+        scale = max(1.0, float(np.max(np.abs(lam))))
+        neutral = np.abs(lam) < 1e-7 * scale
+        rest = lam[~neutral]
+        stable = neutral.sum() <= 1 and bool(np.all(rest.real < -1e-10 * scale))
+        leading = float(np.max(rest.real)) if rest.size else 0.0
+        out.append(Certificate(STABLE if stable else UNSTABLE, state=eq.state, leading_real=leading,
+                               multipliers=lam, q=0, winding=0))
+    return out
+
+
+def _inside(model, params, states: np.ndarray) -> np.ndarray:
+    """Whether every state states[k, j] (finite) lies in the model's domain at
+    parameter point k (`params` leaves of shape (K,)), one batched call."""
+    K, n = states.shape[:2]
+    if K == 0:
+        return np.zeros(0, dtype=bool)
+    point = jax_params(jax.tree_util.tree_map(lambda leaf: np.repeat(np.asarray(leaf), n), params))
+    rows = states.reshape(K * n, -1)
+    outside = np.asarray(model.outside_domain(jnp.asarray(np.nan_to_num(rows).T), point)).reshape(K, n)
+    return np.all(np.isfinite(states), axis=(1, 2)) & ~outside.any(axis=1)
+
+
+def _row(params, i):
+    return jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[i], params)
+
+
+@eqx.filter_jit
+def _samples_batch(model, opts: ShootingOptions, states, periods, params, n: int):
+    """n states evenly spaced over one period of each orbit, (batch, n, dim)."""
+    fractions = jnp.arange(n) / n
+    return jax.vmap(lambda y, T, p: flow_map(model, p, y, T, fractions=fractions, **opts.flow))(states, periods,
+                                                                                                 params)
+
+
+def _orbit_samples(model, orbits: list[PeriodicOrbit], opts: ShootingOptions, n: int = 64,
+                   batch: int = 16) -> list[np.ndarray]:
+    out = []
+    for start in range(0, len(orbits), batch):
+        group = orbits[start:start + batch]
+        take = group + [group[-1]] * (batch - len(group))
+        ys = np.asarray(_samples_batch(model, opts, jnp.asarray(np.stack([o.state for o in take])),
+                                       jnp.asarray([o.period for o in take]),
+                                       jax.tree_util.tree_map(lambda *v: jnp.asarray(np.stack(v)),
+                                                              *[o.params for o in take]), n))
+        out += list(ys[:len(group)])
+    return out
+
+
+def _cycle_certificates(model, params, jobs: list[_Job], opts: CertifyOptions) -> list[Certificate]:
+    if not jobs:
+        return []
+    sh = opts.shooting
+    cells = np.array([j.cell for j in jobs])
+    periods = np.array([j.period for j in jobs])
+    short = np.nonzero(periods <= opts.max_period)[0]
+    shot = shoot_batch(model, _take(params, cells[short]), np.stack([jobs[k].state for k in short]),
+                       periods[short], np.array([jobs[k].winding for k in short]), options=sh) if short.size else []
+    orbits = [PeriodicOrbit(j.state, j.period, j.winding, j.state[None], False, math.inf, 0) for j in jobs]
+    for k, o in zip(short, shot):
+        orbits[k] = o
+    converged = [k for k, o in enumerate(orbits) if o.converged]
+    samples = _orbit_samples(model, [orbits[k] for k in converged], sh)
+    inside = _inside(model, _take(params, cells[converged]), np.asarray(samples).reshape(len(converged), -1,
+                                                                                          model.dim))
+    good = [k for k, ok in zip(converged, inside) if ok]
+    out = [Certificate(NOT_CONVERGED, state=o.state, period=o.period, winding=o.winding, q=j.q)
+           for o, j in zip(orbits, jobs)]
+    for k, fl in zip(good, floquet_batch(model, [orbits[k] for k in good], sh)):
+        out[k] = Certificate(STABLE if fl.stable else UNSTABLE, state=orbits[k].state, period=orbits[k].period,
+                             winding=orbits[k].winding, q=jobs[k].q, max_multiplier=fl.max_multiplier,
+                             trivial_error=fl.trivial_error, multipliers=fl.multipliers, orbit=orbits[k])
+    return out
+
+
+def _take(params, index):
+    return jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[np.asarray(index)], params)
+
+
+def _divisors_descending(g: int) -> list[int]:
+    return [d for d in range(g, 1, -1) if g % d == 0]
+
+
+@eqx.filter_jit
+def _flow_batch(model, opts: ShootingOptions, states, periods, params):
+    return jax.vmap(lambda y, T, p: flow_map(model, p, y, T, **opts.flow))(states, periods, params)
+
+
+def _reduce_periods(model, certs: list[Certificate], opts: CertifyOptions) -> None:
+    """Replace each converged p:q cycle whose orbit closes after T/d (d | gcd(p, q)) by that shorter orbit."""
+    sh = opts.shooting
+    candidates = []
+    for k, c in enumerate(certs):
+        if c.orbit is None or not c.q:
+            continue
+        g = math.gcd(abs(c.winding), c.q)
+        for d in _divisors_descending(g):
+            candidates.append((k, d))
+    if not candidates:
+        return
+    batch = 16
+    closes: dict[int, int] = {}
+    for start in range(0, len(candidates), batch):
+        group = candidates[start:start + batch]
+        take = group + [group[-1]] * (batch - len(group))
+        orbs = [certs[k].orbit for k, _ in take]
+        ends = np.asarray(_flow_batch(model, sh, jnp.asarray(np.stack([o.state for o in orbs])),
+                                      jnp.asarray([o.period / d for (_, d), o in zip(take, orbs)]),
+                                      jax.tree_util.tree_map(lambda *v: jnp.asarray(np.stack(v)),
+                                                             *[o.params for o in orbs])))
+        for row, (k, d) in enumerate(group):
+            o = certs[k].orbit
+            shift = np.asarray(angle_shift(model, 0)) if o.winding == 0 else \
+                np.asarray(angle_shift(model, 1)) * (o.winding / d)
+            error = np.max(np.abs(ends[row] - o.state - shift)) / (1.0 + np.max(np.abs(o.state)))
+            if error < opts.minimal_tol and k not in closes:
+                closes[k] = d  # divisors come largest first: the shortest period wins
+    if not closes:
+        return
+    reduced = []
+    for k, d in closes.items():
+        o = certs[k].orbit
+        reduced.append(dataclasses.replace(o, period=o.period / d, winding=o.winding // d, segments=o.state[None]))
+    for (k, d), o, fl in zip(closes.items(), reduced, floquet_batch(model, reduced, sh)):
+        certs[k] = Certificate(STABLE if fl.stable else UNSTABLE, state=o.state, period=o.period,
+                               winding=o.winding, q=certs[k].q // d, max_multiplier=fl.max_multiplier,
+                               trivial_error=fl.trivial_error, multipliers=fl.multipliers, orbit=o)
+
+
+def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
+                  options: CertifyOptions = CertifyOptions()) -> list:
+    """Certify the catalogues of many cells together (cell c at `cell_params[c]`);
+    returns new catalogues, entries merged and certified. One batched solve
+    serves every fixpoint, one every cycle, of all the cells."""
+    from .catalogue import certified_catalogue
+
+    start = time.perf_counter()
+    if not catalogues:
+        return []
+    names = cell_params[0].field_names()
+    params = cell_params[0].replace(**{k: np.array([float(getattr(p, k)) for p in cell_params]) for k in names})
+    fix_jobs, cycle_jobs, probe_jobs = [], [], []
+    for c, cat in enumerate(catalogues):
+        for k, a in enumerate(cat.attractors):
+            if a.kind == "fixpoint" and a.state:
+                fix_jobs.append(_Job(c, k, "fixpoint", np.asarray(a.state)))
+            elif a.kind in CYCLE_KINDS and a.period and a.state:
+                winding = (a.p or 0) * (a.direction if a.direction else 1)
+                cycle_jobs.append(_Job(c, k, "cycle", np.asarray(a.state), a.period, winding, a.q or 0))
+            elif a.kind in IRREGULAR_KINDS and model.rolls and a.state and a.mean_velocity and a.direction:
+                state = np.asarray(a.state)
+                turn = np.array(state)
+                turn[list(model.angle_indices)] += 2 * math.pi
+                per_turn = abs(float(model.mean_velocity(state, turn, 1.0, _row(params, c))))
+                period = per_turn / abs(a.mean_velocity)
+                if math.isfinite(period) and 0 < period <= options.max_period:
+                    probe_jobs.append(_Job(c, k, "probe", state, period, a.direction, 0))
+    certs: dict[tuple[int, int], Certificate] = {}
+    for job, cert in zip(fix_jobs, _fixpoint_certificates(model, _take(params, [j.cell for j in fix_jobs]),
+                                                           fix_jobs) if fix_jobs else []):
+        certs[(job.cell, job.entry)] = cert
+    cycle_certs = _cycle_certificates(model, params, cycle_jobs + probe_jobs, options)
+    main = cycle_certs[:len(cycle_jobs)]
+    _reduce_periods(model, main, options)
+    for job, cert in zip(cycle_jobs, main):
+        certs[(job.cell, job.entry)] = cert
+    notes = {}
+    for job, cert in zip(probe_jobs, cycle_certs[len(cycle_jobs):]):
+        if cert.verdict == STABLE:
+            notes[(job.cell, job.entry)] = (f"Newton found a stable periodic orbit next to it (period {cert.period:.4f} "
+                                            f"s, winding {cert.winding}, max |mu| {cert.max_multiplier:.3f}): "
+                                            "most likely a slowly settling cycle")
+    samples = _samples_for_merge(model, certs, options)
+    wall = time.perf_counter() - start
+    return [certified_catalogue(model, cat, {k: certs.get((c, k)) for k in range(len(cat.attractors))},
+                                {k: notes.get((c, k)) for k in range(len(cat.attractors))},
+                                {k: samples.get((c, k)) for k in range(len(cat.attractors))}, options,
+                                wall / len(catalogues))
+            for c, cat in enumerate(catalogues)]
+
+
+def _samples_for_merge(model, certs: dict, options: CertifyOptions) -> dict:
+    """Orbit samples of every converged cycle, for the geometric half of the merge test."""
+    keys = [key for key, c in certs.items() if c.orbit is not None]
+    samples = _orbit_samples(model, [certs[k].orbit for k in keys], options.shooting) if keys else []
+    return dict(zip(keys, samples))
+
+
+def same_orbit(model, a: Certificate, b: Certificate, b_samples: np.ndarray, maps, opts: CertifyOptions) -> bool:
+    """Whether the refined cycles a and b are one orbit (modulo the same-motion maps `maps`)."""
+    if a.period is None or b.period is None or a.winding != b.winding:
+        return False
+    if abs(a.period - b.period) > opts.period_tol * max(a.period, b.period):
+        return False
+    if a.max_multiplier is None or b.max_multiplier is None or \
+            abs(a.max_multiplier - b.max_multiplier) > opts.multiplier_tol * max(1.0, a.max_multiplier):
+        return False
+    z = embed(model, b_samples)
+    spacing = float(np.max(np.abs(np.diff(z, axis=0)))) if len(z) > 1 else 0.0
+    for g in maps:
+        point = embed(model, np.asarray(g(jnp.asarray(a.state)))[None])[0]
+        if float(np.min(np.max(np.abs(z - point), axis=1))) <= 2.0 * spacing:
+            return True
+    return False
