@@ -227,3 +227,84 @@ class TorusCycle(_CycleWithNormalPlane):
         x, y, u, w = s[0], s[1], s[2], s[3]
         dx, dy = _unit_circle_cycle(x, y)
         return jnp.stack([dx, dy, p.lam * u - p.nu * w, p.nu * u + p.lam * w])
+
+
+# ---- two-parameter normal forms (tests/test_special_curves.py)
+
+class FoldParams(AbstractParams):
+    mu: float = -0.1
+    beta: float = 1.0
+    omega: float = 1.0
+
+
+class FoldOfCycles(_RadialOscillator):
+    """r' = r (μ + β r² − r⁴), θ' = ω: cycles at r² = (β ± √(β² + 4μ))/2, meeting in
+    a fold of cycles on the curve μ = −β²/4 (β > 0), where r² = β/2; period 2π/ω."""
+
+    name: ClassVar[str] = "fold_of_cycles"
+
+    def default_params(self):
+        return FoldParams()
+
+    def growth(self, r2, p):
+        return p.mu + p.beta * r2 - r2 * r2
+
+
+class NormalParams2(AbstractParams):
+    lam: float = -0.2
+    lam2: float = -1.0
+    nu: float = 1.3
+    beta: float = 0.0  # the second parameter
+
+
+class FlipCycle2(FlipCycle):
+    """FlipCycle with the normal rate λ + sin β: multipliers −e^{2π(λ + sin β)} and
+    −e^{2πλ2}; the period doubling curve is λ = −sin β, period 2π."""
+
+    name: ClassVar[str] = "flip_cycle2"
+
+    def default_params(self):
+        return NormalParams2()
+
+    def vector_field(self, t, s, p):
+        return super().vector_field(t, s, p.replace(lam=p.lam + jnp.sin(p.beta)))
+
+
+class TorusCycle2(TorusCycle):
+    """TorusCycle with normal rate λ + β² − 1/4 and rotation ν + β: the torus curve
+    is λ = 1/4 − β², with critical multipliers e^{±2πi(ν + β)}, κ = cos 2π(ν + β)."""
+
+    name: ClassVar[str] = "torus_cycle2"
+
+    def default_params(self):
+        return NormalParams2()
+
+    def vector_field(self, t, s, p):
+        return super().vector_field(t, s, p.replace(lam=p.lam + p.beta ** 2 - 0.25, nu=p.nu + p.beta))
+
+
+class SnicParams(AbstractParams):
+    mu: float = 1.25
+    beta: float = 1.0
+
+
+class SnicCycle(AbstractModel):
+    """r' = r (1 − r²), θ' = μ − β cos θ: for μ > |β| a cycle on the unit circle of
+    period 2π/√(μ² − β²), which blows up at the SNIC μ = β; the orbits of a fixed
+    period T lie on μ² − β² = (2π/T)²."""
+
+    name: ClassVar[str] = "snic_cycle"
+
+    @property
+    def state_names(self):
+        return ("x", "y")
+
+    def default_params(self):
+        return SnicParams()
+
+    def vector_field(self, t, s, p):
+        x, y = s[0], s[1]
+        r2 = x * x + y * y
+        r = jnp.sqrt(r2)
+        w = p.mu - p.beta * x / r
+        return jnp.stack([(1.0 - r2) * x - w * y, (1.0 - r2) * y + w * x])

@@ -9,12 +9,13 @@ import sys
 from pathlib import Path
 
 import click
+import numpy as np
 
 from ..models import MODEL_NAMES, ParameterError
 from ._app import OPTION_OF_FIELD, CliError, app, model_and_params
 
 OPTION_OF_FIELD.update({"mode": "--mode", "param": "--param", "range": "--range", "n_segments": "--segments",
-                        "directions": "--direction"})
+                        "directions": "--direction", "second": "--curves", "bounds2": "--range2"})
 
 #: --range when none is given: the paper's cuts.
 DEFAULT_RANGES = {"eps": (0.005, 1.5), "a": (1.0, 3.0)}
@@ -94,9 +95,15 @@ def cycle(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_output):
 @click.option("--max-steps", type=int, default=300, show_default=True, help="Points per direction at most.")
 @click.option("--ds-max", type=float, default=0.1, show_default=True, help="Largest arclength step.")
 @click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Draw <v_b> along the branch into this PNG file.")
+              help="Draw <v_b> along the branch into this PNG file (with --curves: the curves in the (eps, a) plane).")
+@click.option("--curves", "second", default=None, metavar="PARAM",
+              help="Continue every fold, period doubling, torus point and period-blowup end in this second parameter.")
+@click.option("--range2", type=float, nargs=2, default=None, metavar="LO HI",
+              help="Bounds of the second parameter (default: eps 0.005 1.5; a 1.0 3.0).")
+@click.option("--curve-steps", type=int, default=100, show_default=True,
+              help="Points per direction of each two-parameter curve at most.")
 def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_output, param, range_, both,
-              max_steps, ds_max, plot):
+              max_steps, ds_max, plot, second, range2, curve_steps):
     """Continue the catalogue's mode in one parameter, locating folds, period doublings and torus points."""
     from ..cycles import ContinuationOptions, continue_orbit
     from ..cycles.continuation import CONTINUATION_SHOOTING
@@ -123,6 +130,10 @@ def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_outpu
                         ("--segments", segments, segments >= 1)):
         if not ok:
             raise CliError(f"{name} = {v!r} is not allowed: it must be > 0")
+    if range2 is not None and second is None:
+        raise CliError(f"--range2 = {range2[0]!r} {range2[1]!r} is not allowed: it needs --curves PARAM")
+    if second is not None:
+        range2 = _second_range(params, param, second, range2, curve_steps)
     m, params, orbit, options = _seed(model, a, eps, mode, sense, n_ic, seed, segments, set_,
                                       max_newton=CONTINUATION_SHOOTING.max_newton)
     if not orbit.converged:
@@ -134,7 +145,16 @@ def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_outpu
     out = {"model": model, "params": params.as_dict(), **branch.as_dict()}
     out["branch"]["mean_velocity"] = [_finite(v) for v in out["branch"]["mean_velocity"]]
     out["branch"]["amplitude"] = [_finite(v) for v in out["branch"]["amplitude"]]
-    if plot is not None:
+    curves = None
+    if second is not None:
+        curves = _curves(m, params, branch, second, range2, (lo, hi), curve_steps, options)
+        out["curves"] = [c.as_dict() for c in curves]
+    if plot is not None and curves is not None:
+        from ..plotting.curves import plot_curves
+
+        plot_curves(curves, plot, title=f"{model}: special points of the {orbit.label} branch (from a = "
+                    f"{params.a:g}, eps = {params.eps:g}) continued in ({param}, {second})")
+    elif plot is not None:
         from ..plotting.branches import plot_branch
 
         plot_branch(branch, plot, title=f"{model}: {orbit.label} branch from a = {params.a:g}, eps = {params.eps:g}\n"
@@ -148,3 +168,55 @@ def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_outpu
         v = "-" if sp.mean_velocity is None else f"{sp.mean_velocity:.6f}"
         print(f"{sp.type:<16} {param} = {sp.value:.8f} (± {sp.tolerance:.1e})  <v_b> = {v} m/s  "
               f"period = {sp.period:.6f} s")
+    for c in curves or []:
+        print(f"{c.type:<16} curve from {param} = {c.origin.value:.6f}: {len(c.period)} points, "
+              f"{param} {np.nanmin(c.values[param]):.6g} .. {np.nanmax(c.values[param]):.6g}, "
+              f"{second} {np.nanmin(c.values[second]):.6g} .. {np.nanmax(c.values[second]):.6g}; "
+              f"stop: {c.stop_reason}")
+
+
+def _second_range(params, param, second, range2, curve_steps):
+    fields = params.field_names()
+    if second not in fields or second == param:
+        allowed = ", ".join(f for f in fields if f != param)
+        raise CliError(f"--curves = {second!r} is not allowed: it must be one of {allowed} (not --param)")
+    if range2 is None:
+        if second not in DEFAULT_RANGES:
+            raise CliError(f"--range2 = None is not allowed: it must be given (LO HI) for --curves {second}")
+        range2 = DEFAULT_RANGES[second]
+    lo2, hi2 = range2
+    value2 = float(getattr(params, second))
+    if not (lo2 < hi2 and lo2 <= value2 <= hi2):
+        raise CliError(f"--range2 = {lo2!r} {hi2!r} is not allowed: it must be LO < HI containing "
+                       f"{second} = {value2}")
+    for bound in (lo2, hi2):
+        try:
+            params.replace(**{second: bound}).validate()
+        except ParameterError as err:
+            raise CliError(f"--range2 = {lo2!r} {hi2!r} is not allowed: {second} must be {err.allowed}") from None
+    if curve_steps < 1:
+        raise CliError(f"--curve-steps = {curve_steps!r} is not allowed: it must be > 0")
+    return range2
+
+
+def _curves(m, params, branch, second, range2, range1, curve_steps, shooting):
+    import dataclasses
+    import time
+
+    from ..cycles import CurveOptions, special_point_curves
+    from ..cycles.curves import CURVE_SHOOTING
+
+    opts = CurveOptions(max_steps=curve_steps,
+                        shooting=dataclasses.replace(CURVE_SHOOTING, n_segments=shooting.n_segments))
+    started = [time.perf_counter()]
+
+    def progress(c):
+        now = time.perf_counter()
+        where = "" if c.same_as is None else f" (the same curve as #{c.same_as})"
+        print(f"{c.type} from {branch.param} = {c.origin.value:.6f}{where}: {len(c.period)} points, "
+              f"stop: {c.stop_reason} [{now - started[0]:.1f} s]", file=sys.stderr, flush=True)
+        started[0] = now
+
+    print(f"continuing {len(branch.special_points)} special points in ({branch.param}, {second}) ...",
+          file=sys.stderr, flush=True)
+    return special_point_curves(m, params, branch, second, range2, range1, options=opts, progress=progress)

@@ -7,12 +7,16 @@
   multiplier error, stability;
 - `continue_orbit(model, params, orbit, param, bounds)`: pseudo-arclength
   continuation with fold, period-doubling and torus points located;
-- `seed_orbit(model, params, "1:1")`: the start taken from the attractor catalogue.
+- `seed_orbit(model, params, "1:1")`: the start taken from the attractor catalogue;
+- `continue_special_point` / `special_point_curves`: folds, period doublings,
+  torus points and period-blowup ends continued in a second parameter
+  (`SpecialCurve`).
 
 Method and measured precision: docs/cycles.md.
 """
 
 from .continuation import Branch, BranchPoint, ContinuationOptions, continue_orbit
+from .curves import CurveOptions, SpecialCurve, continue_special_point, relocate, special_point_curves
 from .floquet import Floquet, floquet, monodromy
 from .seeding import find_entry, seed_orbit
 from .shooting import PeriodicOrbit, ShootingOptions, orbit_samples, shoot
@@ -22,15 +26,20 @@ __all__ = [
     "Branch",
     "BranchPoint",
     "ContinuationOptions",
+    "CurveOptions",
     "Floquet",
     "PeriodicOrbit",
     "ShootingOptions",
+    "SpecialCurve",
     "SpecialPoint",
     "continue_orbit",
+    "continue_special_point",
     "find_entry",
     "floquet",
     "monodromy",
     "orbit_samples",
+    "relocate",
     "seed_orbit",
     "shoot",
+    "special_point_curves",
 ]

@@ -101,6 +101,7 @@ class Branch:
     special_points: list[SpecialPoint]
     stop_reason: str
     stop_reasons: dict[str, str] = dataclasses.field(default_factory=dict)
+    winding: int | None = None  # p of the branch's orbits (None: not recorded)
 
     def column(self, name: str) -> np.ndarray:
         return np.array([getattr(p, name) for p in self.points])
@@ -263,4 +264,4 @@ def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: st
     reason = "; ".join(f"{name}: {why}" for name, why in reasons.items()) if len(reasons) > 1 else \
         next(iter(reasons.values()))
     return Branch(param, label if label is not None else orbit.label, points, specials,
-                  reason, reasons)
+                  reason, reasons, winding=orbit.winding)

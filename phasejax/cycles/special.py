@@ -52,6 +52,12 @@ class SpecialPoint:
     amplitude: float
     tolerance: float  # |Δλ| across the final bracket
     test_value: float
+    # the extended vector X = (u, λ) and the branch tangent there, for two-parameter
+    # continuation, and the verdicts of the branch points bracketing it
+    X: np.ndarray | None = dataclasses.field(default=None, repr=False)
+    tangent: np.ndarray | None = dataclasses.field(default=None, repr=False)
+    stable_before: bool | None = None
+    stable_after: bool | None = None
 
     def as_dict(self, param: str) -> dict:
         return {"type": self.type, param: self.value, "mean_velocity": self.mean_velocity, "period": self.period,
@@ -136,5 +142,6 @@ def detect_between(stepper, a, b, t, ds, opts) -> list[SpecialPoint]:
         if kind == "torus" and not _is_torus(p):
             continue  # a neutral saddle: two real multipliers with product 1
         found.append(SpecialPoint(kind, p.value, p.state, p.period, p.mean_velocity, p.multipliers,
-                                  p.max_multiplier, p.amplitude, tolerance, test(p)))
+                                  p.max_multiplier, p.amplitude, tolerance, test(p), X=p.X, tangent=p.tangent,
+                                  stable_before=bool(a.stable), stable_after=bool(b.stable)))
     return found

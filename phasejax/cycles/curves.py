@@ -1,0 +1,609 @@
+"""Two-parameter continuation of the special points of cycle branches.
+
+A fold, period doubling or torus point located on a one-parameter branch
+(`continue_orbit`) is continued in a second parameter as a solution curve of a
+minimally augmented (bordered) system H(Z) = 0, H: R^{N+1} → R^N, by
+pseudo-arclength continuation with the step control of `continuation.py`.
+With u = (y_0, …, y_{m−1}, T) the shooting unknowns, F(u, λ1, λ2) = 0 the
+shooting equations (matching and phase condition, n = m·dim + 1 of them):
+
+- fold:            Z = (u, λ1, λ2),    H = (F, g),   g from
+                   [F_u  b; cᵀ 0] [v; g] = [0; 1]   (F_u: n × n, with the phase row and the T column);
+- period doubling: Z = (u, λ1, λ2),    H = (F, g),   g from the same bordered
+                   system on A = the cyclic block matrix of the segment Jacobians
+                   closed by +I (M + I for single shooting);
+- torus:           Z = (u, λ1, λ2, κ), H = (F, g_i, g_j), G (2 × 2) from
+                   [A  B; Cᵀ 0] [V; G] = [0; I₂],  A = M² − 2κM + I, B, C: dim × 2;
+                   κ = cos θ of the critical pair e^{±iθ}; (i, j) the two entries of
+                   G whose rows make the Jacobian best conditioned at the start;
+- period blowup:   Z = (y_0 … y_{m−1}, λ1, λ2), T fixed, H = F: an orbit of the
+                   fixed large period of a branch end (approximates the homoclinic
+                   or SNIC curve).
+
+Every derivative is forward-mode autodiff through the diffrax solve: F_u and
+M are `jax.jacfwd` of the flow map, and the Newton and tangent Jacobians of H
+are `jax.jacfwd` of H, so they hold the second derivatives of the flow map
+(through the linear solve). Newton: `optimistix.Newton` on
+[H(Z); ⟨t, Z − Z_pred⟩]. The borders are the right and left singular vectors of
+A at the start and are replaced after each accepted point by the normalised
+solutions v (of the system) and w (of the transposed system), which span the
+right and left (near-)kernels there. Method, stop rules and results:
+docs/cycles.md, section "Two-parameter continuation".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+
+from ..models import AbstractModel, ParameterError
+from . import _extended as ext
+from .continuation import Branch, ContinuationOptions, _Stepper, continue_orbit
+from .floquet import multipliers_of
+from .shooting import PeriodicOrbit, ShootingOptions, angle_shift, jax_params, orbit_samples, return_residual
+from .special import SpecialPoint, _is_torus
+
+CURVE_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blowup")
+
+#: the flow-map accuracy of two-parameter work: re-verification at 1e-11 agrees to < 1e-6 (docs/cycles.md)
+CURVE_SHOOTING = ShootingOptions(rtol=1e-9, atol=1e-9, max_newton=8)
+
+
+@dataclasses.dataclass(frozen=True)
+class CurveOptions:
+    ds: float = 0.02
+    ds_min: float = 1e-5
+    ds_max: float = 0.2
+    max_steps: int = 200  # points per direction
+    max_turn: float = 0.5  # radians between successive tangents
+    max_period: float | None = None  # default: 10 × the origin's period (not for period_blowup)
+    chord: bool = True  # chord iterations (one Jacobian per correction) rather than Newton
+    shooting: ShootingOptions = CURVE_SHOOTING
+
+
+DEFAULT_CURVE_OPTIONS = CurveOptions()
+
+
+@dataclasses.dataclass
+class SpecialCurve:
+    type: str  # "fold" | "period_doubling" | "torus" | "branch_point" | "period_blowup"
+    label: str | None
+    params: tuple[str, str]
+    values: dict[str, np.ndarray]
+    period: np.ndarray
+    stop_reason: str
+    stop_reasons: dict[str, str]
+    origin: SpecialPoint
+    bounds_stability: bool
+    stable_label: str | None
+    #: other special points met along the curve (sign changes of the other types'
+    #: tests, cusps), bracketed between two curve points, not located
+    met: list[dict] = dataclasses.field(default_factory=list)
+    Z: np.ndarray | None = dataclasses.field(default=None, repr=False)  # (points, N+1) extended vectors
+    winding: int = 0
+    same_as: int | None = None  # special_point_curves: index of the curve already through this point
+    origin_values: dict[str, float] | None = None  # {first: origin.value, second: its second parameter}
+
+    def as_dict(self) -> dict:
+        first, second = self.params
+
+        def clean(values):
+            return [float(v) if math.isfinite(v) else None for v in np.asarray(values, dtype=float)]
+
+        return {"type": self.type, "label": self.label, first: clean(self.values[first]),
+                second: clean(self.values[second]), "period": clean(self.period), "stop_reason": self.stop_reason,
+                "stop_reasons": dict(self.stop_reasons), "bounds_stability": bool(self.bounds_stability),
+                "stable_label": self.stable_label,
+                "origin": {"type": self.origin.type, first: _finite(self.origin.value)},
+                "same_as": self.same_as,
+                "origin_values": self.origin_values,
+                "met": [{k: (_finite(v) if isinstance(v, float) else v) for k, v in m.items()} for m in self.met]}
+
+
+def _finite(v):
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+# ---------------------------------------------------------------- the augmented systems (compiled)
+
+def _n_extra(kind: str) -> int:
+    return {"fold": 2, "period_doubling": 2, "torus": 3, "period_blowup": 1}[kind]
+
+
+def _split(kind: str, Z, T_fixed):
+    """u, (λ1, λ2), κ of an extended vector Z."""
+    if kind == "period_blowup":
+        return jnp.concatenate([Z[:-2], T_fixed[None]]), Z[-2:], None
+    if kind == "torus":
+        return Z[:-3], Z[-3:-1], Z[-1]
+    return Z[:-2], Z[-2:], None
+
+
+def _shooting(model, opts, fields, u, lam, args):
+    params, shift, ref, ref_direction = args[:4]
+    p = ext.with_value(ext.with_value(params, fields[0], lam[0]), fields[1], lam[1])
+    return return_residual(model, opts, u, p, shift, ref, ref_direction)
+
+
+def _matrices(kind, model, opts, fields, Z, args):
+    """F, F_u, the monodromy M, and the matrix A whose singularity the test detects."""
+    T_fixed = args[7]
+    u, lam, kappa = _split(kind, Z, T_fixed)
+    F = _shooting(model, opts, fields, u, lam, args)
+    Fu = jax.jacfwd(lambda u: _shooting(model, opts, fields, u, lam, args))(u)
+    d = model.dim
+    m = (u.shape[0] - 1) // d
+    eye = jnp.eye(d)
+    M = eye
+    for i in range(m):
+        J = Fu[i * d:(i + 1) * d, i * d:(i + 1) * d] + (eye if m == 1 else 0.0)
+        M = J @ M
+    if kind == "fold":
+        A = Fu
+    elif kind == "period_doubling":
+        A = Fu[:m * d, :m * d].at[(m - 1) * d:, :d].add(2.0 * eye)  # closure −I → +I
+    elif kind == "torus":
+        A = M @ M - 2.0 * kappa * M + eye
+    else:
+        A = Fu
+    return F, Fu, M, A
+
+
+def _bordered(A, B, C):
+    """Solve [A B; Cᵀ 0][V; G] = [0; I] (B, C: k columns); returns V, G and the
+    transposed system's W."""
+    k = B.shape[1]
+    K = jnp.block([[A, B], [C.T, jnp.zeros((k, k))]])
+    rhs = jnp.concatenate([jnp.zeros((A.shape[0], k)), jnp.eye(k)])
+    sol = jnp.linalg.solve(K, rhs)
+    solT = jnp.linalg.solve(K.T, rhs)
+    return sol[:-k], sol[-k:], solT[:-k]
+
+
+def _H(kind, model, opts, fields, Z, args):
+    if kind == "period_blowup":
+        u, lam, _ = _split(kind, Z, args[7])
+        return _shooting(model, opts, fields, u, lam, args)
+    F, _, _, A = _matrices(kind, model, opts, fields, Z, args)
+    B, C, pick = args[4], args[5], args[6]
+    _, G, _ = _bordered(A, B, C)
+    g = G.ravel()[pick] if kind == "torus" else G[0]
+    return jnp.concatenate([F, g])
+
+
+@eqx.filter_jit
+def _jacobian(kind, model, opts, fields, Z, args):
+    return jax.jacfwd(lambda Z: _H(kind, model, opts, fields, Z, args))(Z)
+
+
+@eqx.filter_jit
+def _info(kind, model, opts, fields, Z, args):
+    """At a point: the monodromy M, det F_u, V, G and W of the bordered system."""
+    F, Fu, M, A = _matrices(kind, model, opts, fields, Z, args)
+    V, G, W = _bordered(A, args[4], args[5])
+    return M, jnp.linalg.det(Fu), V, G, W, A
+
+
+@eqx.filter_jit
+def _correct(kind, model, opts, fields, chord: bool, Z_pred, tangent, args):
+    def fn(Z, args):
+        return jnp.concatenate([_H(kind, model, opts, fields, Z, args), jnp.dot(tangent, Z - Z_pred)[None]])
+
+    if chord:  # the Jacobian (second derivatives of the flow) once per correction, at Z_pred
+        solver = optx.Chord(rtol=opts.newton_tol, atol=opts.newton_tol)
+        max_steps = 3 * opts.max_newton
+    else:
+        solver = optx.Newton(rtol=opts.newton_tol, atol=opts.newton_tol)
+        max_steps = opts.max_newton
+    sol = optx.root_find(fn, solver, Z_pred, args, max_steps=max_steps, throw=False)
+    residual = jnp.max(jnp.abs(fn(sol.value, args)))
+    ok = (sol.result == optx.RESULTS.successful) & jnp.all(jnp.isfinite(sol.value))
+    return sol.value, ok, residual, sol.stats["num_steps"]
+
+
+# ---------------------------------------------------------------- one curve
+
+class _Curve:
+    """The state of one curve's continuation: compiled pieces, borders, phase reference."""
+
+    def __init__(self, model, params, kind, fields, winding, Z0, T_fixed, opts: CurveOptions):
+        self.model, self.kind, self.fields, self.opts, self.sh = model, kind, fields, opts, opts.shooting
+        self.params = jax_params(params)
+        self.shift = angle_shift(model, winding)
+        self.T_fixed = jnp.asarray(T_fixed, dtype=jnp.float64)
+        self.pick = jnp.asarray([0, 3])
+        self.set_reference(Z0)
+        self.B = self.C = jnp.zeros((1, 1))
+        if kind in ("fold", "period_doubling", "torus"):
+            k = 2 if kind == "torus" else 1
+            self.B = self.C = jnp.zeros((self._matrix_size(Z0), k))
+            A = np.asarray(self.info(Z0)[5])
+            U, _, Vt = np.linalg.svd(A)
+            self.B, self.C = jnp.asarray(U[:, -k:]), jnp.asarray(Vt[-k:].T)
+
+    def _matrix_size(self, Z):
+        d = self.model.dim
+        n = Z.size - _n_extra(self.kind) + (1 if self.kind == "period_blowup" else 0)
+        return {"fold": n, "period_doubling": n - 1, "torus": d}[self.kind]
+
+    def set_reference(self, Z):
+        y0 = jnp.asarray(Z[:self.model.dim])
+        f = self.model.vector_field(0.0, y0, self.params_at(Z))
+        self.ref, self.ref_direction = y0, f / jnp.linalg.norm(f)
+
+    def params_at(self, Z):
+        lam = Z[-3:-1] if self.kind == "torus" else Z[-2:]
+        return ext.with_value(ext.with_value(self.params, self.fields[0], jnp.asarray(float(lam[0]))),
+                              self.fields[1], jnp.asarray(float(lam[1])))
+
+    def lam(self, Z):
+        return (Z[-3:-1] if self.kind == "torus" else Z[-2:]).astype(float)
+
+    def period(self, Z):
+        return float(self.T_fixed) if self.kind == "period_blowup" else float(Z[self.model.dim * self.m(Z)])
+
+    def m(self, Z):
+        md = Z.size - 2 if self.kind == "period_blowup" else Z.size - _n_extra(self.kind) - 1
+        return md // self.model.dim
+
+    def args(self):
+        return (self.params, self.shift, self.ref, self.ref_direction, self.B, self.C, self.pick, self.T_fixed)
+
+    def correct(self, Z_pred, tangent):
+        Z, ok, res, steps = _correct(self.kind, self.model, self.sh, self.fields, self.opts.chord, jnp.asarray(Z_pred),
+                                     jnp.asarray(tangent), self.args())
+        return np.asarray(Z), bool(ok), float(res), int(steps)
+
+    def jacobian(self, Z):
+        return np.asarray(_jacobian(self.kind, self.model, self.sh, self.fields, jnp.asarray(Z), self.args()))
+
+    def tangent(self, Z, previous):
+        t, _ = ext.tangent_from(self.jacobian(Z), previous)
+        return t
+
+    def info(self, Z):
+        if self.kind == "period_blowup":  # no borders: the fold system's matrices serve for M and det F_u
+            args = self.args()[:4] + (jnp.zeros((Z.size - 1, 1)), jnp.zeros((Z.size - 1, 1)), self.pick,
+                                      self.T_fixed)
+            return _info("fold", self.model, self.sh, self.fields,
+                         jnp.concatenate([jnp.asarray(Z[:-2]), self.T_fixed[None], jnp.asarray(Z[-2:])]), args)
+        return _info(self.kind, self.model, self.sh, self.fields, jnp.asarray(Z), self.args())
+
+    def refresh(self, Z, info=None):
+        """New borders from the bordered solutions at Z, and Z's orbit as the phase reference."""
+        self.set_reference(Z)
+        if self.kind == "period_blowup":
+            return
+        M, _, V, _, W, _ = info if info is not None else self.info(Z)
+        if self.kind == "torus":
+            self.C = jnp.asarray(np.linalg.qr(np.asarray(V))[0])
+            self.B = jnp.asarray(np.linalg.qr(np.asarray(W))[0])
+        else:
+            self.C = jnp.asarray(np.asarray(V) / np.linalg.norm(V))
+            self.B = jnp.asarray(np.asarray(W) / np.linalg.norm(W))
+
+    def choose_pick(self, Z):
+        """The two entries of G whose rows make [DH; tᵀ] best conditioned (torus)."""
+        best, best_sigma = None, -1.0
+        for pair in itertools.combinations(range(4), 2):
+            self.pick = jnp.asarray(pair)
+            sigma = np.linalg.svd(self.jacobian(Z), compute_uv=False)[-1]
+            if sigma > best_sigma:
+                best, best_sigma = pair, sigma
+        self.pick = jnp.asarray(best)
+
+    def tests(self, Z, info):
+        """The other types' test functions at Z: det F_u (fold or branch point), period doubling, torus."""
+        M = np.asarray(info[0])
+        fl = multipliers_of(self.model, self.params_at(Z), Z[:self.model.dim], M)
+        mu = np.delete(fl.multipliers, fl.trivial)
+        # det F_u vanishes at folds and at branch points alike
+        out = {"fold_or_branch_point": float(info[1]), "period_doubling": float(np.real(np.prod(1.0 + mu)))}
+        out["torus"] = float(np.real(np.prod([mu[i] * mu[j] - 1.0 for i, j in
+                                               itertools.combinations(range(mu.size), 2)])))
+        return out, fl
+
+    def outside(self, Z):
+        u = np.asarray(_split(self.kind, jnp.asarray(Z), self.T_fixed)[0])
+        orbit = PeriodicOrbit(u[:self.model.dim], float(u[-1]), 0, u[:-1].reshape(-1, self.model.dim), True, 0.0,
+                              0, None)
+        p = self.params_at(Z)
+        samples = orbit_samples(self.model, p, orbit, 32, self.sh)
+        return bool(np.any(np.asarray(self.model.outside_domain(jnp.asarray(samples.T), p))))
+
+
+def _one_direction(curve: _Curve, Z0, t0, sign, box, opts: CurveOptions, max_period):
+    """Points Z from Z0 along sign · t0 until a stop condition; (points, met, reason)."""
+    t = sign * t0
+    points, met = [Z0], []
+    info0 = curve.info(Z0)
+    curve.refresh(Z0, info0)
+    tests_prev, _ = curve.tests(Z0, info0)
+    ds = opts.ds
+    lam_index = (Z0.size - 3, Z0.size - 2) if curve.kind == "torus" else (Z0.size - 2, Z0.size - 1)
+    proj_prev = None
+    while True:
+        if len(points) > opts.max_steps:
+            return points, met, "step_limit"
+        Zc = points[-1]
+        Z_pred = Zc + ds * t
+        hit = None
+        for k, (lo, hi) in zip(lam_index, box):
+            if not lo <= Z_pred[k] <= hi:
+                bound = hi if Z_pred[k] > hi else lo
+                frac = (bound - Zc[k]) / (Z_pred[k] - Zc[k])
+                if hit is None or frac < hit[2]:
+                    hit = (k, bound, frac)
+        if hit is not None:
+            k, bound, frac = hit
+            Z_pred = Zc + frac * ds * t
+            Z_pred[k] = bound
+            e = np.zeros_like(t)
+            e[k] = 1.0
+            Z, ok, _, steps = curve.correct(Z_pred, e)
+        else:
+            Z, ok, _, steps = curve.correct(Z_pred, t)
+        if ok:
+            try:
+                t_new = curve.tangent(Z, t)
+            except np.linalg.LinAlgError:
+                ok = False
+            else:
+                turn = math.acos(min(1.0, abs(float(np.dot(t_new, t)))))
+                ok = turn <= opts.max_turn and curve.period(Z) > 0 and np.all(np.isfinite(t_new))
+        if not ok:
+            ds *= 0.5
+            if ds < opts.ds_min:
+                return points, met, "no_convergence"
+            continue
+        info = curve.info(Z)
+        if curve.outside(Z):
+            return points, met, "left_domain"
+        tests, fl = curve.tests(Z, info)
+        lam_old, lam_new = curve.lam(Zc), curve.lam(Z)
+        where = {curve.fields[0]: float(0.5 * (lam_old[0] + lam_new[0])),
+                 curve.fields[1]: float(0.5 * (lam_old[1] + lam_new[1]))}
+        for kind, value in tests.items():
+            if kind == curve.kind or (curve.kind, kind) == ("fold", "fold_or_branch_point") \
+                    or curve.kind == "period_blowup":
+                continue
+            if np.sign(value) != np.sign(tests_prev[kind]):
+                if kind == "torus" and not _is_torus(_FakePoint(fl)):
+                    continue
+                met.append({"type": kind, **where})
+        proj = np.array([t_new[lam_index[0]], t_new[lam_index[1]]])
+        proj /= max(np.linalg.norm(proj), 1e-300)
+        if curve.kind == "fold" and proj_prev is not None and float(np.dot(proj, proj_prev)) < 0.0:
+            met.append({"type": "cusp", **where})  # the (λ1, λ2) projection reverses: a cusp of the fold curve
+        proj_prev = proj
+        tests_prev = tests
+        points.append(Z)
+        curve.refresh(Z, info)
+        if hit is not None:
+            return points, met, "parameter_bound"
+        if curve.kind == "torus" and abs(float(Z[-1])) >= 1.0:
+            return points, met, "strong_resonance"
+        if max_period is not None and curve.period(Z) > max_period:
+            return points, met, "period_blowup"
+        if (len(points) > 10 and np.max(np.abs(curve.lam(Z) - curve.lam(Z0))) < 0.5 * ds
+                and abs(curve.period(Z) - curve.period(Z0)) < 0.5 * ds and np.dot(t_new, sign * t0) > 0.9):
+            return points, met, "closed_loop"
+        t = t_new
+        ds = min(opts.ds_max, ds * 1.5) if steps <= (6 if opts.chord else 3) else ds
+
+
+class _FakePoint:
+    def __init__(self, fl):
+        self.multipliers, self.trivial = fl.multipliers, fl.trivial
+
+
+def _origin_Z(model, point: SpecialPoint, value2: float, kind: str, n_segments: int):
+    """Z at the origin from the special point's X = (u, λ1) (or its state and period)."""
+    X = point.X if point.X is not None else np.concatenate([np.asarray(point.state, dtype=float),
+                                                             [point.period, point.value]])
+    X = np.asarray(X, dtype=float)
+    if (X.size - 2) // model.dim != n_segments:
+        raise ParameterError("n_segments", (X.size - 2) // model.dim, f"{n_segments} (as in the options)")
+    if kind == "period_blowup":
+        return np.concatenate([X[:-2], [X[-1], value2]]), float(X[-2])
+    Z = np.concatenate([X, [value2]])
+    if kind == "torus":
+        mu = np.delete(point.multipliers, _trivial_index(point.multipliers))
+        pair = [z for z in mu if z.imag > 0]
+        z = min(pair, key=lambda z: abs(abs(z) - 1.0)) if pair else mu[np.argmin(np.abs(np.abs(mu) - 1.0))]
+        Z = np.append(Z, float(np.real(z) / abs(z)))
+    return Z, float(X[-2])
+
+
+def _trivial_index(mu):
+    return int(np.argmin(np.abs(np.asarray(mu) - 1.0)))
+
+
+def _failed(kind, label, fields, origin, reason, bounds_stability, stable_label, winding=0, value2=math.nan):
+    return SpecialCurve(kind, label, fields, {fields[0]: np.array([origin.value]), fields[1]: np.array([value2])},
+                        np.array([origin.period]), f"down: {reason}; up: {reason}", {"down": reason, "up": reason},
+                        origin, bounds_stability,
+                        stable_label, [], None, winding,
+                        origin_values={fields[0]: float(origin.value), fields[1]: float(value2)})
+
+
+def _stability(branch: Branch, point: SpecialPoint):
+    before, after = point.stable_before, point.stable_after
+    bounds = before is not None and after is not None and before != after
+    return bool(bounds), (branch.label if bounds else None)
+
+
+def continue_special_point(model: AbstractModel, params, branch: Branch, point: SpecialPoint, second: str, bounds2,
+                           bounds1=None, *, options: CurveOptions = DEFAULT_CURVE_OPTIONS) -> SpecialCurve:
+    """Continue `point` (a special point of `branch`, computed at `params`) in
+    (branch.param, `second`) within bounds1 × bounds2; bounds1 defaults to the
+    range the branch covers. Returns a `SpecialCurve` ordered from its
+    λ2-decreasing end to its λ2-increasing end."""
+    params = params.validate()
+    first = branch.param
+    fields = (first, second)
+    if second not in params.field_names() or second == first:
+        raise ParameterError("second", second, f"a parameter field other than {first}: "
+                             f"{', '.join(f for f in params.field_names() if f != first)}")
+    if bounds1 is None:
+        values = [p.value for p in branch.points] + [s.value for s in branch.special_points]
+        bounds1 = (min(values), max(values))
+    box = ((float(bounds1[0]), float(bounds1[1])), (float(bounds2[0]), float(bounds2[1])))
+    value2 = float(getattr(params, second))
+    kind = point.type
+    bounds_stability, stable_label = _stability(branch, point)
+    winding = branch.winding if branch.winding is not None else 0
+    if kind not in CURVE_TYPES:
+        raise ParameterError("type", kind, f"one of {', '.join(CURVE_TYPES)}")
+    if kind == "branch_point":
+        return _failed(kind, branch.label, fields, point, "not_supported", bounds_stability, stable_label, winding,
+                       value2)
+    if not (box[1][0] <= value2 <= box[1][1]):
+        raise ParameterError("bounds2", list(bounds2), f"an interval containing {second} = {value2}")
+    Z0, T0 = _origin_Z(model, point, value2, kind, options.shooting.n_segments)
+    curve = _Curve(model, params, kind, fields, winding, Z0, T0, options)
+    max_period = None if kind == "period_blowup" else \
+        (options.max_period if options.max_period is not None else 10.0 * T0)
+    # first correction at fixed λ2, from the one-parameter point
+    k2 = Z0.size - 2 if kind == "torus" else Z0.size - 1
+    e2 = np.zeros(Z0.size)
+    e2[k2] = 1.0
+    if kind == "torus":
+        curve.choose_pick(Z0)
+    Z, ok, _, _ = curve.correct(Z0, e2)
+    if not ok:
+        return _failed(kind, branch.label, fields, point, "no_convergence at the start", bounds_stability,
+                       stable_label, winding, value2)
+    curve.refresh(Z)
+    try:
+        t0 = curve.tangent(Z, e2)
+    except np.linalg.LinAlgError:
+        return _failed(kind, branch.label, fields, point, "singular at the start", bounds_stability, stable_label,
+                       winding, value2)
+    B, C, ref = curve.B, curve.C, (curve.ref, curve.ref_direction)
+    runs = {}
+    for name, sign in (("down", -1), ("up", 1)):
+        if name == "up" and runs.get("down", (None, None, ""))[2] == "closed_loop":
+            runs["up"] = ([Z], [], "closed_loop")
+            continue
+        curve.B, curve.C, (curve.ref, curve.ref_direction) = B, C, ref
+        runs[name] = _one_direction(curve, Z, t0, sign, box, options, max_period)
+    pts = runs["down"][0][::-1] + runs["up"][0][1:]
+    Zs = np.array(pts)
+    lam = np.array([curve.lam(z) for z in Zs])
+    periods = np.array([curve.period(z) for z in Zs])
+    reasons = {name: run[2] for name, run in runs.items()}
+    return SpecialCurve(kind, branch.label, fields, {first: lam[:, 0], second: lam[:, 1]}, periods,
+                        "; ".join(f"{n}: {r}" for n, r in reasons.items()), reasons, point, bounds_stability,
+                        stable_label, runs["down"][1][::-1] + runs["up"][1], Zs, winding,
+                        origin_values={first: float(point.value), second: value2})
+
+
+def blowup_points(branch: Branch) -> list[SpecialPoint]:
+    """The ends of `branch` that stopped with period_blowup, as special points."""
+    out = []
+    ends = {"down": branch.points[0], "up": branch.points[-1]} if len(branch.stop_reasons) > 1 else \
+        {next(iter(branch.stop_reasons), "up"): branch.points[-1]}
+    for name, end in ends.items():
+        if branch.stop_reasons.get(name) == "period_blowup":
+            out.append(SpecialPoint("period_blowup", end.value, end.state, end.period, end.mean_velocity,
+                                    end.multipliers, end.max_multiplier, end.amplitude, 0.0, 0.0, X=end.X,
+                                    tangent=end.tangent, stable_before=end.stable, stable_after=end.stable))
+    return out
+
+
+def special_point_curves(model: AbstractModel, params, branch: Branch, second: str, bounds2, bounds1=None, *,
+                         types=CURVE_TYPES, options: CurveOptions = DEFAULT_CURVE_OPTIONS,
+                         progress=None) -> list[SpecialCurve]:
+    """One `SpecialCurve` per special point of `branch` of the given types (and per
+    period_blowup end); a failure gives a curve whose stop_reason says why.
+    `progress(curve)` is called after each curve."""
+    params = params.validate()
+    if second not in params.field_names() or second == branch.param:
+        raise ParameterError("second", second, f"a parameter field other than {branch.param}")
+    points = [s for s in branch.special_points if s.type in types]
+    if "period_blowup" in types:
+        points += blowup_points(branch)
+    curves = []
+    value2 = float(getattr(params, second))
+    for sp in points:
+        same = next((i for i, c in enumerate(curves) if c.type == sp.type and c.same_as is None
+                     and _passes_through(c, value2, sp)), None)
+        if same is not None:
+            bounds_stability, stable_label = _stability(branch, sp)
+            c = dataclasses.replace(curves[same], origin=sp, bounds_stability=bounds_stability,
+                                    stable_label=stable_label, same_as=same,
+                                    origin_values={branch.param: float(sp.value), second: value2})
+            curves.append(c)
+            if progress is not None:
+                progress(c)
+            continue
+        try:
+            c = continue_special_point(model, params, branch, sp, second, bounds2, bounds1, options=options)
+        except Exception as err:  # noqa: BLE001 — a failed curve is reported, never raised
+            bounds_stability, stable_label = _stability(branch, sp)
+            c = _failed(sp.type, branch.label, (branch.param, second), sp, f"error: {type(err).__name__}: {err}",
+                        bounds_stability, stable_label, branch.winding or 0, value2)
+        curves.append(c)
+        if progress is not None:
+            progress(c)
+    return curves
+
+
+def _passes_through(curve: SpecialCurve, value2: float, point: SpecialPoint) -> bool:
+    """Whether `curve` crosses λ2 = value2 at the λ1 and period of `point` (linear
+    interpolation between its points: to 2e-3 relative in λ1, 2 % in period)."""
+    first, second = curve.params
+    l1, l2, T = curve.values[first], curve.values[second] - value2, curve.period
+    for i in range(len(l2) - 1):
+        if not (np.isfinite(l2[i]) and np.isfinite(l2[i + 1])) or l2[i] * l2[i + 1] > 0 or l2[i] == l2[i + 1]:
+            continue
+        w = l2[i] / (l2[i] - l2[i + 1])
+        x, period = l1[i] + w * (l1[i + 1] - l1[i]), T[i] + w * (T[i + 1] - T[i])
+        if abs(x - point.value) < 2e-3 * max(1.0, abs(point.value)) and abs(period - point.period) < 0.02 * point.period:
+            return True
+    return False
+
+
+# ---------------------------------------------------------------- re-verification
+
+def relocate(model: AbstractModel, params, curve: SpecialCurve, index: int, *, delta: float = 0.01,
+             options: ContinuationOptions | None = None) -> SpecialPoint | None:
+    """Re-verify point `index` of `curve`: at its second-parameter value, a
+    one-parameter continuation (`continue_orbit`, in the first parameter) from a
+    point a step `delta` off the curve's orbit along the branch locates the
+    special point of the curve's type; returns the nearest such point (None if
+    none is found)."""
+    first, second = curve.params
+    Z = curve.Z[index]
+    kind = curve.type
+    if kind == "period_blowup":
+        raise ParameterError("type", kind, "fold, period_doubling or torus")
+    n_extra = _n_extra(kind)
+    X = np.asarray(Z[:-(n_extra - 1)] if kind == "torus" else Z[:-1], dtype=float)  # (u, λ1)
+    p2 = params.replace(**{second: float(Z[-n_extra + 1])}).validate()
+    options = options if options is not None else ContinuationOptions(ds=delta, ds_max=2 * delta, max_steps=30)
+    sh = options.shooting
+    seg = X[:-2].reshape(-1, model.dim)
+    orbit = PeriodicOrbit(seg[0], float(X[-2]), curve.winding, seg, True, 0.0, 0, p2)
+    stepper = _Stepper(model, p2.replace(**{first: float(X[-1])}), orbit, first, options)
+    ref, ref_dir = stepper._reference(X)
+    J = np.asarray(ext.jacobian(model, sh, first, jnp.asarray(X), stepper.params, stepper.shift, ref, ref_dir))
+    t = np.linalg.svd(J)[2][-1]
+    X1, ok, _, _ = stepper.correct(X, X + delta * t, t)
+    if not ok:
+        return None
+    seg1 = X1[:-2].reshape(-1, model.dim)
+    start = PeriodicOrbit(seg1[0], float(X1[-2]), curve.winding, seg1, True, 0.0, 0, None)
+    p1 = p2.replace(**{first: float(X1[-1])})
+    width = 5 * delta
+    branch = continue_orbit(model, p1, start, first, (float(X[-1]) - width, float(X[-1]) + width), options=options)
+    found = [s for s in branch.special_points if s.type == kind]
+    return min(found, key=lambda s: abs(s.value - X[-1])) if found else None

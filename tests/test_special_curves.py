@@ -1,0 +1,189 @@
+"""Two-parameter continuation of special points of cycle branches: normal forms
+with the curves in closed form, re-verification by one-parameter continuation
+(on a normal form and on the barrel), and the command line."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from toy_models import FlipCycle2, FoldOfCycles, SnicCycle, TorusCycle2
+
+from phasejax.cli import main
+from phasejax.cycles import (
+    Branch,
+    ContinuationOptions,
+    CurveOptions,
+    ShootingOptions,
+    SpecialPoint,
+    continue_orbit,
+    continue_special_point,
+    relocate,
+    shoot,
+    special_point_curves,
+)
+
+SH = ShootingOptions(rtol=1e-9, atol=1e-9, max_newton=8)
+COPTS = ContinuationOptions(ds=0.05, ds_max=0.1, shooting=SH)
+CURVE = CurveOptions(shooting=SH, max_steps=40)
+#: re-verification at the toys' own tolerance (shares the one-parameter compilation)
+RELOCATE = ContinuationOptions(ds=0.01, ds_max=0.02, max_steps=30, shooting=SH)
+
+
+def _branch(model, p, state, period, param, bounds, **kw):
+    orbit = shoot(model, p, state, period, options=SH)
+    assert orbit.converged
+    return continue_orbit(model, p, orbit, param, bounds, options=dataclass_replace(COPTS, **kw))
+
+
+def dataclass_replace(obj, **kw):
+    import dataclasses
+
+    return dataclasses.replace(obj, **kw)
+
+
+def _exact_point(model, p, kind, value, critical):
+    """The special point of the unit-circle cycle at λ = value, from its closed form."""
+    mu = np.array([1.0, *critical, math.exp(-4 * math.pi)], dtype=complex)
+    return SpecialPoint(kind, value, np.array([1.0, 0.0, 0.0, 0.0]), 2 * math.pi, None, mu, 1.0, 1.0, 0.0, 0.0,
+                        stable_before=True, stable_after=False)
+
+
+@pytest.fixture(scope="module")
+def fold_curve():
+    model = FoldOfCycles()
+    p = model.default_params().replace(mu=-0.1, beta=1.0)
+    r = math.sqrt((1 + math.sqrt(1 - 0.4)) / 2)
+    branch = _branch(model, p, [r, 0.0], 2 * math.pi, "mu", (-0.5, 0.2))
+    fold = next(s for s in branch.special_points if s.type == "fold")
+    return model, p, branch, continue_special_point(model, p, branch, fold, "beta", (0.5, 1.6), (-1.0, 0.2),
+                                                    options=CURVE)
+
+
+def test_fold_curve_of_the_normal_form_is_mu_equals_minus_beta_squared_over_four(fold_curve):
+    model, p, branch, c = fold_curve
+    mu, beta = c.values["mu"], c.values["beta"]
+    assert c.type == "fold" and c.params == ("mu", "beta")
+    assert c.stop_reason == "down: parameter_bound; up: parameter_bound"
+    assert beta.min() == pytest.approx(0.5) and beta.max() == pytest.approx(1.6)
+    assert np.all(np.diff(beta) > 0)  # ordered along the curve, from its β-decreasing end
+    assert np.max(np.abs(mu + beta ** 2 / 4)) < 1e-8
+    r2 = c.Z[:, 0] ** 2 + c.Z[:, 1] ** 2  # the phase condition puts y0 on the cycle
+    assert np.max(np.abs(r2 - beta / 2)) < 1e-8
+    assert np.max(np.abs(c.period - 2 * math.pi)) < 1e-7
+    assert c.bounds_stability  # the outer cycle is stable, the inner one not
+    assert c.met == []
+    out = c.as_dict()
+    json.dumps(out, allow_nan=False)
+    assert set(out) >= {"type", "label", "mu", "beta", "period", "stop_reason", "bounds_stability"}
+
+
+def test_fold_curve_reverified_by_one_parameter_continuation(fold_curve):
+    model, p, branch, c = fold_curve
+    for k in (len(c.period) // 4, 3 * len(c.period) // 4):
+        found = relocate(model, p, c, k, options=RELOCATE)
+        assert found is not None and found.type == "fold"
+        assert found.value == pytest.approx(c.values["mu"][k], abs=1e-6)
+        assert found.value == pytest.approx(-c.values["beta"][k] ** 2 / 4, abs=1e-6)
+
+
+def test_period_doubling_curve_of_the_flip_cycle():
+    model = FlipCycle2()
+    p = model.default_params().replace(lam=-0.2, beta=0.3)
+    # the period doubling of the one-parameter branch (tested in tests/test_cycles.py), in closed form
+    pd = _exact_point(model, p, "period_doubling", -math.sin(0.3), [-1.0, -math.exp(-2 * math.pi)])
+    branch = Branch("lam", None, [], [pd], "", winding=0)
+    c = continue_special_point(model, p, branch, pd, "beta", (-0.8, 0.8), (-1.0, 1.0), options=CURVE)
+    lam, beta = c.values["lam"], c.values["beta"]
+    assert c.stop_reason == "down: parameter_bound; up: parameter_bound"
+    assert beta.min() == pytest.approx(-0.8) and beta.max() == pytest.approx(0.8)
+    assert np.max(np.abs(lam + np.sin(beta))) < 1e-8
+    assert np.max(np.abs(c.period - 2 * math.pi)) < 1e-7
+    k = len(lam) // 3
+    found = relocate(model, p, c, k, options=RELOCATE)
+    assert found is not None and found.value == pytest.approx(lam[k], abs=1e-6)
+
+
+def test_torus_curve_with_its_rotation_kappa():
+    model = TorusCycle2()
+    p = model.default_params().replace(lam=-0.2, beta=0.0)  # torus at λ = 1/4; ν + β ∈ (1, 1.5) below
+    z = np.exp(2j * math.pi * p.nu)
+    ns = _exact_point(model, p, "torus", 0.25, [z, np.conj(z)])
+    branch = Branch("lam", None, [], [ns], "", winding=0)
+    c = continue_special_point(model, p, branch, ns, "beta", (-0.25, 0.15), (-1.0, 1.0), options=CURVE)
+    lam, beta, kappa = c.values["lam"], c.values["beta"], c.Z[:, -1]
+    assert c.stop_reason == "down: parameter_bound; up: parameter_bound"
+    assert np.max(np.abs(lam - (0.25 - beta ** 2))) < 1e-8
+    assert np.max(np.abs(kappa - np.cos(2 * math.pi * (p.nu + beta)))) < 1e-7
+    k = len(lam) // 3
+    found = relocate(model, p, c, k, options=RELOCATE)
+    assert found is not None and found.value == pytest.approx(lam[k], abs=1e-6)
+
+
+def test_period_blowup_end_continued_at_fixed_period():
+    model = SnicCycle()
+    p = model.default_params()
+    branch = _branch(model, p, [1.0, 0.0], 2 * math.pi / math.sqrt(1.25 ** 2 - 1), "mu", (1.0, 2.0),
+                     max_period=30.0)
+    assert branch.stop_reasons["down"] == "period_blowup"
+    curves = special_point_curves(model, p, branch, "beta", (0.5, 1.5), (1.0, 2.0), options=CURVE)
+    assert [c.type for c in curves] == ["period_blowup"]
+    c = curves[0]
+    mu, beta = c.values["mu"], c.values["beta"]
+    assert np.all(c.period == c.period[0]) and c.period[0] > 30.0
+    assert np.max(np.abs(mu ** 2 - beta ** 2 - (2 * math.pi / c.period[0]) ** 2)) < 1e-9
+    assert beta.max() == pytest.approx(1.5) and "parameter_bound" in c.stop_reason
+
+
+def test_branch_point_is_reported_not_supported(fold_curve):
+    model, p, branch, _ = fold_curve
+    bp = SpecialPoint("branch_point", -0.2, np.array([0.9, 0.0]), 2 * math.pi, None, np.array([1.0, 1.0]), 1.0,
+                      0.9, 1e-5, 0.0, stable_before=True, stable_after=False)
+    c = continue_special_point(model, p, branch, bp, "beta", (0.5, 1.6))
+    assert c.stop_reason.startswith("down: not_supported") and c.bounds_stability
+    json.dumps(c.as_dict(), allow_nan=False)
+
+
+# ---- the barrel: the fold of the 1:3 mode at ε = 0.18948214, a = 1.9, continued in a
+
+FOLD_13 = dict(value=0.18948214415163336, period=3.0305680780228723,
+               state=[4.242855082722178, 2.309212200321133, 0.19628362627351328, 0.6291867384244372,
+                      0.010872538753850362])
+
+
+def test_barrel_fold_curve_reverified(barrel1):
+    p = barrel1.default_params()
+    fold = SpecialPoint("fold", FOLD_13["value"], np.array(FOLD_13["state"]), FOLD_13["period"], None,
+                        np.ones(5), 1.0, 0.5, 1e-15, 0.0, stable_before=True, stable_after=False)
+    branch = Branch("eps", "1:3", [], [fold], "", winding=1)
+    c = continue_special_point(barrel1, p, branch, fold, "a", (1.85, 1.95), (0.005, 1.5),
+                               options=CurveOptions(max_steps=4, ds_max=0.05))
+    assert c.bounds_stability and c.stable_label == "1:3" and len(c.period) >= 5
+    i0 = int(np.argmin(np.abs(c.values["a"] - 1.9)))
+    assert c.values["eps"][i0] == pytest.approx(FOLD_13["value"], abs=1e-6)  # starts on the located fold
+    # one-parameter continuations (default accuracy, 1e-11) at two other gains find the same fold
+    for k in (0, len(c.period) - 1):
+        found = relocate(barrel1, p, c, k)
+        assert found is not None and found.type == "fold"
+        assert abs(c.values["a"][k] - 1.9) > 1e-3
+        assert found.value == pytest.approx(c.values["eps"][k], abs=1e-6)
+
+
+def run_cli(capsys, *args):
+    with pytest.raises(SystemExit) as exit_info:
+        main(list(args))
+    captured = capsys.readouterr()
+    return exit_info.value.code, captured.out, captured.err
+
+
+@pytest.mark.parametrize("args,named,allowed", [
+    (["--curves", "eps"], "--curves = 'eps'", "not --param"),
+    (["--curves", "zeta"], "--curves = 'zeta'", "one of a"),
+    (["--range2", "1", "2"], "--range2 = 1.0 2.0", "needs --curves"),
+    (["--curves", "a", "--range2", "2", "2.5"], "--range2 = 2.0 2.5", "containing a = 1.9"),
+])
+def test_continue_curves_cli_bad_input(capsys, args, named, allowed):
+    code, out, err = run_cli(capsys, "continue", "--model", "barrel1", "--mode", "1:1", "--n-ic", "4",
+                             "--param", "eps", *args)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and named in err and allowed in err
