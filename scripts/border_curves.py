@@ -3,7 +3,7 @@ plane: every fold, period doubling, torus point and period-blowup end of the
 branches of the 1:3 and 1:1 modes of a = 1.9, ε = 0.25 (continued in ε),
 continued in a by `phasejax continue --curves a`.
 
-    python scripts/border_curves.py [--curve-steps 100]
+    python scripts/border_curves.py [--curve-steps 120] [--replot]
 
 Writes docs/figures/border_curves.json ({"1:3": <the CLI's JSON>, "1:1": <same>})
 and docs/figures/border_curves.png (ε log-scaled on x, a on y). Method and
@@ -51,7 +51,7 @@ def plot(results: dict, path: Path) -> None:
             ax.plot([e if e is not None else float("nan") for e in c["eps"]],
                     [a if a is not None else float("nan") for a in c["a"]], color=color,
                     lw=2.0 if c["bounds_stability"] else 1.0, ls="-" if c["bounds_stability"] else "--",
-                    alpha=0.9 if mode == "1:3" else 0.6)
+                    alpha=0.9 if mode == "1:3" else 0.5)
             for m in c["met"]:
                 if m["type"] == "cusp":
                     ax.plot(m["eps"], m["a"], "x", color=color, ms=9, mew=2)
@@ -60,11 +60,13 @@ def plot(results: dict, path: Path) -> None:
             ax.plot(o["eps"], o["a"], "o", mfc="white", mec=STYLES.get(c["type"], ("0.4",))[0], ms=6)
     ax.set_xscale("log")
     ax.set(xlabel=r"adaption rate $\varepsilon$ (m²/s)", ylabel=r"neuron gain $a$ (1/m)",
-           title="one-rod barrel: two-parameter curves of the special points of the 1:1/1:3 branch\n"
-                 "(from its one-parameter points at a = 1.9, circles)")
+           title="one-rod barrel: the special points of the 1:1/1:3 branch of a = 1.9 (circles)\n"
+                 "continued in a; dashed: on unstable cycles")
     ax.title.set_fontsize(10)
-    handles = [Line2D([], [], color=c, lw=2, label=text) for c, text in STYLES.values()]
-    handles += [Line2D([], [], color="0.3", lw=2, label="bounds the stable cycle"),
+    present = {c["type"] for r in results.values() for c in r["curves"] if len(c["eps"]) > 1}
+    handles = [Line2D([], [], color=c, lw=2, label=text) for t, (c, text) in STYLES.items() if t in present]
+    handles += [Line2D([], [], color="0.3", lw=2, label="bounds the stable cycle (--mode 1:3 run)"),
+                Line2D([], [], color="0.3", lw=2, alpha=0.5, label="the same from the --mode 1:1 run"),
                 Line2D([], [], color="0.3", lw=1, ls="--", label="on unstable cycles"),
                 Line2D([], [], marker="x", color="0.3", mew=2, ls="none", label="cusp")]
     ax.legend(handles=handles, fontsize=8, loc="best")
@@ -75,10 +77,14 @@ def plot(results: dict, path: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--curve-steps", type=int, default=100)
+    parser.add_argument("--curve-steps", type=int, default=120)
+    parser.add_argument("--replot", action="store_true", help="Only redraw the PNG from the JSON.")
     args = parser.parse_args()
-    results = {mode: run(mode, args.curve_steps) for mode in ("1:3", "1:1")}
-    (OUT / "border_curves.json").write_text(json.dumps(results))
+    if args.replot:
+        results = json.loads((OUT / "border_curves.json").read_text())
+    else:
+        results = {mode: run(mode, args.curve_steps) for mode in ("1:3", "1:1")}
+        (OUT / "border_curves.json").write_text(json.dumps(results))
     plot(results, OUT / "border_curves.png")
 
 

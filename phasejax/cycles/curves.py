@@ -455,6 +455,8 @@ def continue_special_point(model: AbstractModel, params, branch: Branch, point: 
     if bounds1 is None:
         values = [p.value for p in branch.points] + [s.value for s in branch.special_points]
         bounds1 = (min(values), max(values))
+        if not bounds1[0] < bounds1[1]:
+            raise ParameterError("bounds1", None, f"given: the branch does not span a range of {first}")
     box = ((float(bounds1[0]), float(bounds1[1])), (float(bounds2[0]), float(bounds2[1])))
     value2 = float(getattr(params, second))
     kind = point.type
