@@ -2,6 +2,7 @@
 with the curves in closed form, re-verification by one-parameter continuation
 (on a normal form and on the barrel), and the command line."""
 
+import dataclasses
 import json
 import math
 
@@ -33,13 +34,7 @@ RELOCATE = ContinuationOptions(ds=0.01, ds_max=0.02, max_steps=30, shooting=SH)
 def _branch(model, p, state, period, param, bounds, **kw):
     orbit = shoot(model, p, state, period, options=SH)
     assert orbit.converged
-    return continue_orbit(model, p, orbit, param, bounds, options=dataclass_replace(COPTS, **kw))
-
-
-def dataclass_replace(obj, **kw):
-    import dataclasses
-
-    return dataclasses.replace(obj, **kw)
+    return continue_orbit(model, p, orbit, param, bounds, options=dataclasses.replace(COPTS, **kw))
 
 
 def _exact_point(model, p, kind, value, critical):
