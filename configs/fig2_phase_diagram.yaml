@@ -22,3 +22,8 @@ mapping:
   # RK4 at 0.02 s: <v_b> and periods within 1e-5 of Dopri8 at 1e-10, the same basins
   # (docs/performance.md); half the cost of 0.01 s
   solver: {dt: 0.02}
+# borders of the n_r regions by continuation (docs/jobs.md, "Borders"), compared with the map cell by cell
+borders:
+  modes: auto
+  max_branches: 6
+  curve_steps: 60

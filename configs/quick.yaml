@@ -22,3 +22,9 @@ mapping:
   # RK4 at 0.02 s: <v_b> and periods within 1e-5 of Dopri8 at 1e-10, the same basins
   # (docs/performance.md); half the cost of 0.01 s
   solver: {dt: 0.02}
+# borders of the n_r regions by continuation of the special points of each 1:M mode's branch
+# (docs/jobs.md, "Borders"), compared with the certified map cell by cell
+borders:
+  modes: auto
+  max_branches: 3
+  curve_steps: 40

@@ -193,13 +193,18 @@ class BordersConfig(_Strict):
 
     modes: list[Annotated[str, Field(pattern=r"^[1-9][0-9]*:[1-9][0-9]*$")]] | Literal["auto"] = Field(
         "auto", description="p:q labels of the rolling modes whose borders to compute, e.g. ['1:1', '1:3']; auto: "
-                            "every rolling mode the certified map holds.")
+                            "the 1:M modes the certified map holds (in at least min_cells cells).")
     start: dict[str, float] | None = Field(
-        None, description="Start each mode's branch in the cell nearest this point of the grid's parameters; "
-                          "default: the cell where the mode has its largest basin.")
+        None, description="Try start cells nearest this point of the grid's parameters first; default: the "
+                          "entries with the largest basins first.")
     max_period: Annotated[float, Field(gt=0)] = Field(20.0, description="Branches stop at this period (s).")
     max_steps: Annotated[int, Field(ge=1)] = Field(300, description="Points per direction of a branch at most.")
-    tolerance: Annotated[float, Field(gt=0, lt=1e-4)] = Field(1e-9, description="Shooting tolerance (rtol = atol).")
+    curve_steps: Annotated[int, Field(ge=1)] = Field(60, description="Points per direction of a border curve at most.")
+    max_branches: Annotated[int, Field(ge=1)] = Field(
+        4, description="Branches continued at most: each from a certified stable entry in a cell that the branches "
+                        "so far do not explain, largest basin first.")
+    min_cells: Annotated[int, Field(ge=1)] = Field(
+        3, description="modes: auto takes the 1:M modes certified stable in at least this many cells.")
 
 
 class PhaseDiagramJob(_JobBase):

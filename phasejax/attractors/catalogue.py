@@ -77,9 +77,6 @@ class Catalogue:
     def n_nonrolling(self) -> int:
         return self._classes(("fixpoint", "cycle"))
 
-    def n_certified(self, verdict: str) -> int:
-        return sum(1 for a in self.attractors if a.certified == verdict)
-
     def _count(self, kind) -> int:
         return sum(a.count for a in self.attractors if a.kind == kind)
 
@@ -134,8 +131,8 @@ def _assemble(model: AbstractModel, params_dict: dict, outcomes: list[Outcome], 
     return Catalogue(model.name, params_dict, n, seed, attractors, labels, stats)
 
 
-def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes: dict, samples: dict,
-                        options, wall: float) -> Catalogue:
+def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes: dict, options,
+                        wall: float) -> Catalogue:
     """`cat` with each entry's certificate applied (`certify.py`): refined
     period, state and p:q where Newton converged, verdict and multipliers; then
     the entries that refined to one orbit merged (basins added; the larger
@@ -163,12 +160,15 @@ def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes
     maps = same_motion_group(model)
     into = list(range(len(atts)))
     order = sorted(range(len(atts)), key=lambda k: -atts[k].count)
+    def samples(k):
+        return None if certs.get(k) is None else certs[k].samples
+
     for x, i in enumerate(order):
-        if into[i] != i or samples.get(i) is None:
+        if into[i] != i or samples(i) is None:
             continue
         for j in order[x + 1:]:
-            if into[j] == j and samples.get(j) is not None and atts[i].direction == atts[j].direction \
-                    and same_orbit(model, certs[j], certs[i], samples[i], maps, options):
+            if into[j] == j and samples(j) is not None and atts[i].direction == atts[j].direction \
+                    and same_orbit(model, certs[j], certs[i], samples(i), maps, options):
                 into[j] = i
     keep = [k for k in range(len(atts)) if into[k] == k]
     n = cat.n_ic

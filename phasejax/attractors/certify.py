@@ -23,6 +23,12 @@ its tolerance, or the orbit left the model's domain); ``None`` where
 certification does not apply (quasi-periodic, chaotic, unresolved,
 diverged).
 
+Mirror twins (one symmetry class, opposite directions) are shot once: the
+twin's orbit is the mirror image of its partner's (the mirror is an exact
+symmetry of the model), with the same period and multipliers, checked to
+pass within two sample spacings of the twin's sampled state; a twin that
+fails the check is shot itself.
+
 Afterwards, per catalogue:
 
 - **minimal period**: a converged cycle labelled p:q with g = gcd(p, q) > 1
@@ -117,10 +123,7 @@ class Certificate:
     trivial_error: float | None = None
     multipliers: np.ndarray | None = None
     orbit: PeriodicOrbit | None = None
-
-    @property
-    def stable(self) -> bool:
-        return self.verdict == STABLE
+    samples: np.ndarray | None = None  # states along one period of the orbit as shot (the merge test's)
 
 
 @dataclasses.dataclass
@@ -211,11 +214,33 @@ def _cycle_certificates(model, params, jobs: list[_Job], opts: CertifyOptions) -
     good = [k for k, ok in zip(converged, inside) if ok]
     out = [Certificate(NOT_CONVERGED, state=o.state, period=o.period, winding=o.winding, q=j.q)
            for o, j in zip(orbits, jobs)]
+    sampled = dict(zip(converged, samples))
     for k, fl in zip(good, floquet_batch(model, [orbits[k] for k in good], sh)):
         out[k] = Certificate(STABLE if fl.stable else UNSTABLE, state=orbits[k].state, period=orbits[k].period,
                              winding=orbits[k].winding, q=jobs[k].q, max_multiplier=fl.max_multiplier,
-                             trivial_error=fl.trivial_error, multipliers=fl.multipliers, orbit=orbits[k])
+                             trivial_error=fl.trivial_error, multipliers=fl.multipliers, orbit=orbits[k],
+                             samples=sampled[k])
     return out
+
+
+def _mirrored(model, cert: Certificate, twin_state: np.ndarray, mirrors) -> Certificate | None:
+    """The certificate of a mirror twin from its partner's: the mirror image of the refined orbit,
+    same period and multipliers, opposite winding; None when no mirror map takes the orbit to
+    the twin's sampled state (then the twin is shot itself)."""
+    from .group import _apply
+
+    if cert.orbit is None or cert.samples is None:
+        return None
+    target = embed(model, np.asarray(twin_state)[None])[0]
+    for mirror in mirrors:
+        images = _apply(mirror, cert.samples)
+        z = embed(model, images)
+        spacing = float(np.max(np.abs(np.diff(z, axis=0)))) if len(z) > 1 else 0.0
+        if float(np.min(np.max(np.abs(z - target), axis=1))) <= 2.0 * spacing + 0.05:
+            state = np.asarray(mirror(jnp.asarray(cert.state)))
+            orbit = dataclasses.replace(cert.orbit, state=state, segments=state[None], winding=-cert.orbit.winding)
+            return dataclasses.replace(cert, state=state, winding=-cert.winding, orbit=orbit, samples=images)
+    return None
 
 
 def _take(params, index):
@@ -267,9 +292,11 @@ def _reduce_periods(model, certs: list[Certificate], opts: CertifyOptions) -> No
         o = certs[k].orbit
         reduced.append(dataclasses.replace(o, period=o.period / d, winding=o.winding // d, segments=o.state[None]))
     for (k, d), o, fl in zip(closes.items(), reduced, floquet_batch(model, reduced, sh)):
+        # the full orbit's samples cover the shorter one (d times over)
         certs[k] = Certificate(STABLE if fl.stable else UNSTABLE, state=o.state, period=o.period,
                                winding=o.winding, q=certs[k].q // d, max_multiplier=fl.max_multiplier,
-                               trivial_error=fl.trivial_error, multipliers=fl.multipliers, orbit=o)
+                               trivial_error=fl.trivial_error, multipliers=fl.multipliers, orbit=o,
+                               samples=certs[k].samples)
 
 
 def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
@@ -284,14 +311,24 @@ def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
         return []
     names = cell_params[0].field_names()
     params = cell_params[0].replace(**{k: np.array([float(getattr(p, k)) for p in cell_params]) for k in names})
-    fix_jobs, cycle_jobs, probe_jobs = [], [], []
+    fix_jobs, cycle_jobs, probe_jobs, twins = [], [], [], []
+    mirrors = model.mirror_maps()
     for c, cat in enumerate(catalogues):
+        first_of: dict[tuple, int] = {}
         for k, a in enumerate(cat.attractors):
             if a.kind == "fixpoint" and a.state:
                 fix_jobs.append(_Job(c, k, "fixpoint", np.asarray(a.state)))
             elif a.kind in CYCLE_KINDS and a.period and a.state:
                 winding = (a.p or 0) * (a.direction if a.direction else 1)
-                cycle_jobs.append(_Job(c, k, "cycle", np.asarray(a.state), a.period, winding, a.q or 0))
+                job = _Job(c, k, "cycle", np.asarray(a.state), a.period, winding, a.q or 0)
+                key = (a.symmetry_class, a.kind, a.label)
+                first = first_of.get(key)
+                if mirrors and a.direction and first is not None and cat.attractors[first].direction == -a.direction:
+                    twins.append((job, first))  # the mirror image of an entry being shot: derived from it
+                    first_of[key] = -1
+                    continue
+                first_of.setdefault(key, k)
+                cycle_jobs.append(job)
             elif a.kind in IRREGULAR_KINDS and model.rolls and a.state and a.mean_velocity and a.direction:
                 state = np.asarray(a.state)
                 turn = np.array(state)
@@ -309,26 +346,28 @@ def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
     _reduce_periods(model, main, options)
     for job, cert in zip(cycle_jobs, main):
         certs[(job.cell, job.entry)] = cert
+    again = []
+    for job, first in twins:
+        cert = _mirrored(model, certs[(job.cell, first)], job.state, mirrors)
+        if cert is None:
+            again.append(job)
+        else:
+            certs[(job.cell, job.entry)] = cert
+    shot = _cycle_certificates(model, params, again, options)
+    _reduce_periods(model, shot, options)
+    for job, cert in zip(again, shot):
+        certs[(job.cell, job.entry)] = cert
     notes = {}
     for job, cert in zip(probe_jobs, cycle_certs[len(cycle_jobs):]):
         if cert.verdict == STABLE:
             notes[(job.cell, job.entry)] = (f"Newton found a stable periodic orbit next to it (period {cert.period:.4f} "
                                             f"s, winding {cert.winding}, max |mu| {cert.max_multiplier:.3f}): "
                                             "most likely a slowly settling cycle")
-    samples = _samples_for_merge(model, certs, options)
     wall = time.perf_counter() - start
     return [certified_catalogue(model, cat, {k: certs.get((c, k)) for k in range(len(cat.attractors))},
-                                {k: notes.get((c, k)) for k in range(len(cat.attractors))},
-                                {k: samples.get((c, k)) for k in range(len(cat.attractors))}, options,
+                                {k: notes.get((c, k)) for k in range(len(cat.attractors))}, options,
                                 wall / len(catalogues))
             for c, cat in enumerate(catalogues)]
-
-
-def _samples_for_merge(model, certs: dict, options: CertifyOptions) -> dict:
-    """Orbit samples of every converged cycle, for the geometric half of the merge test."""
-    keys = [key for key, c in certs.items() if c.orbit is not None]
-    samples = _orbit_samples(model, [certs[k].orbit for k in keys], options.shooting) if keys else []
-    return dict(zip(keys, samples))
 
 
 def same_orbit(model, a: Certificate, b: Certificate, b_samples: np.ndarray, maps, opts: CertifyOptions) -> bool:

@@ -13,18 +13,22 @@ certified map holds (``modes: auto``):
    fold, period-doubling, torus, branch-point and period-blowup curves.
 
 **Prediction.** Each maximal run of stable points of a branch (a *stable
-segment*) is bounded, at the start's row, by the special points at its two
-ends; in the plane, its region of stability is bounded by the curves
-continued from them. A cell is predicted inside the region when the straight
-path, in (log ε, a), from the segment's middle point to the cell crosses
-those curves an even number of times. The predicted n_r of a cell is the
-number of stable segments (of different orbits: segments bounded by the same
-special points are one) whose region holds it; `border_agreement` compares it
-with the certified n_r. The rule assumes each region is bounded by the
-curves of its own ends alone: where a region's border changes type away from
-the start's row (a fold curve meeting a torus curve at a codimension-2 point),
-or a curve stops inside the box, cells behind it can be mispredicted, and
-docs/jobs.md lists such cells.
+segment*) is an interval [ε_lo, ε_hi] at the start's row a_0, bounded by the
+special points at its ends (or a range bound, or a branch end). Row by row
+away from a_0, each end is followed along the curve continued from its
+special point, taking the curve's crossing of the row nearest the previous
+row's value (in log ε for a log-spaced axis); the region ends at the first
+row the curve does not reach, or where the interval closes (a cusp). An end
+whose point could not be continued (a branch point) is held at its ε. The
+predicted n_r of a cell is the number of mode labels with a stable segment
+whose interval holds it (the segments of one label, found from different
+start cells, are one family: their regions are joined, not added); a segment
+with no curve at either end is known at its own row only.
+`border_agreement` compares the prediction with the certified n_r. The rule
+knows only the curves of a segment's own ends: where a region's border
+changes from one curve to another away from a_0 (a fold curve meeting a
+torus curve at a codimension-2 point), or a curve stops inside the box,
+cells beyond are mispredicted; docs/jobs.md lists the disagreeing cells.
 """
 
 from __future__ import annotations
@@ -43,80 +47,150 @@ BORDER_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blow
 
 @dataclasses.dataclass
 class StableSegment:
-    """A run of stable points of one branch: its middle point and the curves through its ends."""
+    """A run of stable points of one branch, at the branch's second-parameter value `at`: its
+    first-parameter interval there, and what bounds it at each end (a curve index, or None: a
+    range bound or a special point whose curve could not be continued, held at its value)."""
 
     label: str
-    reference: tuple[float, float]  # (first, second) parameter values
-    curves: list[int]  # indices into the job's curve list
-    ends: tuple  # identifies the segment: the special points at its ends
+    at: float
+    interval: tuple[float, float]
+    ends: tuple[int | None, int | None]
+
+    @property
+    def key(self) -> tuple:
+        return (round(self.at, 9), round(self.interval[0], 6), round(self.interval[1], 6))
 
 
-def _log(value: float, logscale: bool) -> float:
-    return math.log(value) if logscale else value
+def _transform(value, logscale: bool):
+    return np.log(value) if logscale else np.asarray(value, dtype=float)
 
 
-def _segments_cross(p, q, r, s) -> bool:
-    """Whether the segments pq and rs cross (proper intersection)."""
-    def orient(a, b, c):
-        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+def _row_crossings(curve_first: np.ndarray, curve_second: np.ndarray, level: float) -> np.ndarray:
+    """First-parameter values where the polyline passes the second-parameter `level` (interpolated)."""
+    out = []
+    for k in range(len(curve_second) - 1):
+        lo, hi = curve_second[k], curve_second[k + 1]
+        if lo != hi and min(lo, hi) <= level <= max(lo, hi):
+            w = (level - lo) / (hi - lo)
+            out.append(curve_first[k] + w * (curve_first[k + 1] - curve_first[k]))
+    return np.asarray(out)
 
-    d1, d2 = orient(r, s, p), orient(r, s, q)
-    d3, d4 = orient(p, q, r), orient(p, q, s)
-    return (d1 * d2 < 0) and (d3 * d4 < 0)
 
-
-def crossings(start, end, polyline: np.ndarray) -> int:
-    """How often the straight path start → end crosses the polyline (points (n, 2))."""
-    count = 0
-    for k in range(len(polyline) - 1):
-        if _segments_cross(start, end, polyline[k], polyline[k + 1]):
-            count += 1
-    return count
+def segment_intervals(seg: StableSegment, curves: list, first: str, second: str, levels: np.ndarray,
+                      logscale: bool, bounds: tuple[float, float]) -> np.ndarray:
+    """The segment's stable interval (lo, hi) of the first parameter at each second-parameter level
+    (NaN where the region does not reach): each end followed from level to level along its curve,
+    outwards from the segment's own level, taking the crossing nearest the previous one."""
+    out = np.full((len(levels), 2), np.nan)
+    start = int(np.argmin(np.abs(levels - seg.at)))
+    followed = [end is not None and len(curves[end].values[first]) >= 2 for end in seg.ends]
+    if not any(followed):  # nothing to follow: the segment is known at its own row only
+        out[start] = seg.interval
+        return out
+    for direction in (1, -1):
+        previous = [float(_transform(v, logscale)) for v in seg.interval]
+        for i in range(start, len(levels) if direction > 0 else -1, direction):
+            now = []
+            for side, end in enumerate(seg.ends):
+                if end is None or len(curves[end].values[first]) < 2:
+                    now.append(previous[side])  # held: a range bound, or a curve that could not be continued
+                    continue
+                crossings = _row_crossings(_transform(np.asarray(curves[end].values[first]), logscale),
+                                           np.asarray(curves[end].values[second], dtype=float), float(levels[i]))
+                if not crossings.size:
+                    now = None
+                    break
+                now.append(float(crossings[np.argmin(np.abs(crossings - previous[side]))]))
+            if now is None or now[0] >= now[1]:
+                break  # the curve ends short of this level, or the region closes (a cusp)
+            out[i] = now
+            previous = now
+    inverse = np.exp if logscale else (lambda v: v)
+    return np.where(np.isfinite(out), inverse(np.nan_to_num(out)), np.nan)
 
 
 def predict_n_r(segments: list[StableSegment], curves: list, first: str, second: str, first_axis, second_axis,
                 logscale: bool) -> np.ndarray:
-    """Predicted n_r over the grid (second_axis rows × first_axis columns)."""
-    polylines = [np.column_stack([[_log(v, logscale) for v in c.values[first]], c.values[second]])
-                 if len(c.values[first]) > 1 else None for c in curves]
-    out = np.zeros((len(second_axis), len(first_axis)), dtype=np.int16)
+    """Predicted n_r over the grid (second_axis rows × first_axis columns): the number of mode
+    labels with a stable segment whose interval, followed to the cell's row, holds the cell.
+    Segments of one label are one family met from different start cells, so their regions are
+    joined, not added: two stable cycles of one label at one point are counted once."""
+    first_axis, second_axis = np.asarray(first_axis, dtype=float), np.asarray(second_axis, dtype=float)
+    bounds = (float(first_axis.min()), float(first_axis.max()))
+    covered: dict[str, np.ndarray] = {}
     for seg in segments:
-        ref = (_log(seg.reference[0], logscale), seg.reference[1])
-        for i, b in enumerate(second_axis):
-            for j, v in enumerate(first_axis):
-                cell = (_log(float(v), logscale), float(b))
-                n = sum(crossings(ref, cell, polylines[c]) for c in seg.curves if polylines[c] is not None)
-                out[i, j] += (n % 2 == 0)
+        intervals = segment_intervals(seg, curves, first, second, second_axis, logscale, bounds)
+        lo, hi = intervals[:, :1], intervals[:, 1:]
+        inside = (first_axis[None, :] >= lo) & (first_axis[None, :] <= hi)
+        covered[seg.label] = covered.get(seg.label, np.zeros_like(inside)) | inside
+    out = np.zeros((len(second_axis), len(first_axis)), dtype=np.int16)
+    for inside in covered.values():
+        out += inside.astype(np.int16)
     return out
 
 
-def _start_cell(ds: xr.Dataset, label: str, start: dict | None):
-    """(i, j, slot) of the certified stable rolling `label` entry to start from, or None."""
-    names = list(ds["class"].values)
-    wanted = [k for k, n in enumerate(names) if n == f"rolling {label}" or n.startswith(f"rolling {label} #")]
-    if not wanted:
-        return None
+def _candidates(ds: xr.Dataset, labels: list[str], start: dict | None) -> list[tuple]:
+    """Entries to start branches from: (i, j, slot, label) of the certified stable rolling entries
+    (direction +1) of `labels`, largest basin first (or nearest `start` first)."""
+    names = [str(n) for n in ds["class"].values]
+    label_of = {k: n.split(" ")[1] for k, n in enumerate(names)
+                if n.startswith("rolling ") and n.split(" ")[1] in labels}
     cls, verdict = ds["attractor_class"].values, ds["attractor_certified"].values
-    ok = np.isin(cls, wanted) & (verdict == CODES[STABLE]) & (ds["attractor_direction"].values > 0)
-    if not ok.any():
-        return None
+    ok = np.isin(cls, list(label_of)) & (verdict == CODES[STABLE]) & (ds["attractor_direction"].values > 0)
     hits = np.argwhere(ok)
     if start:
         dims = ds["n_r"].dims
-        distance = sum(((ds[d].values[hits[:, k]] - start[d]) / np.ptp(ds[d].values)) ** 2
-                       for k, d in enumerate(dims) if d in start)
-        i, j, s = hits[int(np.argmin(distance))]
+        key = sum(((ds[d].values[hits[:, k]] - start[d]) / np.ptp(ds[d].values)) ** 2
+                  for k, d in enumerate(dims) if d in start)
     else:
-        fraction = ds["attractor_fraction"].values[ok]
-        i, j, s = hits[int(np.argmax(fraction))]
-    return int(i), int(j), int(s)
+        key = -ds["attractor_fraction"].values[ok]
+    return [(int(i), int(j), int(s_), label_of[int(cls[i, j, s_])]) for i, j, s_ in hits[np.argsort(key, kind="stable")]]
 
 
-def _stable_segments(branch, curves: list, offset: int, label: str, second_value: float) -> list[StableSegment]:
+def _duplicate(seg: "StableSegment", segments: list, curves: list, first: str, second: str, levels, logscale,
+               bounds, overlap: float = 0.5) -> bool:
+    """Whether `seg` is a segment already known: one whose region, followed to seg's row, covers
+    more than `overlap` of seg's interval (in the axis's own scale). Two stable cycles of one
+    family side by side at one parameter point would be missed this way; on the barrel the
+    branches found from different cells are the same families met again."""
+    row = np.asarray([seg.at])
+    lo, hi = _transform(np.asarray(seg.interval), logscale)
+    for other in segments:
+        there = segment_intervals(other, curves, first, second, row, logscale, bounds)[0]
+        if not np.all(np.isfinite(there)):
+            continue
+        o_lo, o_hi = _transform(there, logscale)
+        common = min(hi, o_hi) - max(lo, o_lo)
+        if common > overlap * max(hi - lo, 1e-12):
+            return True
+    return False
+
+
+def _end_curve(curves: list, offset: int, edge, beyond) -> int | None:
+    """The curve continued from the special point between branch points `edge` (stable) and
+    `beyond` (unstable; None at a branch end, where a period-blowup curve may start)."""
+    best, best_score = None, np.inf
+    for c, curve in enumerate(curves):
+        X = getattr(curve.origin, "X", None)
+        if X is None:
+            continue
+        if beyond is None:
+            score = np.linalg.norm(X - edge.X) if curve.type == "period_blowup" else np.inf
+            ok = score < 1e-9
+        else:
+            gap = np.linalg.norm(beyond.X - edge.X)
+            score = np.linalg.norm(X - edge.X) + np.linalg.norm(X - beyond.X)
+            ok = score <= 1.5 * gap + 1e-9
+        if ok and score < best_score:
+            best, best_score = offset + c, score
+    return best
+
+
+def _stable_segments(branch, curves: list, offset: int, label: str, at: float, bounds) -> list[StableSegment]:
+    """The maximal runs of stable points of `branch`, each with the curves through its two ends."""
     points = branch.points
-    stable = [p.stable for p in points]
-    out = []
-    k = 0
+    stable = [bool(p.stable) for p in points]
+    out, k = [], 0
     while k < len(points):
         if not stable[k]:
             k += 1
@@ -124,17 +198,15 @@ def _stable_segments(branch, curves: list, offset: int, label: str, second_value
         end = k
         while end + 1 < len(points) and stable[end + 1]:
             end += 1
-        edges = []
+        pieces = []
         for edge, beyond in ((k, k - 1), (end, end + 1)):
-            if not 0 <= beyond < len(points):
-                continue
-            lo, hi = sorted((points[edge].value, points[beyond].value))
-            for c, curve in enumerate(curves):
-                if lo - 1e-9 <= curve.origin.value <= hi + 1e-9 and curve.bounds_stability:
-                    edges.append(offset + c)
-        mid = points[(k + end) // 2]
-        ends = tuple(sorted(round(curves[c - offset].origin.value, 6) for c in edges))
-        out.append(StableSegment(label, (float(mid.value), second_value), sorted(set(edges)), ends))
+            inside = 0 <= beyond < len(points)
+            curve = _end_curve(curves, offset, points[edge], points[beyond] if inside else None)
+            value = curves[curve - offset].origin.value if curve is not None else points[edge].value
+            pieces.append((float(value), curve))
+        (lo, c_lo), (hi, c_hi) = sorted(pieces, key=lambda piece: piece[0])
+        if hi > lo:
+            out.append(StableSegment(label, at, (lo, hi), (c_lo, c_hi)))
         k = end + 1
     return out
 
@@ -142,47 +214,99 @@ def _stable_segments(branch, curves: list, offset: int, label: str, second_value
 def compute_borders(job, ds: xr.Dataset, model, log=print):
     """The border curves and stable segments of the job's modes, from its finished cells."""
     from ..cycles import ContinuationOptions, ShootingOptions, continue_orbit, shoot, special_point_curves
+    from ..cycles.curves import CurveOptions
 
     rows, cols = list(job.grid)  # (a, eps): rows are the second parameter of the curves
     first, second = cols, rows
     cfg = job.borders
     first_range = (float(ds[first].min()), float(ds[first].max()))
     second_range = (float(ds[second].min()), float(ds[second].max()))
-    modes = cfg.modes
-    if modes == "auto":
-        names = [str(n) for n in ds["class"].values]
-        modes = sorted({n.split(" ")[1] for n in names if n.startswith("rolling ")},
-                       key=lambda lab: tuple(int(x) for x in lab.split(":")))
+    modes = cfg.modes if cfg.modes != "auto" else _auto_modes(ds, cfg.min_cells)
     base = model.default_params().replace(**job.params)
-    shooting = ShootingOptions(rtol=cfg.tolerance, atol=cfg.tolerance, max_newton=8)
-    curves, segments, starts = [], [], []
-    for label in modes:
-        where = _start_cell(ds, label, cfg.start)
-        if where is None:
-            log(f"[{job.name}] borders: no certified stable rolling {label} in the map: not continued")
-            continue
-        i, j, s = where
+    solver = job.mapping.solver
+    # fixed-step RK4 at the job's step, as the certification: about 5× faster than Dopri8 at 1e-9 here
+    shooting = ShootingOptions(method="rk4", dt=solver.dt, max_newton=8) if solver.method == "rk4" else \
+        ShootingOptions(rtol=1e-9, atol=1e-9, max_newton=8)
+    curve_options = CurveOptions(shooting=shooting, max_steps=cfg.curve_steps)
+    labels = cfg.modes if cfg.modes != "auto" else _auto_modes(ds, cfg.min_cells)
+    logscale = job.grid[cols].logspace is not None
+    levels = ds[second].values
+    n_r = ds["n_r"].values
+    curves, segments, starts, tried = [], [], [], 0
+    for i, j, s_, label in _candidates(ds, labels, cfg.start):
+        if len(starts) >= cfg.max_branches or tried >= 4 * cfg.max_branches:
+            break
+        predicted = predict_n_r(segments, curves, first, second, ds[first].values, levels, logscale)
+        if n_r[i, j] <= predicted[i, j]:
+            continue  # the cell is explained by the branches so far
+        tried += 1
         params = base.replace(**{rows: float(ds[rows].values[i]), cols: float(ds[cols].values[j])}).validate()
-        state = ds["attractor_state"].values[i, j, s]
-        period = float(ds["attractor_period"].values[i, j, s])
-        p, _ = (int(x) for x in label.split(":"))
-        orbit = shoot(model, params, state, period, p, options=shooting)
+        state = ds["attractor_state"].values[i, j, s_]
+        period = float(ds["attractor_period"].values[i, j, s_])
+        orbit = shoot(model, params, state, period, int(label.split(":")[0]), options=shooting)
+        where = f"rolling {label} at {rows} = {params_value(params, rows):.4g}, {cols} = {params_value(params, cols):.4g}"
         if not orbit.converged:
-            log(f"[{job.name}] borders: rolling {label} at the start cell did not converge: not continued")
+            log(f"[{job.name}] borders: {where} did not converge: not continued")
             continue
         branch = continue_orbit(model, params, orbit, first, first_range, label=label,
                                 options=ContinuationOptions(shooting=shooting, max_period=cfg.max_period,
                                                             max_steps=cfg.max_steps))
-        found = special_point_curves(model, params, branch, second, second_range, first_range)
-        log(f"[{job.name}] borders: rolling {label} from {rows} = {params_value(params, rows):.4g}, "
-            f"{cols} = {params_value(params, cols):.4g}: branch {len(branch.points)} points ({branch.stop_reason}), "
-            f"{len(found)} curves")
-        new = _stable_segments(branch, found, len(curves), label, params_value(params, second))
-        known = {seg.ends for seg in segments if seg.ends}
-        segments += [seg for seg in new if not seg.ends or seg.ends not in known]
+        at = params_value(params, second)
+        new = [seg for seg in _stable_segments(branch, [], 0, label, at, first_range)]
+        if all(_duplicate(seg, segments, curves, first, second, levels, logscale, first_range) for seg in new):
+            log(f"[{job.name}] borders: {where}: its branch's stable parts are known already")
+            continue
+        found = special_point_curves(model, params, branch, second, second_range, first_range,
+                                     options=curve_options)
+        new = [_label_from_map(seg, branch, ds, first, i, k)
+               for k, seg in enumerate(_stable_segments(branch, found, len(curves), label, at, first_range))]
+        new = [seg for seg in new
+               if not _duplicate(seg, segments, curves + found, first, second, levels, logscale, first_range)]
+        log(f"[{job.name}] borders: {where}: branch of {len(branch.points)} points ({branch.stop_reason}), "
+            f"{len(found)} curves, {len(new)} new stable segments")
+        segments += new
         curves += found
         starts.append({"label": label, rows: params_value(params, rows), cols: params_value(params, cols)})
     return curves, segments, starts
+
+
+def _label_from_map(seg: StableSegment, branch, ds: xr.Dataset, first: str, row: int, k: int) -> StableSegment:
+    """`seg` with the p:q label the certified map gives its cycle: at the segment's row, the
+    stable rolling entry of the cell nearest the segment's middle whose period is the branch's
+    there (to 2 %). One branch can hold several modes (on the barrel the 1:1 and 1:3 lie on
+    one branch): the start's label is right only for the segment it started in. Without a
+    match the segment keeps the start's label with a ``/k`` suffix (a family of its own)."""
+    axis = ds[first].values
+    lo, hi = seg.interval
+    inside = np.nonzero((axis >= lo) & (axis <= hi))[0]
+    names = [str(n) for n in ds["class"].values]
+    if inside.size:
+        j = int(inside[len(inside) // 2])
+        stable_points = [p for p in branch.points if p.stable and lo <= p.value <= hi]
+        if stable_points:
+            point = min(stable_points, key=lambda p: abs(p.value - axis[j]))
+            for s_, c in enumerate(ds["attractor_class"].values[row, j]):
+                name = names[c] if c >= 0 else ""
+                period = float(ds["attractor_period"].values[row, j, s_])
+                if name.startswith("rolling ") and ds["attractor_certified"].values[row, j, s_] == CODES[STABLE] \
+                        and abs(period - point.period) <= 0.02 * point.period:
+                    return dataclasses.replace(seg, label=name.split(" ")[1])
+    return dataclasses.replace(seg, label=f"{seg.label}/{k}")
+
+
+def _auto_modes(ds: xr.Dataset, min_cells: int) -> list[str]:
+    """The 1:M rolling modes certified stable in at least `min_cells` cells."""
+    names = [str(n) for n in ds["class"].values]
+    stable = ds["attractor_certified"].values == CODES[STABLE]
+    cls = ds["attractor_class"].values
+    out = []
+    for k, n in enumerate(names):
+        parts = n.split(" ")
+        if parts[0] != "rolling" or len(parts) != 2 or not parts[1].startswith("1:"):
+            continue
+        if int(((cls == k) & stable).any(axis=-1).sum()) >= min_cells:
+            out.append(parts[1])
+    return sorted(set(out), key=lambda lab: int(lab.split(":")[1]))
 
 
 def params_value(params, name: str) -> float:
@@ -225,7 +349,7 @@ def borders_dataset(job, ds: xr.Dataset, model, log=print) -> xr.Dataset:
         curves=json.dumps([{"type": c.type, "label": c.label, "stop_reason": c.stop_reason,
                             "bounds_stability": bool(c.bounds_stability), "origin": {first: float(c.origin.value)}}
                            for c in curves]),
-        segments=json.dumps([{"label": g.label, "reference": list(g.reference), "curves": g.curves}
+        segments=json.dumps([{"label": g.label, second: g.at, first: list(g.interval), "curves": list(g.ends)}
                              for g in segments]))
     return out
 
