@@ -99,3 +99,15 @@ def test_attractors_json(capsys):
 def test_attractors_bad_input(capsys, args, named):
     code, out, err = run_cli(capsys, "attractors", *args)
     assert code == 2 and out == "" and err.count("\n") == 1 and named in err
+
+
+def test_version_and_bare_command(capsys):
+    from importlib.metadata import version
+
+    code, out, err = run_cli(capsys, "--version")
+    assert code == 0 and out == f"phasejax {version('phasejax')}\n" and err == ""
+    code, out, err = run_cli(capsys)
+    assert code == 0 and err == ""
+    assert out.startswith("Usage: phasejax") and "Commands:" in out and "--version" in out
+    code, help_out, _ = run_cli(capsys, "--help")
+    assert code == 0 and help_out == out

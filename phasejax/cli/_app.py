@@ -16,7 +16,21 @@ import click
 from ..models import ParameterError, get_model
 
 
+def package_version() -> str:
+    """The installed distribution's version; phasejax.__version__ where it is not installed."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("phasejax")
+    except PackageNotFoundError:
+        import phasejax
+
+        return getattr(phasejax, "__version__", "unknown")
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_version(), "--version", prog_name="phasejax", message="%(prog)s %(version)s",
+                      help="Print the version and exit.")
 def app():
     """Phase diagrams, attractors and limit cycles of sensorimotor barrel robots."""
 
@@ -63,8 +77,11 @@ def _one_line(prog: str, message: str) -> None:
 def main(argv: list[str] | None = None) -> None:
     """Entry point; turns every input error into one line on stderr and exit code 2."""
     prog = "phasejax"
+    args = sys.argv[1:] if argv is None else list(argv)
+    if not args:  # the bare command: its help on stdout, exit 0 (click would make it a usage error)
+        args = ["--help"]
     try:
-        code = app.main(args=argv, prog_name=prog, standalone_mode=False)
+        code = app.main(args=args, prog_name=prog, standalone_mode=False)
     except click.exceptions.UsageError as err:
         _one_line(prog, err.format_message())
         sys.exit(2)
