@@ -111,3 +111,18 @@ def test_version_and_bare_command(capsys):
     assert out.startswith("Usage: phasejax") and "Commands:" in out and "--version" in out
     code, help_out, _ = run_cli(capsys, "--help")
     assert code == 0 and help_out == out
+
+
+def test_run_summary_groups_classes_by_kind():
+    from phasejax.cli.jobs import group_classes
+
+    names = (["rolling 1:1", "cycle 0:1", "rolling 1:3", "rolling 1:1 #2"]
+             + [f"backforth_stationary 0:{k}" for k in range(1, 8)]
+             + ["chaotic"] + [f"chaotic #{k}" for k in range(2, 13)]
+             + ["quasiperiodic", "fixpoint", "unresolved", "diverged"])
+    assert group_classes(names) == (
+        "rolling: 1:1, 1:3, 1:1 #2; cycle: 0:1; backforth_stationary: 0:1, 0:2, 0:3, 0:4 (+3 more); "
+        "chaotic: 12 classes; quasiperiodic: 1 class; fixpoint; unresolved; diverged")
+    assert group_classes(["rolling 1:1 +", "rolling 1:1 -", "fixpoint", "fixpoint #2"]) == (
+        "rolling: 1:1 +, 1:1 -; fixpoint: 2 classes")
+    assert group_classes([]) == "none"

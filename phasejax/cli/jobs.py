@@ -76,7 +76,40 @@ def run(job_file, out_dir, netcdf, no_figures, json_output):
     if "certified" in summary:
         print("certified attractor slots: " + ", ".join(f"{k} {v}" for k, v in summary["certified"].items())
               + f"; cells whose n_r certification changed: {summary['cells_n_r_changed_by_certification']}")
-    print("classes: " + ", ".join(map(str, summary["classes"])))
+    print("classes: " + group_classes(summary["classes"]))
+
+
+def _n_classes(n: int) -> str:
+    return f"{n} class" if n == 1 else f"{n} classes"
+
+
+def group_classes(names, *, max_labels: int = 4) -> str:
+    """Class names grouped by kind, in order of first appearance, for one summary line.
+
+    A kind whose classes carry a p:q label lists what follows the kind in each
+    name (``1:1``, ``1:1 #2``, ``1:3 +``), at most `max_labels`, then
+    ``(+N more)``; quasiperiodic and chaotic classes are counted; a kind with
+    no labels is its name alone if it has one class, else counted:
+    ``rolling: 1:1, 1:3; chaotic: 12 classes; fixpoint; diverged``.
+    """
+    from ..attractors.certify import IRREGULAR_KINDS
+    from ..sweeps.classes import kind_of
+
+    groups: dict[str, list[str]] = {}
+    for name in map(str, names):
+        kind = kind_of(name)
+        groups.setdefault(kind, []).append(name[len(kind):].strip())
+    parts = []
+    for kind, rests in groups.items():
+        labelled = any(r[:1].isdigit() for r in rests)
+        if kind in IRREGULAR_KINDS or not labelled:
+            parts.append(kind if len(rests) == 1 and kind not in IRREGULAR_KINDS
+                         else f"{kind}: {_n_classes(len(rests))}")
+            continue
+        shown = ", ".join(r or "(no label)" for r in rests[:max_labels])
+        more = f" (+{len(rests) - max_labels} more)" if len(rests) > max_labels else ""
+        parts.append(f"{kind}: {shown}{more}")
+    return "; ".join(parts) or "none"
 
 
 @app.command()
