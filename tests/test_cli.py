@@ -126,3 +126,20 @@ def test_run_summary_groups_classes_by_kind():
     assert group_classes(["rolling 1:1 +", "rolling 1:1 -", "fixpoint", "fixpoint #2"]) == (
         "rolling: 1:1 +, 1:1 -; fixpoint: 2 classes")
     assert group_classes([]) == "none"
+
+
+@pytest.mark.parametrize("name", ["job.zarr", "job.nc"])
+def test_plot_writes_beside_the_dataset(capsys, tmp_path, monkeypatch, name):
+    import phasejax.plotting.sweeps
+    import phasejax.sweeps
+
+    dataset = tmp_path / "results" / name
+    seen = {}
+    monkeypatch.setattr(phasejax.sweeps, "open_dataset", lambda path: seen.setdefault("opened", path))
+    monkeypatch.setattr(phasejax.plotting.sweeps, "plot_dataset",
+                        lambda ds, out: [seen.setdefault("out", out)])
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_cli(capsys, "plot", str(dataset))
+    assert code == 0 and seen["opened"] == dataset
+    assert seen["out"] == tmp_path / "results" / "job.png"
+    assert err == f"wrote {tmp_path / 'results' / 'job.png'}\n"

@@ -79,6 +79,16 @@ def run(job_file, out_dir, netcdf, no_figures, json_output):
     print("classes: " + group_classes(summary["classes"]))
 
 
+def figure_beside(dataset: Path) -> Path:
+    """The main figure's default path: the dataset's folder, the dataset's name without .zarr or .nc."""
+    name = dataset.name
+    for suffix in (".zarr", ".nc"):
+        if name.endswith(suffix) and len(name) > len(suffix):
+            name = name[: -len(suffix)]
+            break
+    return dataset.parent / f"{name}.png"
+
+
 def _n_classes(n: int) -> str:
     return f"{n} class" if n == 1 else f"{n} classes"
 
@@ -115,7 +125,8 @@ def group_classes(names, *, max_labels: int = 4) -> str:
 @app.command()
 @click.argument("dataset", type=click.Path(path_type=Path))
 @click.option("--out", type=click.Path(path_type=Path), default=None,
-              help="PNG file for the main figure (others beside it), or a folder.")
+              help="PNG file for the main figure (others beside it), or a folder "
+                   "(default: beside the dataset, named after it).")
 def plot(dataset, out):
     """Draw a finished job's figures from its dataset (zarr folder or NetCDF file)."""
     from ..config import ConfigError as _ConfigError
@@ -126,5 +137,7 @@ def plot(dataset, out):
         ds = open_dataset(dataset)
     except _ConfigError as err:
         raise CliError(str(err)) from None
+    if out is None:
+        out = figure_beside(dataset)
     for path in plot_dataset(ds, out):
         print(f"wrote {path}", file=sys.stderr)
