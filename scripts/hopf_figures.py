@@ -54,8 +54,8 @@ def main():
     fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
     plot_hopf_curve(curves, points=points["fixed_rod"], ax=ax,
                     title="Hopf curve of the off mode (model A and one-rod barrel)")
-    ax.text(1.80, 0.003, "off mode stable", fontsize=9, color="0.3")
-    ax.text(1.91, 0.3, "off mode unstable\n(0:1 on mode born\nat the curve)", fontsize=9, color="0.3")
+    ax.text(0.003, 1.80, "off mode stable", fontsize=9, color="0.3")
+    ax.text(0.3, 1.91, "off mode unstable\n(0:1 on mode born\nat the curve)", fontsize=9, color="0.3")
     fig.savefig(FIGURES / "hopf_curve.png", dpi=120)
     plt.close(fig)
 
@@ -80,7 +80,7 @@ def main():
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     plot_hopf_curve({"fixed_rod": box}, ax=ax, log_eps=False,
                     title="Hopf curve in the phase-diagram box a ∈ [0.5, 3], ε ∈ [0.01, 1.5]")
-    ax.set(xlim=(0.5, 3.0), ylim=(0.0, 1.5), xlabel=A_LABEL)
+    ax.set(xlim=(0.0, 1.5), ylim=(0.5, 3.0), ylabel=A_LABEL)
     fig.savefig(FIGURES / "hopf_curve_box.png", dpi=120)
     plt.close(fig)
     print(f"box curve: {len(box)} points")
