@@ -99,3 +99,47 @@ def test_attractors_json(capsys):
 def test_attractors_bad_input(capsys, args, named):
     code, out, err = run_cli(capsys, "attractors", *args)
     assert code == 2 and out == "" and err.count("\n") == 1 and named in err
+
+
+def test_version_and_bare_command(capsys):
+    from importlib.metadata import version
+
+    code, out, err = run_cli(capsys, "--version")
+    assert code == 0 and out == f"phasejax {version('phasejax')}\n" and err == ""
+    code, out, err = run_cli(capsys)
+    assert code == 0 and err == ""
+    assert out.startswith("Usage: phasejax") and "Commands:" in out and "--version" in out
+    code, help_out, _ = run_cli(capsys, "--help")
+    assert code == 0 and help_out == out
+
+
+def test_run_summary_groups_classes_by_kind():
+    from phasejax.cli.jobs import group_classes
+
+    names = (["rolling 1:1", "cycle 0:1", "rolling 1:3", "rolling 1:1 #2"]
+             + [f"backforth_stationary 0:{k}" for k in range(1, 8)]
+             + ["chaotic"] + [f"chaotic #{k}" for k in range(2, 13)]
+             + ["quasiperiodic", "fixpoint", "unresolved", "diverged"])
+    assert group_classes(names) == (
+        "rolling: 1:1, 1:3, 1:1 #2; cycle: 0:1; backforth_stationary: 0:1, 0:2, 0:3, 0:4 (+3 more); "
+        "chaotic: 12 classes; quasiperiodic: 1 class; fixpoint; unresolved; diverged")
+    assert group_classes(["rolling 1:1 +", "rolling 1:1 -", "fixpoint", "fixpoint #2"]) == (
+        "rolling: 1:1 +, 1:1 -; fixpoint: 2 classes")
+    assert group_classes([]) == "none"
+
+
+@pytest.mark.parametrize("name", ["job.zarr", "job.nc"])
+def test_plot_writes_beside_the_dataset(capsys, tmp_path, monkeypatch, name):
+    import phasejax.plotting.sweeps
+    import phasejax.sweeps
+
+    dataset = tmp_path / "results" / name
+    seen = {}
+    monkeypatch.setattr(phasejax.sweeps, "open_dataset", lambda path: seen.setdefault("opened", path))
+    monkeypatch.setattr(phasejax.plotting.sweeps, "plot_dataset",
+                        lambda ds, out: [seen.setdefault("out", out)])
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_cli(capsys, "plot", str(dataset))
+    assert code == 0 and seen["opened"] == dataset
+    assert seen["out"] == tmp_path / "results" / "job.png"
+    assert err == f"wrote {tmp_path / 'results' / 'job.png'}\n"

@@ -76,13 +76,57 @@ def run(job_file, out_dir, netcdf, no_figures, json_output):
     if "certified" in summary:
         print("certified attractor slots: " + ", ".join(f"{k} {v}" for k, v in summary["certified"].items())
               + f"; cells whose n_r certification changed: {summary['cells_n_r_changed_by_certification']}")
-    print("classes: " + ", ".join(map(str, summary["classes"])))
+    print("classes: " + group_classes(summary["classes"]))
+
+
+def figure_beside(dataset: Path) -> Path:
+    """The main figure's default path: the dataset's folder, the dataset's name without .zarr or .nc."""
+    name = dataset.name
+    for suffix in (".zarr", ".nc"):
+        if name.endswith(suffix) and len(name) > len(suffix):
+            name = name[: -len(suffix)]
+            break
+    return dataset.parent / f"{name}.png"
+
+
+def _n_classes(n: int) -> str:
+    return f"{n} class" if n == 1 else f"{n} classes"
+
+
+def group_classes(names, *, max_labels: int = 4) -> str:
+    """Class names grouped by kind, in order of first appearance, for one summary line.
+
+    A kind whose classes carry a p:q label lists what follows the kind in each
+    name (``1:1``, ``1:1 #2``, ``1:3 +``), at most `max_labels`, then
+    ``(+N more)``; quasiperiodic and chaotic classes are counted; a kind with
+    no labels is its name alone if it has one class, else counted:
+    ``rolling: 1:1, 1:3; chaotic: 12 classes; fixpoint; diverged``.
+    """
+    from ..attractors.certify import IRREGULAR_KINDS
+    from ..sweeps.classes import kind_of
+
+    groups: dict[str, list[str]] = {}
+    for name in map(str, names):
+        kind = kind_of(name)
+        groups.setdefault(kind, []).append(name[len(kind):].strip())
+    parts = []
+    for kind, rests in groups.items():
+        labelled = any(r[:1].isdigit() for r in rests)
+        if kind in IRREGULAR_KINDS or not labelled:
+            parts.append(kind if len(rests) == 1 and kind not in IRREGULAR_KINDS
+                         else f"{kind}: {_n_classes(len(rests))}")
+            continue
+        shown = ", ".join(r or "(no label)" for r in rests[:max_labels])
+        more = f" (+{len(rests) - max_labels} more)" if len(rests) > max_labels else ""
+        parts.append(f"{kind}: {shown}{more}")
+    return "; ".join(parts) or "none"
 
 
 @app.command()
 @click.argument("dataset", type=click.Path(path_type=Path))
 @click.option("--out", type=click.Path(path_type=Path), default=None,
-              help="PNG file for the main figure (others beside it), or a folder.")
+              help="PNG file for the main figure (others beside it), or a folder "
+                   "(default: beside the dataset, named after it).")
 def plot(dataset, out):
     """Draw a finished job's figures from its dataset (zarr folder or NetCDF file)."""
     from ..config import ConfigError as _ConfigError
@@ -93,5 +137,7 @@ def plot(dataset, out):
         ds = open_dataset(dataset)
     except _ConfigError as err:
         raise CliError(str(err)) from None
+    if out is None:
+        out = figure_beside(dataset)
     for path in plot_dataset(ds, out):
         print(f"wrote {path}", file=sys.stderr)
