@@ -1,4 +1,4 @@
-# Basins of attraction at a = 1.9, eps = 0.25 (MODEL.md section 7, item 2: the 0:1,
+# Basins of attraction at a = 1.9, eps = 0.25 (the paper's case 2, docs/model.md: the 0:1,
 # 1:1 and 1:3 modes coexist) over initial (barrel speed, ball position), the barrel
 # at phi = 0 with the ball at rest and the threshold at 0.
 #   phasejax run configs/basins_1p9_0p25.yaml

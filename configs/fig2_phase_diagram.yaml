@@ -1,4 +1,4 @@
-# The paper's phase diagram (MODEL.md section 7, item 1) at publication resolution:
+# The paper's phase diagram (docs/model.md, "Modes") at publication resolution:
 # 50 x 50 cells of (a, eps) x 64 random initial conditions (+ up to 8 seeded from
 # the neighbouring cells of the previous row), the Hopf line of model A on top.
 #   phasejax run configs/fig2_phase_diagram.yaml

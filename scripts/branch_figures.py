@@ -1,4 +1,4 @@
-"""The paper's figure (MODEL.md §7 item 3), computed: ⟨v_b⟩ of every stable
+"""The paper's figure (docs/cycles.md, section 4), computed: ⟨v_b⟩ of every stable
 rolling branch of the one-rod barrel against ε at a = 1.9, and against a at
 ε = 0.25, each branch continued both ways to its ends, unstable parts dashed,
 folds and other special points marked, the off mode's Hopf point marked, and

@@ -108,7 +108,7 @@ def test_barrel_symmetry_related_starts(barrel_symmetry_catalogue):
 
 
 @pytest.mark.parametrize("eps,expected", [
-    (0.25, {("rolling", "1:1"), ("rolling", "1:3"), ("cycle", "0:1")}),          # MODEL.md §7.2
+    (0.25, {("rolling", "1:1"), ("rolling", "1:3"), ("cycle", "0:1")}),          # the paper's case 2 (docs/model.md)
     (0.017, {("backforth_stationary", "0:3"), ("fixpoint", "0:0")}),             # §7.4
     (0.015, {("backforth_drifting", "1:1"), ("fixpoint", "0:0")}),               # §7.4
 ])

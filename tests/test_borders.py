@@ -58,11 +58,12 @@ def test_a_curve_that_stops_ends_the_region_there():
 def borders_job(tmp_path_factory):
     job = parse_job({
         "kind": "phase_diagram", "name": "borders", "model": "barrel1",
-        "grid": {"a": {"values": [1.85, 1.9, 1.95]}, "eps": {"logspace": [0.2, 0.3, 3]}},
+        "grid": {"a": {"values": [1.85, 1.9, 1.95]}, "eps": {"logspace": [0.15, 0.3, 3]}},
         "initial_conditions": {"count": 12, "seed": 1, "box": {"dphi": [-7, 7]}, "seed_from_neighbours": 2},
         "mapping": {"t_transient": 100, "window": 40, "max_time": 300, "solver": {"dt": 0.02}},
         "hopf_line": False, "output": {"figures": False},
-        "borders": {"modes": ["1:3"], "max_branches": 1, "curve_steps": 6, "max_steps": 60},
+        "borders": {"modes": ["1:3"], "start": {"a": 1.9, "eps": 0.25}, "max_branches": 1, "curve_steps": 6,
+                    "max_steps": 60},
     })
     directory = tmp_path_factory.mktemp("borders")
     ds, summary = run_job(job, directory, log=lambda _: None)
@@ -78,7 +79,11 @@ def test_job_stores_draws_and_compares_borders(borders_job):
     assert "fold" in types_
     # every curve stays in the job's box
     assert np.all((ds["border_a"].values >= 1.85 - 1e-9) & (ds["border_a"].values <= 1.95 + 1e-9))
-    assert np.all((ds["border_eps"].values >= 0.2 - 1e-9) & (ds["border_eps"].values <= 0.3 + 1e-9))
+    assert np.all((ds["border_eps"].values >= 0.15 - 1e-9) & (ds["border_eps"].values <= 0.3 + 1e-9))
+    # the 1:3 mode's lower fold at a = 1.9 is at eps = 0.189482 (docs/cycles.md, Dopri8 at 1e-11);
+    # RK4 at the job's 0.02 s step puts it within 1e-4
+    fold = (ds["border_type"].values == "fold") & (np.abs(ds["border_a"].values - 1.9) < 1e-9)
+    assert fold.any() and np.min(np.abs(ds["border_eps"].values[fold] - 0.189482)) < 1e-4
     assert np.all(np.isin(ds["border_n_r"].values, np.arange(0, 5)))
     assert set(np.unique(ds["border_agreement"].values)) <= {0, 1}
     agreement = summary["border_agreement"]

@@ -20,7 +20,7 @@ TIGHT = Solver(method="tsit5", rtol=1e-10, atol=1e-10)
 
 @pytest.mark.parametrize("name", ["barrel1", "barrel2"])
 def test_energy_is_conserved_without_dissipation(name, request):
-    """Ψ = Γ = ε = 0: T + V + Σ m U(x_k) is a constant of motion (MODEL.md §5).
+    """Ψ = Γ = ε = 0: T + V + Σ m U(x_k) is a constant of motion (docs/model.md, "Energy").
 
     Tsit5 keeps each step's local error below 1e-10 relative to the state; E is
     of order 10³ J here (the actuator potential dominates), so ~10³ steps of

@@ -1,5 +1,5 @@
 """The vector fields against independent references: the Lagrangian by
-autodiff, the symmetries of MODEL.md section 5, and parameter validation."""
+autodiff, the symmetries of docs/model.md, and parameter validation."""
 
 import math
 

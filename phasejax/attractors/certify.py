@@ -130,7 +130,6 @@ class Certificate:
 class _Job:
     cell: int
     entry: int
-    kind: str  # "fixpoint" | "cycle" | "probe"
     state: np.ndarray
     period: float = 0.0
     winding: int = 0
@@ -317,10 +316,10 @@ def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
         first_of: dict[tuple, int] = {}
         for k, a in enumerate(cat.attractors):
             if a.kind == "fixpoint" and a.state:
-                fix_jobs.append(_Job(c, k, "fixpoint", np.asarray(a.state)))
+                fix_jobs.append(_Job(c, k, np.asarray(a.state)))
             elif a.kind in CYCLE_KINDS and a.period and a.state:
                 winding = (a.p or 0) * (a.direction if a.direction else 1)
-                job = _Job(c, k, "cycle", np.asarray(a.state), a.period, winding, a.q or 0)
+                job = _Job(c, k, np.asarray(a.state), a.period, winding, a.q or 0)
                 key = (a.symmetry_class, a.kind, a.label)
                 first = first_of.get(key)
                 if mirrors and a.direction and first is not None and cat.attractors[first].direction == -a.direction:
@@ -336,7 +335,7 @@ def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
                 per_turn = abs(float(model.mean_velocity(state, turn, 1.0, _row(params, c))))
                 period = per_turn / abs(a.mean_velocity)
                 if math.isfinite(period) and 0 < period <= options.max_period:
-                    probe_jobs.append(_Job(c, k, "probe", state, period, a.direction, 0))
+                    probe_jobs.append(_Job(c, k, state, period, a.direction, 0))
     certs: dict[tuple[int, int], Certificate] = {}
     for job, cert in zip(fix_jobs, _fixpoint_certificates(model, _take(params, [j.cell for j in fix_jobs]),
                                                            fix_jobs) if fix_jobs else []):

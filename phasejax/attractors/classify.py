@@ -1,4 +1,4 @@
-"""From features to a kind: the vocabulary of MODEL.md section 6.
+"""From features to a kind: the vocabulary of docs/model.md, "Modes".
 
 Kinds: ``fixpoint``; ``cycle`` (p = 0, v_b ≡ 0, e.g. the 0:1 on mode);
 ``rolling`` (p ≠ 0, v_b never changes sign); ``backforth_stationary`` (p = 0,

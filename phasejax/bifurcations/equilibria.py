@@ -6,7 +6,7 @@ equilibrium is *stable* when every eigenvalue of J(y*) has a negative real
 part (linearised stability; a zero or imaginary eigenvalue is reported as not
 stable, since the linearisation cannot decide).
 
-The off mode (MODEL.md sections 3, 6) is the resting, non-rolling fixpoint:
+The off mode (docs/model.md, "Model A" and "Modes") is the resting, non-rolling fixpoint:
 
 - model A, `fixed_rod`: x = b = −g sin φ0 / Ω², v = 0 (y = σ(0) = ½, so the
   target is x_t = 0 and the spring balances gravity);

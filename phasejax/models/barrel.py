@@ -182,7 +182,7 @@ class Barrel(AbstractModel):
 
     # The integration coordinates append (cos φ, sin φ) to the state, with
     # d(cos φ)/dt = −sin φ · φ', d(sin φ)/dt = cos φ · φ': the vector field then
-    # needs no trigonometry, which dominates its cost on CPU (DESIGN.md).
+    # needs no trigonometry, which dominates its cost on CPU (docs/performance.md).
 
     def to_integration(self, y):
         return jnp.concatenate([y, jnp.cos(y[:1]), jnp.sin(y[:1])], axis=0)

@@ -1,5 +1,5 @@
 """The controller: one rate-encoding neuron with an adapting threshold, and the
-damped-spring actuator it drives (MODEL.md sections 1–2).
+damped-spring actuator it drives (docs/model.md, "Controller and actuator").
 
 With membrane potential x (the ball's position on its rod), gain a and
 threshold b::
