@@ -129,6 +129,8 @@ def _draw_borders(ax, ds, row, col) -> list:
     handles, seen = [], set()
     for c in np.unique(curve):
         on = curve == c
+        if on.sum() < 2:
+            continue  # a point that could not be continued (a branch point) draws no curve
         kind, label = str(types[on][0]), str(labels[on][0])
         colour, line = BORDER_STYLE.get(kind, ("k", "-"))
         strong = bool(bounds[on][0])

@@ -55,6 +55,7 @@ class StableSegment:
     at: float
     interval: tuple[float, float]
     ends: tuple[int | None, int | None]
+    points: tuple[int, int] = (0, -1)  # first and last index of the run in its branch's points
 
     @property
     def key(self) -> tuple:
@@ -206,7 +207,7 @@ def _stable_segments(branch, curves: list, offset: int, label: str, at: float, b
             pieces.append((float(value), curve))
         (lo, c_lo), (hi, c_hi) = sorted(pieces, key=lambda piece: piece[0])
         if hi > lo:
-            out.append(StableSegment(label, at, (lo, hi), (c_lo, c_hi)))
+            out.append(StableSegment(label, at, (lo, hi), (c_lo, c_hi), (k, end)))
         k = end + 1
     return out
 
@@ -234,7 +235,7 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
     n_r = ds["n_r"].values
     curves, segments, starts, tried = [], [], [], 0
     for i, j, s_, label in _candidates(ds, labels, cfg.start):
-        if len(starts) >= cfg.max_branches or tried >= 4 * cfg.max_branches:
+        if len(starts) >= cfg.max_branches or tried >= 2 * cfg.max_branches:
             break
         predicted = predict_n_r(segments, curves, first, second, ds[first].values, levels, logscale)
         if n_r[i, j] <= predicted[i, j]:
@@ -282,7 +283,8 @@ def _label_from_map(seg: StableSegment, branch, ds: xr.Dataset, first: str, row:
     names = [str(n) for n in ds["class"].values]
     if inside.size:
         j = int(inside[len(inside) // 2])
-        stable_points = [p for p in branch.points if p.stable and lo <= p.value <= hi]
+        # the segment's own points: another stable run of the branch can overlap it in ε
+        stable_points = branch.points[seg.points[0]:seg.points[1] + 1]
         if stable_points:
             point = min(stable_points, key=lambda p: abs(p.value - axis[j]))
             for s_, c in enumerate(ds["attractor_class"].values[row, j]):
