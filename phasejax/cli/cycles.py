@@ -112,20 +112,8 @@ def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_outpu
     fields = m.default_params().field_names()
     if param not in fields:
         raise CliError(f"--param = {param!r} is not allowed: it must be one of {', '.join(fields)}")
-    if range_ is None:
-        if param not in DEFAULT_RANGES:
-            raise CliError(f"--range = None is not allowed: it must be given (LO HI) for --param {param}")
-        range_ = DEFAULT_RANGES[param]
-    lo, hi = range_
     params = model_and_params(model, a, eps, set_)[1]
-    value = float(getattr(params, param))
-    if not (lo < hi and lo <= value <= hi):
-        raise CliError(f"--range = {lo!r} {hi!r} is not allowed: it must be LO < HI containing {param} = {value}")
-    for bound in (lo, hi):
-        try:
-            params.replace(**{param: bound}).validate()
-        except ParameterError as err:
-            raise CliError(f"--range = {lo!r} {hi!r} is not allowed: {param} must be {err.allowed}") from None
+    lo, hi = _parameter_range(params, param, range_, "--range", "--param")
     for name, v, ok in (("--max-steps", max_steps, max_steps >= 1), ("--ds-max", ds_max, ds_max > 0),
                         ("--segments", segments, segments >= 1)):
         if not ok:
@@ -175,25 +163,30 @@ def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_outpu
               f"stop: {c.stop_reason}")
 
 
+def _parameter_range(params, name: str, given, option: str, named_by: str) -> tuple[float, float]:
+    """`given` (or the default range of `name`) checked: LO < HI around the current value, both allowed."""
+    if given is None:
+        if name not in DEFAULT_RANGES:
+            raise CliError(f"{option} = None is not allowed: it must be given (LO HI) for {named_by} {name}")
+        given = DEFAULT_RANGES[name]
+    lo, hi = given
+    value = float(getattr(params, name))
+    if not (lo < hi and lo <= value <= hi):
+        raise CliError(f"{option} = {lo!r} {hi!r} is not allowed: it must be LO < HI containing {name} = {value}")
+    for bound in (lo, hi):
+        try:
+            params.replace(**{name: bound}).validate()
+        except ParameterError as err:
+            raise CliError(f"{option} = {lo!r} {hi!r} is not allowed: {name} must be {err.allowed}") from None
+    return lo, hi
+
+
 def _second_range(params, param, second, range2, curve_steps):
     fields = params.field_names()
     if second not in fields or second == param:
         allowed = ", ".join(f for f in fields if f != param)
         raise CliError(f"--curves = {second!r} is not allowed: it must be one of {allowed} (not --param)")
-    if range2 is None:
-        if second not in DEFAULT_RANGES:
-            raise CliError(f"--range2 = None is not allowed: it must be given (LO HI) for --curves {second}")
-        range2 = DEFAULT_RANGES[second]
-    lo2, hi2 = range2
-    value2 = float(getattr(params, second))
-    if not (lo2 < hi2 and lo2 <= value2 <= hi2):
-        raise CliError(f"--range2 = {lo2!r} {hi2!r} is not allowed: it must be LO < HI containing "
-                       f"{second} = {value2}")
-    for bound in (lo2, hi2):
-        try:
-            params.replace(**{second: bound}).validate()
-        except ParameterError as err:
-            raise CliError(f"--range2 = {lo2!r} {hi2!r} is not allowed: {second} must be {err.allowed}") from None
+    range2 = _parameter_range(params, second, range2, "--range2", "--curves")
     if curve_steps < 1:
         raise CliError(f"--curve-steps = {curve_steps!r} is not allowed: it must be > 0")
     return range2
