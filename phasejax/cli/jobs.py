@@ -73,6 +73,11 @@ def run(job_file, out_dir, netcdf, no_figures, json_output):
     if "n_r_cells" in summary:
         print("cells by n_r: " + ", ".join(f"n_r = {k}: {v}" for k, v in summary["n_r_cells"].items())
               + f"; near a boundary: {summary['near_boundary_cells']}")
+    if "border_agreement" in summary:
+        agreement = summary["border_agreement"]
+        print(f"borders: the n_r predicted from the border curves agrees with the certified n_r in "
+              f"{agreement['agree']} of {agreement['cells_compared']} cells not near a boundary "
+              f"({100 * agreement['fraction']:.1f} %; {100 * agreement['fraction_all_cells']:.1f} % of all cells)")
     if "certified" in summary:
         print("certified attractor slots: " + ", ".join(f"{k} {v}" for k, v in summary["certified"].items())
               + f"; cells whose n_r certification changed: {summary['cells_n_r_changed_by_certification']}")
