@@ -178,7 +178,8 @@ class _JobBase(_Strict):
     output: OutputConfig = OutputConfig()
     executor: ExecutorConfig = ExecutorConfig()
     certify: bool = Field(True, description="Refine every fixpoint and cycle found by Newton and decide its "
-                                            "stability (docs/jobs.md); n_r then counts certified stable rolling cycles.")
+                                            "stability (docs/jobs.md); n_r then counts certified stable rolling "
+                                            "cycles.")
 
     @pydantic.field_validator("model")
     @classmethod

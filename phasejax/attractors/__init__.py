@@ -10,5 +10,6 @@ from .classify import KINDS
 from .mapping import MappingOptions
 from .sampling import default_box, sample_box
 
-__all__ = ["Attractor", "Catalogue", "Certificate", "CertifyOptions", "certify_cells", "catalogue", "catalogue_cells", "catalogue_grid", "KINDS", "MappingOptions",
+__all__ = ["Attractor", "Catalogue", "Certificate", "CertifyOptions", "certify_cells", "catalogue", "catalogue_cells",
+           "catalogue_grid", "KINDS", "MappingOptions",
            "default_box", "sample_box"]

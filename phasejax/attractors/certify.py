@@ -359,7 +359,8 @@ def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
     notes = {}
     for job, cert in zip(probe_jobs, cycle_certs[len(cycle_jobs):]):
         if cert.verdict == STABLE:
-            notes[(job.cell, job.entry)] = (f"Newton found a stable periodic orbit next to it (period {cert.period:.4f} "
+            notes[(job.cell, job.entry)] = (f"Newton found a stable periodic orbit next to it (period "
+                                            f"{cert.period:.4f} "
                                             f"s, winding {cert.winding}, max |mu| {cert.max_multiplier:.3f}): "
                                             "most likely a slowly settling cycle")
     wall = time.perf_counter() - start

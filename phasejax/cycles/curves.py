@@ -569,7 +569,8 @@ def _passes_through(curve: SpecialCurve, value2: float, point: SpecialPoint) -> 
             continue
         w = l2[i] / (l2[i] - l2[i + 1])
         x, period = l1[i] + w * (l1[i + 1] - l1[i]), T[i] + w * (T[i + 1] - T[i])
-        if abs(x - point.value) < 2e-3 * max(1.0, abs(point.value)) and abs(period - point.period) < 0.02 * point.period:
+        close_in_value = abs(x - point.value) < 2e-3 * max(1.0, abs(point.value))
+        if close_in_value and abs(period - point.period) < 0.02 * point.period:
             return True
     return False
 

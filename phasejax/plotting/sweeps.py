@@ -116,14 +116,13 @@ def plot_phase_diagram(ds, path: str | Path) -> Path:
 
 BORDER_STYLE = {"fold": ("black", "-"), "period_doubling": ("tab:orange", "-"), "torus": ("tab:pink", "-"),
                 "branch_point": ("tab:cyan", "--"), "period_blowup": ("tab:gray", ":")}
-_LABEL_LINES = ["-", "--", "-.", ":"]
 
 
 def _draw_borders(ax, ds, row, col) -> list:
     """The border curves (by continuation) over the map: colour by type; a curve that does not bound a
     region of stability is drawn thin."""
     curve = ds["border_curve"].values
-    types, labels = ds["border_type"].values, ds["border_label"].values
+    types = ds["border_type"].values
     bounds = ds["border_bounds_stability"].values
     ys, xs = ds[f"border_{row}"].values, ds[f"border_{col}"].values
     handles, seen = [], set()
@@ -131,7 +130,7 @@ def _draw_borders(ax, ds, row, col) -> list:
         on = curve == c
         if on.sum() < 2:
             continue  # a point that could not be continued (a branch point) draws no curve
-        kind, label = str(types[on][0]), str(labels[on][0])
+        kind = str(types[on][0])
         colour, line = BORDER_STYLE.get(kind, ("k", "-"))
         strong = bool(bounds[on][0])
         ax.plot(xs[on], ys[on], color=colour, ls=line, lw=2.2 if strong else 0.9,

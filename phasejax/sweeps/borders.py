@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 
 import numpy as np
 import xarray as xr
@@ -145,7 +144,8 @@ def _candidates(ds: xr.Dataset, labels: list[str], start: dict | None) -> list[t
                   for k, d in enumerate(dims) if d in start)
     else:
         key = -ds["attractor_fraction"].values[ok]
-    return [(int(i), int(j), int(s_), label_of[int(cls[i, j, s_])]) for i, j, s_ in hits[np.argsort(key, kind="stable")]]
+    order = hits[np.argsort(key, kind="stable")]
+    return [(int(i), int(j), int(s_), label_of[int(cls[i, j, s_])]) for i, j, s_ in order]
 
 
 def _duplicate(seg: "StableSegment", segments: list, curves: list, first: str, second: str, levels, logscale,
@@ -222,7 +222,6 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
     cfg = job.borders
     first_range = (float(ds[first].min()), float(ds[first].max()))
     second_range = (float(ds[second].min()), float(ds[second].max()))
-    modes = cfg.modes if cfg.modes != "auto" else _auto_modes(ds, cfg.min_cells)
     base = model.default_params().replace(**job.params)
     solver = job.mapping.solver
     # fixed-step RK4 at the job's step, as the certification: about 5× faster than Dopri8 at 1e-9 here
@@ -245,7 +244,8 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
         state = ds["attractor_state"].values[i, j, s_]
         period = float(ds["attractor_period"].values[i, j, s_])
         orbit = shoot(model, params, state, period, int(label.split(":")[0]), options=shooting)
-        where = f"rolling {label} at {rows} = {params_value(params, rows):.4g}, {cols} = {params_value(params, cols):.4g}"
+        where = (f"rolling {label} at {rows} = {params_value(params, rows):.4g}, "
+                 f"{cols} = {params_value(params, cols):.4g}")
         if not orbit.converged:
             log(f"[{job.name}] borders: {where} did not converge: not continued")
             continue

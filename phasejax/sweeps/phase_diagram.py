@@ -312,7 +312,8 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
                             "units": "1"}),
         "found": (dims + ("class",), found, {"long_name": "the class has an attractor in the cell",
                                              "description": "from random or neighbour-seeded initial conditions; "
-                                                            "not counting entries certified unstable or not converged"}),
+                                                            "not counting entries certified unstable or not "
+                                                            "converged"}),
         "mean_speed": (dims + ("class",), mean_speed,
                        {"long_name": "|<v_b>| of the class's attractors in the cell", "units": "m/s",
                         "description": "NaN: the class is absent, or has no mean velocity (chaos, unresolved)"}),
