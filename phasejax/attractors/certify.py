@@ -59,7 +59,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..bifurcations.equilibria import find_equilibria
-from ..cycles.floquet import floquet_batch
+from ..cycles.floquet import floquet_batch, stacked_params
 from ..cycles.shooting import PeriodicOrbit, ShootingOptions, angle_shift, jax_params, shoot_batch
 from ..flow import flow_map
 from ..models import AbstractModel, ParameterError
@@ -168,10 +168,6 @@ def _inside(model, params, states: np.ndarray) -> np.ndarray:
     return np.all(np.isfinite(states), axis=(1, 2)) & ~outside.any(axis=1)
 
 
-def _row(params, i):
-    return jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[i], params)
-
-
 @eqx.filter_jit
 def _samples_batch(model, opts: ShootingOptions, states, periods, params, n: int):
     """n states evenly spaced over one period of each orbit, (batch, n, dim)."""
@@ -188,8 +184,7 @@ def _orbit_samples(model, orbits: list[PeriodicOrbit], opts: ShootingOptions, n:
         take = group + [group[-1]] * (batch - len(group))
         ys = np.asarray(_samples_batch(model, opts, jnp.asarray(np.stack([o.state for o in take])),
                                        jnp.asarray([o.period for o in take]),
-                                       jax.tree_util.tree_map(lambda *v: jnp.asarray(np.stack(v)),
-                                                              *[o.params for o in take]), n))
+                                       stacked_params(take), n))
         out += list(ys[:len(group)])
     return out
 
@@ -230,12 +225,10 @@ def _mirrored(model, cert: Certificate, twin_state: np.ndarray, mirrors) -> Cert
 
     if cert.orbit is None or cert.samples is None:
         return None
-    target = embed(model, np.asarray(twin_state)[None])[0]
+    target = np.asarray(twin_state)
     for mirror in mirrors:
         images = _apply(mirror, cert.samples)
-        z = embed(model, images)
-        spacing = float(np.max(np.abs(np.diff(z, axis=0)))) if len(z) > 1 else 0.0
-        if float(np.min(np.max(np.abs(z - target), axis=1))) <= 2.0 * spacing + 0.05:
+        if _passes_near(model, images, target, slack=0.05):
             state = np.asarray(mirror(jnp.asarray(cert.state)))
             orbit = dataclasses.replace(cert.orbit, state=state, segments=state[None], winding=-cert.orbit.winding)
             return dataclasses.replace(cert, state=state, winding=-cert.winding, orbit=orbit, samples=images)
@@ -275,8 +268,7 @@ def _reduce_periods(model, certs: list[Certificate], opts: CertifyOptions) -> No
         orbs = [certs[k].orbit for k, _ in take]
         ends = np.asarray(_flow_batch(model, sh, jnp.asarray(np.stack([o.state for o in orbs])),
                                       jnp.asarray([o.period / d for (_, d), o in zip(take, orbs)]),
-                                      jax.tree_util.tree_map(lambda *v: jnp.asarray(np.stack(v)),
-                                                             *[o.params for o in orbs])))
+                                      stacked_params(orbs)))
         for row, (k, d) in enumerate(group):
             o = certs[k].orbit
             shift = np.asarray(angle_shift(model, 0)) if o.winding == 0 else \
@@ -332,7 +324,7 @@ def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
                 state = np.asarray(a.state)
                 turn = np.array(state)
                 turn[list(model.angle_indices)] += 2 * math.pi
-                per_turn = abs(float(model.mean_velocity(state, turn, 1.0, _row(params, c))))
+                per_turn = abs(float(model.mean_velocity(state, turn, 1.0, _take(params, c))))
                 period = per_turn / abs(a.mean_velocity)
                 if math.isfinite(period) and 0 < period <= options.max_period:
                     probe_jobs.append(_Job(c, k, state, period, a.direction, 0))
@@ -379,10 +371,13 @@ def same_orbit(model, a: Certificate, b: Certificate, b_samples: np.ndarray, map
     if a.max_multiplier is None or b.max_multiplier is None or \
             abs(a.max_multiplier - b.max_multiplier) > opts.multiplier_tol * max(1.0, a.max_multiplier):
         return False
-    z = embed(model, b_samples)
+    return any(_passes_near(model, b_samples, np.asarray(g(jnp.asarray(a.state)))) for g in maps)
+
+
+def _passes_near(model, samples: np.ndarray, state: np.ndarray, slack: float = 0.0) -> bool:
+    """Whether the orbit sampled by `samples` passes within two sample spacings (plus `slack`) of
+    `state`, on the cylinder (angles as cos, sin; max-norm)."""
+    z = embed(model, samples)
     spacing = float(np.max(np.abs(np.diff(z, axis=0)))) if len(z) > 1 else 0.0
-    for g in maps:
-        point = embed(model, np.asarray(g(jnp.asarray(a.state)))[None])[0]
-        if float(np.min(np.max(np.abs(z - point), axis=1))) <= 2.0 * spacing:
-            return True
-    return False
+    point = embed(model, state[None])[0]
+    return float(np.min(np.max(np.abs(z - point), axis=1))) <= 2.0 * spacing + slack
