@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from toy_models import FlipCycle2, FoldOfCycles, SnicCycle, TorusCycle2
+from toy_models import FlipCycle2, FoldOfCycles, SnicCycle, SurgingRoller, TorusCycle2
 
 from phasejax.cli import main
 from phasejax.cycles import (
@@ -23,6 +23,7 @@ from phasejax.cycles import (
     shoot,
     special_point_curves,
 )
+from phasejax.cycles.curves import reversal_points, rolling_margin
 
 SH = ShootingOptions(rtol=1e-9, atol=1e-9, max_newton=8)
 COPTS = ContinuationOptions(ds=0.05, ds_max=0.1, shooting=SH)
@@ -128,6 +129,33 @@ def test_period_blowup_end_continued_at_fixed_period():
     assert np.all(c.period == c.period[0]) and c.period[0] > 30.0
     assert np.max(np.abs(mu ** 2 - beta ** 2 - (2 * math.pi / c.period[0]) ** 2)) < 1e-9
     assert beta.max() == pytest.approx(1.5) and "parameter_bound" in c.stop_reason
+
+
+def test_reversal_curve_of_the_surging_roller_is_beta_equals_one_plus_two_gamma():
+    """The surging roller's cycle winds once for every β, with v = 1 + β cos θ + 2γ cos 2θ:
+    its minimum 1 − β + 2γ (at θ = π, half a period after the state at θ = 0) reaches 0 at
+    β = 1 + 2γ for γ ≤ 1/6, with no bifurcation. The branch in β brackets the sign change of
+    the sampled minimum; the tangency system corrects it onto the curve and follows it in γ."""
+    model = SurgingRoller()
+    p = model.default_params().replace(beta=0.8, gamma=0.1)
+    orbit = shoot(model, p, [1.0, 0.0, 0.0], 2 * math.pi, 1, options=SH)
+    branch = continue_orbit(model, p, orbit, "beta", (0.5, 1.6), options=COPTS)
+    assert branch.winding == 1 and not branch.special_points and all(pt.stable for pt in branch.points)
+    margin, _ = rolling_margin(model, p, branch, SH)
+    beta = branch.column("value")
+    c = np.clip(-beta / 0.8, -1.0, 1.0)  # cos θ at the minimum of 1 − 2γ + β c + 4γ c², γ = 0.1
+    np.testing.assert_allclose(margin, 0.8 + beta * c + 0.4 * c ** 2, atol=2e-3)
+    np.testing.assert_allclose(margin[beta >= 0.8], 1.2 - beta[beta >= 0.8], atol=1e-6)  # θ = π is a sample
+    (point,) = reversal_points(model, p, branch, SH)
+    assert point.rolling_side == -1 and point.stable_before != point.stable_after
+    curve = continue_special_point(model, p, branch, point, "gamma", (0.0, 0.15), options=CURVE)
+    assert curve.stop_reasons == {"down": "parameter_bound", "up": "parameter_bound"}
+    assert curve.bounds_stability
+    assert curve.origin.value == pytest.approx(1.2, abs=1e-9)
+    assert curve.origin.time == pytest.approx(math.pi, abs=1e-6)
+    gamma, beta = curve.values["gamma"], curve.values["beta"]
+    assert gamma.min() == pytest.approx(0.0) and gamma.max() == pytest.approx(0.15)
+    np.testing.assert_allclose(beta, 1 + 2 * gamma, atol=1e-8)
 
 
 def test_branch_point_is_reported_not_supported(fold_curve):

@@ -308,3 +308,52 @@ class SnicCycle(AbstractModel):
         r = jnp.sqrt(r2)
         w = p.mu - p.beta * x / r
         return jnp.stack([(1.0 - r2) * x - w * y, (1.0 - r2) * y + w * x])
+
+
+class SurgeParams(AbstractParams):
+    R: float = 1.0
+    omega: float = 1.0  # the oscillator's angular frequency: T = 2π/ω
+    beta: float = 0.5
+    gamma: float = 0.1
+    kappa: float = 1.0  # how fast φ locks onto the orbit
+
+
+class SurgingRoller(AbstractModel):
+    """A Stuart–Landau oscillator (x, y) = (cos θ, sin θ), θ = ωt, and a wheel angle φ locked
+    onto φ = θ + β sin θ + γ sin 2θ by the term κ sin(θ − φ + β y + 2γ x y), which vanishes on
+    that orbit. The cycle winds once in φ for every (β, γ) and is stable (multipliers
+    e^{−2T}, e^{−κT}); its velocity v = Rω(1 + β cos θ + 2γ cos 2θ) keeps its sign until
+    min over θ reaches 0: at β = 1 + 2γ for 0 ≤ γ ≤ 1/6 (the minimum at θ = π). No
+    bifurcation happens there: the curve only separates rolling from reversing."""
+
+    name: ClassVar[str] = "surging_roller"
+    rolls: ClassVar[bool] = True
+
+    @property
+    def state_names(self):
+        return ("x", "y", "phi")
+
+    @property
+    def angle_indices(self):
+        return (2,)
+
+    def default_params(self):
+        return SurgeParams()
+
+    def _dphi(self, x, y, phi, p):
+        psi = p.beta * y + 2.0 * p.gamma * x * y
+        sin_rel = y * jnp.cos(phi) - x * jnp.sin(phi)  # sin(θ − φ) on the unit circle
+        cos_rel = x * jnp.cos(phi) + y * jnp.sin(phi)
+        lock = p.kappa * (sin_rel * jnp.cos(psi) + cos_rel * jnp.sin(psi))
+        return p.omega * (1.0 + p.beta * x + 2.0 * p.gamma * (x * x - y * y)) + lock
+
+    def vector_field(self, t, s, p):
+        x, y, phi = s[0], s[1], s[2]
+        r2 = x * x + y * y
+        return jnp.stack([x * (1 - r2) - p.omega * y, y * (1 - r2) + p.omega * x, self._dphi(x, y, phi, p)])
+
+    def velocity(self, y, p):
+        return p.R * self._dphi(y[..., 0], y[..., 1], y[..., 2], p)
+
+    def mean_velocity(self, y_start, y_end, duration, p):
+        return p.R * (y_end[..., 2] - y_start[..., 2]) / duration

@@ -97,7 +97,8 @@ def cycle(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_output):
 @click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Draw <v_b> along the branch into this PNG file (with --curves: the curves in the (eps, a) plane).")
 @click.option("--curves", "second", default=None, metavar="PARAM",
-              help="Continue every fold, period doubling, torus point and period-blowup end in this second parameter.")
+              help="Continue every fold, period doubling, torus point, period-blowup end and reversal (where v_b "
+                   "starts to change sign) in this second parameter.")
 @click.option("--range2", type=float, nargs=2, default=None, metavar="LO HI",
               help="Bounds of the second parameter (default: eps 0.005 1.5; a 1.0 3.0).")
 @click.option("--curve-steps", type=int, default=100, show_default=True,

@@ -18,7 +18,14 @@ shooting equations (matching and phase condition, n = m·dim + 1 of them):
                    G whose rows make the Jacobian best conditioned at the start;
 - period blowup:   Z = (y_0 … y_{m−1}, λ1, λ2), T fixed, H = F: an orbit of the
                    fixed large period of a branch end (approximates the homoclinic
-                   or SNIC curve).
+                   or SNIC curve);
+- reversal:        Z = (u, λ1, λ2, τ),  H = (F, v(y(τ)), v̇(y(τ))), y(τ) = φ_τ(y_0),
+                   v the model's rolling velocity and v̇ = ∇v · f its time derivative:
+                   the orbit's velocity touches zero at the time τ, a tangency. Not
+                   a bifurcation: the cycle is the same on both sides, but on one
+                   side v_b keeps its sign (``rolling``) and on the other it changes
+                   sign (``backforth_drifting``), so the curve bounds the region where
+                   the mode counts as rolling (docs/cycles.md, section 5).
 
 Every derivative is forward-mode autodiff through the diffrax solve: F_u and
 M are `jax.jacfwd` of the flow map, and the Newton and tangent Jacobians of H
@@ -43,6 +50,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from ..flow import flow_map
 from ..models import AbstractModel, ParameterError
 from . import _extended as ext
 from .continuation import Branch, ContinuationOptions, _Stepper, continue_orbit
@@ -50,7 +58,9 @@ from .floquet import multipliers_of
 from .shooting import PeriodicOrbit, ShootingOptions, angle_shift, jax_params, orbit_samples, return_residual
 from .special import SpecialPoint, _is_torus
 
-CURVE_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blowup")
+CURVE_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blowup", "reversal")
+#: the curve types with a scalar unknown after (λ1, λ2): κ (torus) or τ (reversal)
+_TRAILING = ("torus", "reversal")
 
 #: the flow-map accuracy of two-parameter work: re-verification at 1e-11 agrees to < 1e-6 (docs/cycles.md)
 CURVE_SHOOTING = ShootingOptions(rtol=1e-9, atol=1e-9, max_newton=8)
@@ -73,7 +83,7 @@ DEFAULT_CURVE_OPTIONS = CurveOptions()
 
 @dataclasses.dataclass
 class SpecialCurve:
-    type: str  # "fold" | "period_doubling" | "torus" | "branch_point" | "period_blowup"
+    type: str  # "fold" | "period_doubling" | "torus" | "branch_point" | "period_blowup" | "reversal"
     label: str | None
     params: tuple[str, str]
     values: dict[str, np.ndarray]
@@ -114,14 +124,14 @@ def _finite(v):
 # ---------------------------------------------------------------- the augmented systems (compiled)
 
 def _n_extra(kind: str) -> int:
-    return {"fold": 2, "period_doubling": 2, "torus": 3, "period_blowup": 1}[kind]
+    return {"fold": 2, "period_doubling": 2, "torus": 3, "period_blowup": 1, "reversal": 3}[kind]
 
 
 def _split(kind: str, Z, T_fixed):
     """u, (λ1, λ2), κ of an extended vector Z."""
     if kind == "period_blowup":
         return jnp.concatenate([Z[:-2], T_fixed[None]]), Z[-2:], None
-    if kind == "torus":
+    if kind in _TRAILING:
         return Z[:-3], Z[-3:-1], Z[-1]
     return Z[:-2], Z[-2:], None
 
@@ -167,10 +177,23 @@ def _bordered(A, B, C):
     return sol[:-k], sol[-k:], solT[:-k]
 
 
+def _velocity_at(model, opts, fields, Z, args):
+    """v and v̇ at the time τ of a reversal vector Z, from the orbit's first segment start."""
+    u, lam, tau = _split("reversal", Z, args[7])
+    p = ext.with_value(ext.with_value(args[0], fields[0], lam[0]), fields[1], lam[1])
+    y = flow_map(model, p, u[:model.dim], tau, **opts.flow)
+    v, dv = jax.jvp(lambda y: model.velocity(y, p), (y,), (model.vector_field(0.0, y, p),))
+    return jnp.stack([v, dv])
+
+
 def _H(kind, model, opts, fields, Z, args):
     if kind == "period_blowup":
         u, lam, _ = _split(kind, Z, args[7])
         return _shooting(model, opts, fields, u, lam, args)
+    if kind == "reversal":
+        u, lam, _ = _split(kind, Z, args[7])
+        return jnp.concatenate([_shooting(model, opts, fields, u, lam, args),
+                                _velocity_at(model, opts, fields, Z, args)])
     F, _, _, A = _matrices(kind, model, opts, fields, Z, args)
     B, C, pick = args[4], args[5], args[6]
     _, G, _ = _bordered(A, B, C)
@@ -239,12 +262,12 @@ class _Curve:
         self.ref, self.ref_direction = y0, f / jnp.linalg.norm(f)
 
     def params_at(self, Z):
-        lam = Z[-3:-1] if self.kind == "torus" else Z[-2:]
+        lam = Z[-3:-1] if self.kind in _TRAILING else Z[-2:]
         return ext.with_value(ext.with_value(self.params, self.fields[0], jnp.asarray(float(lam[0]))),
                               self.fields[1], jnp.asarray(float(lam[1])))
 
     def lam(self, Z):
-        return (Z[-3:-1] if self.kind == "torus" else Z[-2:]).astype(float)
+        return (Z[-3:-1] if self.kind in _TRAILING else Z[-2:]).astype(float)
 
     def period(self, Z):
         return float(self.T_fixed) if self.kind == "period_blowup" else float(Z[self.model.dim * self.m(Z)])
@@ -269,17 +292,16 @@ class _Curve:
         return t
 
     def info(self, Z):
-        if self.kind == "period_blowup":  # no borders: the fold system's matrices serve for M and det F_u
-            args = self.args()[:4] + (jnp.zeros((Z.size - 1, 1)), jnp.zeros((Z.size - 1, 1)), self.pick,
-                                      self.T_fixed)
-            return _info("fold", self.model, self.sh, self.fields,
-                         jnp.concatenate([jnp.asarray(Z[:-2]), self.T_fixed[None], jnp.asarray(Z[-2:])]), args)
+        if self.kind in ("period_blowup", "reversal"):  # no borders: the fold system's matrices give M, det F_u
+            u, lam, _ = _split(self.kind, jnp.asarray(Z), self.T_fixed)
+            args = self.args()[:4] + (jnp.zeros((u.size, 1)), jnp.zeros((u.size, 1)), self.pick, self.T_fixed)
+            return _info("fold", self.model, self.sh, self.fields, jnp.concatenate([u, lam]), args)
         return _info(self.kind, self.model, self.sh, self.fields, jnp.asarray(Z), self.args())
 
     def refresh(self, Z, info=None):
         """New borders from the bordered solutions at Z, and Z's orbit as the phase reference."""
         self.set_reference(Z)
-        if self.kind == "period_blowup":
+        if self.kind in ("period_blowup", "reversal"):
             return
         M, _, V, _, W, _ = info if info is not None else self.info(Z)
         if self.kind == "torus":
@@ -327,7 +349,7 @@ def _one_direction(curve: _Curve, Z0, t0, sign, box, opts: CurveOptions, max_per
     curve.refresh(Z0, info0)
     tests_prev, _ = curve.tests(Z0, info0)
     ds = opts.ds
-    lam_index = (Z0.size - 3, Z0.size - 2) if curve.kind == "torus" else (Z0.size - 2, Z0.size - 1)
+    lam_index = (Z0.size - 3, Z0.size - 2) if curve.kind in _TRAILING else (Z0.size - 2, Z0.size - 1)
     proj_prev = None
     while True:
         if len(points) > opts.max_steps:
@@ -372,7 +394,7 @@ def _one_direction(curve: _Curve, Z0, t0, sign, box, opts: CurveOptions, max_per
                  curve.fields[1]: float(0.5 * (lam_old[1] + lam_new[1]))}
         for kind, value in tests.items():
             if kind == curve.kind or (curve.kind, kind) == ("fold", "fold_or_branch_point") \
-                    or curve.kind == "period_blowup":
+                    or curve.kind in ("period_blowup", "reversal"):
                 continue
             if np.sign(value) != np.sign(tests_prev[kind]):
                 if kind == "torus" and not _is_torus(_FakePoint(fl)):
@@ -414,6 +436,8 @@ def _origin_Z(model, point: SpecialPoint, value2: float, kind: str, n_segments: 
     if kind == "period_blowup":
         return np.concatenate([X[:-2], [X[-1], value2]]), float(X[-2])
     Z = np.concatenate([X, [value2]])
+    if kind == "reversal":
+        return np.append(Z, float(point.time)), float(X[-2])
     if kind == "torus":
         mu = np.delete(point.multipliers, _trivial_index(point.multipliers))
         pair = [z for z in mu if z.imag > 0]
@@ -474,7 +498,7 @@ def continue_special_point(model: AbstractModel, params, branch: Branch, point: 
     max_period = None if kind == "period_blowup" else \
         (options.max_period if options.max_period is not None else 10.0 * T0)
     # first correction at fixed λ2, from the one-parameter point
-    k2 = Z0.size - 2 if kind == "torus" else Z0.size - 1
+    k2 = Z0.size - 2 if kind in _TRAILING else Z0.size - 1
     e2 = np.zeros(Z0.size)
     e2[k2] = 1.0
     if kind == "torus":
@@ -484,6 +508,10 @@ def continue_special_point(model: AbstractModel, params, branch: Branch, point: 
         return _failed(kind, branch.label, fields, point, "no_convergence at the start", bounds_stability,
                        stable_label, winding, value2)
     curve.refresh(Z)
+    if kind == "reversal":  # the branch only brackets it: the located point is the corrected one
+        X = np.concatenate([Z[:-3], Z[-3:-2]])
+        point = dataclasses.replace(point, value=float(Z[-3]), X=X, state=X[:model.dim], period=float(X[-2]),
+                                    time=float(Z[-1]))
     try:
         t0 = curve.tangent(Z, e2)
     except np.linalg.LinAlgError:
@@ -521,6 +549,56 @@ def blowup_points(branch: Branch) -> list[SpecialPoint]:
     return out
 
 
+def rolling_margin(model: AbstractModel, params, branch: Branch, shooting: ShootingOptions = CURVE_SHOOTING,
+                   n: int = 256) -> tuple[np.ndarray, np.ndarray]:
+    """For each point of a branch of rotating orbits: min over n samples of one period of s·v_b
+    (s the sign of ⟨v_b⟩; > 0: v_b keeps its sign, the orbit counts as ``rolling``; < 0: it
+    changes sign, ``backforth_drifting``) and the time of that minimum after the point's state.
+    NaN where the model does not roll or the branch does not wind."""
+    margin, times = np.full(len(branch.points), np.nan), np.full(len(branch.points), np.nan)
+    if not getattr(model, "rolls", False) or not branch.winding:
+        return margin, times
+    for k, pt in enumerate(branch.points):
+        if pt.mean_velocity is None or not pt.mean_velocity:
+            continue
+        p = params.replace(**{branch.param: float(pt.value)})
+        orbit = PeriodicOrbit(np.asarray(pt.state), float(pt.period), branch.winding, np.asarray(pt.state)[None],
+                              True, 0.0, 0, p)
+        samples = orbit_samples(model, p, orbit, n, shooting)
+        v = np.sign(pt.mean_velocity) * np.asarray(model.velocity(jnp.asarray(samples), jax_params(p)))
+        i = int(np.argmin(v))
+        margin[k], times[k] = float(v[i]), i * float(pt.period) / n
+    return margin, times
+
+
+def reversal_points(model: AbstractModel, params, branch: Branch, shooting: ShootingOptions = CURVE_SHOOTING,
+                    n: int = 256) -> list[SpecialPoint]:
+    """The places between consecutive branch points where the rolling margin (`rolling_margin`)
+    changes sign, as `reversal` special points: X interpolated linearly between the two
+    points, the time of the minimum from the point nearer zero. `continue_special_point`
+    corrects them onto v = v̇ = 0; stable_before / stable_after say whether the two points
+    are stable *and* rolling (a reversal between them bounds the region of a rolling mode)."""
+    margin, times = rolling_margin(model, params, branch, shooting, n)
+    out = []
+    for k in range(len(branch.points) - 1):
+        g0, g1 = margin[k], margin[k + 1]
+        if not (np.isfinite(g0) and np.isfinite(g1)) or (g0 > 0) == (g1 > 0):
+            continue
+        a, b = branch.points[k], branch.points[k + 1]
+        if a.X is None or b.X is None or a.X.shape != b.X.shape:
+            continue
+        w = g0 / (g0 - g1)
+        X = (1.0 - w) * a.X + w * b.X
+        near = a if abs(g0) <= abs(g1) else b
+        out.append(SpecialPoint("reversal", float(X[-1]), X[:model.dim], float(X[-2]), near.mean_velocity,
+                                near.multipliers, near.max_multiplier, near.amplitude, abs(b.value - a.value), 0.0,
+                                X=X, tangent=near.tangent, stable_before=bool(a.stable and g0 > 0),
+                                stable_after=bool(b.stable and g1 > 0),
+                                time=float(times[k] if near is a else times[k + 1]),
+                                rolling_side=1 if (b.value > a.value) == (g1 > 0) else -1))
+    return out
+
+
 def special_point_curves(model: AbstractModel, params, branch: Branch, second: str, bounds2, bounds1=None, *,
                          types=CURVE_TYPES, options: CurveOptions = DEFAULT_CURVE_OPTIONS,
                          progress=None) -> list[SpecialCurve]:
@@ -533,6 +611,8 @@ def special_point_curves(model: AbstractModel, params, branch: Branch, second: s
     points = [s for s in branch.special_points if s.type in types]
     if "period_blowup" in types:
         points += blowup_points(branch)
+    if "reversal" in types:
+        points += reversal_points(model, params, branch, options.shooting)
     curves = []
     value2 = float(getattr(params, second))
     for sp in points:
@@ -587,7 +667,7 @@ def relocate(model: AbstractModel, params, curve: SpecialCurve, index: int, *, d
     first, second = curve.params
     Z = curve.Z[index]
     kind = curve.type
-    if kind == "period_blowup":
+    if kind in ("period_blowup", "reversal"):
         raise ParameterError("type", kind, "fold, period_doubling or torus")
     n_extra = _n_extra(kind)
     X = np.asarray(Z[:-(n_extra - 1)] if kind == "torus" else Z[:-1], dtype=float)  # (u, λ1)

@@ -42,7 +42,7 @@ import numpy as np
 
 @dataclasses.dataclass
 class SpecialPoint:
-    type: str  # "fold" | "branch_point" | "period_doubling" | "torus"
+    type: str  # "fold" | "branch_point" | "period_doubling" | "torus" (| "period_blowup" | "reversal")
     value: float
     state: np.ndarray
     period: float
@@ -58,6 +58,8 @@ class SpecialPoint:
     tangent: np.ndarray | None = dataclasses.field(default=None, repr=False)
     stable_before: bool | None = None
     stable_after: bool | None = None
+    time: float | None = None  # reversal: the time after `state` at which v_b touches zero
+    rolling_side: int | None = None  # reversal: the direction of λ (±1) in which the orbit rolls
 
     def as_dict(self, param: str) -> dict:
         return {"type": self.type, param: self.value, "mean_velocity": self.mean_velocity, "period": self.period,

@@ -14,7 +14,7 @@ from .branches import PARAM_LABELS
 
 STYLES = {"fold": ("C0", "fold of cycles"), "period_doubling": ("C3", "period doubling"),
           "torus": ("C2", "torus (Neimark–Sacker)"), "period_blowup": ("C4", "fixed large period (homoclinic)"),
-          "branch_point": ("C7", "branch point")}
+          "branch_point": ("C7", "branch point"), "reversal": ("C1", "v_b touches 0 (rolling | back-and-forth)")}
 
 
 def _axes_of(curves):
