@@ -8,11 +8,11 @@ import pytest
 
 from phasejax.config import parse_job
 from phasejax.sweeps import run_job
-from phasejax.sweeps.borders import StableSegment, predict_n_r, segment_intervals
+from phasejax.sweeps.borders import StableSegment, predict_n_r, reversing_side, segment_intervals
 
 
 def _curve(eps, a):
-    return types.SimpleNamespace(values={"eps": np.asarray(eps, float), "a": np.asarray(a, float)})
+    return types.SimpleNamespace(type="fold", values={"eps": np.asarray(eps, float), "a": np.asarray(a, float)})
 
 
 def test_a_wedge_between_two_curves_closing_in_a_cusp():
@@ -52,6 +52,38 @@ def test_a_curve_that_stops_ends_the_region_there():
     # with no curve at either end (branch points, range bounds) nothing is followed: its own row only
     alone = StableSegment("1:1", 1.0, (0.2, 0.4), (None, None))
     assert predict_n_r([alone], [], "eps", "a", np.array([0.3]), rows, logscale=True)[:, 0].tolist() == [0, 1, 0, 0]
+
+
+def _reversal(eps, a, origin, rolling_side, label="1:1"):
+    return types.SimpleNamespace(type="reversal", bounds_stability=True, stable_label=label, params=("eps", "a"),
+                                 values={"eps": np.asarray(eps, float), "a": np.asarray(a, float)},
+                                 origin=types.SimpleNamespace(value=origin[0], rolling_side=rolling_side),
+                                 origin_values={"eps": origin[0], "a": origin[1]})
+
+
+def test_a_reversal_curve_cuts_the_region_where_the_cycle_stops_rolling():
+    """A region bounded left and right by fold curves ε = 0.1 and ε = 0.5, which the row-by-row
+    prediction follows from a = 1.0 over every row, and a reversal curve a = 1.1 + (ε − 0.1)
+    whose origin at (0.3, 1.3) rolls towards smaller ε (rolling_side −1): below and right of
+    it is the rolling side, so the cells above the line (a > 1.1 + ε − 0.1) leave the region,
+    also beyond the curve's ends (the line extended along its end pieces)."""
+    a = np.linspace(0.9, 1.6, 8)
+    lower, upper = _curve(np.full(a.size, 0.1), a), _curve(np.full(a.size, 0.5), a)
+    line_eps = np.linspace(0.2, 0.4, 5)
+    cut = _reversal(line_eps, 1.1 + (line_eps - 0.1), (0.3, 1.3), -1)
+    seg = StableSegment("1:1", 1.0, (0.1, 0.5), (0, 1))
+    rows = np.array([0.95, 1.05, 1.15, 1.25, 1.35, 1.45, 1.55])
+    eps = np.linspace(0.11, 0.49, 9)
+    above = rows[:, None] > 1.1 + (eps[None, :] - 0.1)
+    np.testing.assert_array_equal(reversing_side(cut, eps, rows, logscale=False), ~above)
+    predicted = predict_n_r([seg], [lower, upper, cut], "eps", "a", eps, rows, logscale=False)
+    np.testing.assert_array_equal(predicted, above.astype(int))
+    # the orbit rolling on the other side flips the cut; another label's region is left alone
+    flipped = _reversal(cut.values["eps"], cut.values["a"], (0.3, 1.3), +1)
+    np.testing.assert_array_equal(predict_n_r([seg], [lower, upper, flipped], "eps", "a", eps, rows, False),
+                                  (~above).astype(int))
+    other = _reversal(cut.values["eps"], cut.values["a"], (0.3, 1.3), -1, label="1:3")
+    assert predict_n_r([seg], [lower, upper, other], "eps", "a", eps, rows, False).min() == 1
 
 
 @pytest.fixture(scope="module")

@@ -549,6 +549,15 @@ def blowup_points(branch: Branch) -> list[SpecialPoint]:
     return out
 
 
+def _margin(model, params, state, period: float, sign: float, shooting: ShootingOptions, n: int):
+    """min over n samples of one period of sign · v_b, and the time of that minimum after `state`."""
+    orbit = PeriodicOrbit(np.asarray(state), float(period), 0, np.asarray(state)[None], True, 0.0, 0, params)
+    samples = orbit_samples(model, params, orbit, n, shooting)
+    v = sign * np.asarray(model.velocity(jnp.asarray(samples), jax_params(params)))
+    i = int(np.argmin(v))
+    return float(v[i]), i * float(period) / n
+
+
 def rolling_margin(model: AbstractModel, params, branch: Branch, shooting: ShootingOptions = CURVE_SHOOTING,
                    n: int = 256) -> tuple[np.ndarray, np.ndarray]:
     """For each point of a branch of rotating orbits: min over n samples of one period of s·v_b
@@ -559,25 +568,49 @@ def rolling_margin(model: AbstractModel, params, branch: Branch, shooting: Shoot
     if not getattr(model, "rolls", False) or not branch.winding:
         return margin, times
     for k, pt in enumerate(branch.points):
-        if pt.mean_velocity is None or not pt.mean_velocity:
-            continue
-        p = params.replace(**{branch.param: float(pt.value)})
-        orbit = PeriodicOrbit(np.asarray(pt.state), float(pt.period), branch.winding, np.asarray(pt.state)[None],
-                              True, 0.0, 0, p)
-        samples = orbit_samples(model, p, orbit, n, shooting)
-        v = np.sign(pt.mean_velocity) * np.asarray(model.velocity(jnp.asarray(samples), jax_params(p)))
-        i = int(np.argmin(v))
-        margin[k], times[k] = float(v[i]), i * float(pt.period) / n
+        if pt.mean_velocity:
+            p = params.replace(**{branch.param: float(pt.value)})
+            margin[k], times[k] = _margin(model, p, pt.state, pt.period, np.sign(pt.mean_velocity), shooting, n)
     return margin, times
+
+
+def _bisect_reversal(model, params, branch: Branch, a, b, g_a: float, shooting: ShootingOptions, n: int,
+                     steps: int = 6):
+    """(X, margin, τ) nearest the sign change of the rolling margin between branch points a and
+    b: bisection along the chord, each point corrected onto the branch (pseudo-arclength)."""
+    from .continuation import ContinuationOptions, _Stepper
+
+    seg = np.asarray(a.X[:-2]).reshape(-1, model.dim)
+    orbit = PeriodicOrbit(seg[0], float(a.X[-2]), branch.winding, seg, True, 0.0, 0, None)
+    stepper = _Stepper(model, params.replace(**{branch.param: float(a.value)}), orbit, branch.param,
+                       ContinuationOptions(shooting=shooting))
+    sign = np.sign(a.mean_velocity)
+    chord = np.asarray(b.X - a.X, dtype=float)
+    length = float(np.linalg.norm(chord))
+    t = chord / length
+    lo, hi, best = 0.0, length, None
+    for _ in range(steps):
+        s = 0.5 * (lo + hi)
+        X, ok, _, _ = stepper.correct(a.X, a.X + s * t, t)
+        if not ok:
+            break
+        p = params.replace(**{branch.param: float(X[-1])})
+        g, tau = _margin(model, p, X[:model.dim], float(X[-2]), sign, shooting, n)
+        if best is None or abs(g) < abs(best[1]):
+            best = (X, g, tau)
+        lo, hi = (s, hi) if (g > 0) == (g_a > 0) else (lo, s)
+    return best
 
 
 def reversal_points(model: AbstractModel, params, branch: Branch, shooting: ShootingOptions = CURVE_SHOOTING,
                     n: int = 256) -> list[SpecialPoint]:
     """The places between consecutive branch points where the rolling margin (`rolling_margin`)
-    changes sign, as `reversal` special points: X interpolated linearly between the two
-    points, the time of the minimum from the point nearer zero. `continue_special_point`
-    corrects them onto v = v̇ = 0; stable_before / stable_after say whether the two points
-    are stable *and* rolling (a reversal between them bounds the region of a rolling mode)."""
+    changes sign, as `reversal` special points: bracketed by bisection on the branch (a few
+    corrections; the chord's interpolation where they fail), the time τ of the minimum from
+    the sample nearest zero. `continue_special_point` corrects them onto v = v̇ = 0;
+    stable_before / stable_after say whether the two points are stable *and* rolling (a
+    reversal between them bounds the region of a rolling mode), rolling_side in which
+    direction of the parameter the orbit rolls."""
     margin, times = rolling_margin(model, params, branch, shooting, n)
     out = []
     for k in range(len(branch.points) - 1):
@@ -587,14 +620,16 @@ def reversal_points(model: AbstractModel, params, branch: Branch, shooting: Shoo
         a, b = branch.points[k], branch.points[k + 1]
         if a.X is None or b.X is None or a.X.shape != b.X.shape:
             continue
-        w = g0 / (g0 - g1)
-        X = (1.0 - w) * a.X + w * b.X
         near = a if abs(g0) <= abs(g1) else b
+        w = g0 / (g0 - g1)
+        X, tau = (1.0 - w) * a.X + w * b.X, float(times[k] if near is a else times[k + 1])
+        best = _bisect_reversal(model, params, branch, a, b, g0, shooting, n)
+        if best is not None and abs(best[1]) < min(abs(g0), abs(g1)):
+            X, _, tau = best
         out.append(SpecialPoint("reversal", float(X[-1]), X[:model.dim], float(X[-2]), near.mean_velocity,
                                 near.multipliers, near.max_multiplier, near.amplitude, abs(b.value - a.value), 0.0,
                                 X=X, tangent=near.tangent, stable_before=bool(a.stable and g0 > 0),
-                                stable_after=bool(b.stable and g1 > 0),
-                                time=float(times[k] if near is a else times[k + 1]),
+                                stable_after=bool(b.stable and g1 > 0), time=tau,
                                 rolling_side=1 if (b.value > a.value) == (g1 > 0) else -1))
     return out
 

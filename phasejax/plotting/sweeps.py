@@ -115,7 +115,8 @@ def plot_phase_diagram(ds, path: str | Path) -> Path:
 
 
 BORDER_STYLE = {"fold": ("black", "-"), "period_doubling": ("tab:orange", "-"), "torus": ("tab:pink", "-"),
-                "branch_point": ("tab:cyan", "--"), "period_blowup": ("tab:gray", ":")}
+                "branch_point": ("tab:cyan", "--"), "period_blowup": ("tab:gray", ":"),
+                "reversal": ("tab:orange", "--")}
 
 
 def _draw_borders(ax, ds, row, col) -> list:
@@ -137,7 +138,8 @@ def _draw_borders(ax, ds, row, col) -> list:
                 path_effects=None, zorder=3 if strong else 2)
         if (kind, strong) not in seen:
             seen.add((kind, strong))
-            what = kind.replace("_", " ") + (" curve (bounds a stable branch)" if strong else " curve (unstable side)")
+            name = "reversal (rolling | back-and-forth)" if kind == "reversal" else kind.replace("_", " ")
+            what = name + (" curve (bounds a stable branch)" if strong else " curve (unstable side)")
             handles.append(plt.Line2D([], [], color=colour, ls=line, lw=2.2 if strong else 0.9, label=what))
     return handles
 

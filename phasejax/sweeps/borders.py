@@ -41,7 +41,7 @@ import xarray as xr
 
 from ..attractors.certify import CODES, STABLE
 
-BORDER_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blowup")
+BORDER_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blowup", "reversal")
 
 
 @dataclasses.dataclass
@@ -109,12 +109,12 @@ def segment_intervals(seg: StableSegment, curves: list, first: str, second: str,
     return np.where(np.isfinite(out), inverse(np.nan_to_num(out)), np.nan)
 
 
-def predict_n_r(segments: list[StableSegment], curves: list, first: str, second: str, first_axis, second_axis,
-                logscale: bool) -> np.ndarray:
-    """Predicted n_r over the grid (second_axis rows × first_axis columns): the number of mode
-    labels with a stable segment whose interval, followed to the cell's row, holds the cell.
-    Segments of one label are one family met from different start cells, so their regions are
-    joined, not added: two stable cycles of one label at one point are counted once."""
+def predicted_regions(segments: list[StableSegment], curves: list, first: str, second: str, first_axis,
+                      second_axis, logscale: bool) -> dict[str, np.ndarray]:
+    """Mode label → (rows, cols) True where the curves predict that mode stable and rolling: the
+    cells its segments' intervals, followed to the cell's row, hold, less the cells beyond its
+    reversal curves. Segments of one label are one family met from different start cells, so
+    their regions are joined."""
     first_axis, second_axis = np.asarray(first_axis, dtype=float), np.asarray(second_axis, dtype=float)
     bounds = (float(first_axis.min()), float(first_axis.max()))
     covered: dict[str, np.ndarray] = {}
@@ -123,18 +123,33 @@ def predict_n_r(segments: list[StableSegment], curves: list, first: str, second:
         lo, hi = intervals[:, :1], intervals[:, 1:]
         inside = (first_axis[None, :] >= lo) & (first_axis[None, :] <= hi)
         covered[seg.label] = covered.get(seg.label, np.zeros_like(inside)) | inside
+    for curve in curves:  # a rolling mode's region ends where its cycle starts to change the sign of v_b
+        if curve.type == "reversal" and curve.bounds_stability and curve.stable_label in covered \
+                and curve.origin.rolling_side is not None and len(curve.values[first]) >= 2:
+            covered[curve.stable_label] &= ~reversing_side(curve, first_axis, second_axis, logscale)
+    return covered
+
+
+def predict_n_r(segments: list[StableSegment], curves: list, first: str, second: str, first_axis, second_axis,
+                logscale: bool) -> np.ndarray:
+    """Predicted n_r over the grid (second_axis rows × first_axis columns): the number of mode
+    labels whose predicted region (`predicted_regions`) holds the cell; two stable cycles of one
+    label at one point are counted once."""
     out = np.zeros((len(second_axis), len(first_axis)), dtype=np.int16)
-    for inside in covered.values():
+    for inside in predicted_regions(segments, curves, first, second, first_axis, second_axis, logscale).values():
         out += inside.astype(np.int16)
     return out
 
 
 def _candidates(ds: xr.Dataset, labels: list[str], start: dict | None) -> list[tuple]:
-    """Entries to start branches from: (i, j, slot, label) of the certified stable rolling entries
-    (direction +1) of `labels`, largest basin first (or nearest `start` first)."""
+    """Entries to start branches from: (i, j, slot, label, rolls) of the certified stable entries
+    (direction +1) of `labels` that wind, rolling or back-and-forth drifting (rolls False: the
+    same cycles where v_b changes sign, whose branch meets the rolling region at a reversal),
+    largest basin first (or nearest `start` first)."""
     names = [str(n) for n in ds["class"].values]
     label_of = {k: n.split(" ")[1] for k, n in enumerate(names)
-                if n.startswith("rolling ") and n.split(" ")[1] in labels}
+                if n.split(" ")[0] in ("rolling", "backforth_drifting") and len(n.split(" ")) == 2
+                and n.split(" ")[1] in labels}
     cls, verdict = ds["attractor_class"].values, ds["attractor_certified"].values
     ok = np.isin(cls, list(label_of)) & (verdict == CODES[STABLE]) & (ds["attractor_direction"].values > 0)
     hits = np.argwhere(ok)
@@ -145,7 +160,8 @@ def _candidates(ds: xr.Dataset, labels: list[str], start: dict | None) -> list[t
     else:
         key = -ds["attractor_fraction"].values[ok]
     order = hits[np.argsort(key, kind="stable")]
-    return [(int(i), int(j), int(s_), label_of[int(cls[i, j, s_])]) for i, j, s_ in order]
+    return [(int(i), int(j), int(s_), label_of[int(cls[i, j, s_])], names[int(cls[i, j, s_])].startswith("rolling"))
+            for i, j, s_ in order]
 
 
 def _duplicate(seg: "StableSegment", segments: list, curves: list, first: str, second: str, levels, logscale,
@@ -187,10 +203,14 @@ def _end_curve(curves: list, offset: int, edge, beyond) -> int | None:
     return best
 
 
-def _stable_segments(branch, curves: list, offset: int, label: str, at: float, bounds) -> list[StableSegment]:
-    """The maximal runs of stable points of `branch`, each with the curves through its two ends."""
+def _stable_segments(branch, curves: list, offset: int, label: str, at: float, bounds,
+                     margin=None) -> list[StableSegment]:
+    """The maximal runs of stable points of `branch` that roll (rolling margin > 0, where
+    `margin` is given: `cycles.curves.rolling_margin`), each with the curves through its two
+    ends."""
     points = branch.points
-    stable = [bool(p.stable) for p in points]
+    stable = [bool(p.stable) and (margin is None or not np.isfinite(margin[k]) or margin[k] > 0)
+              for k, p in enumerate(points)]
     out, k = [], 0
     while k < len(points):
         if not stable[k]:
@@ -215,7 +235,7 @@ def _stable_segments(branch, curves: list, offset: int, label: str, at: float, b
 def compute_borders(job, ds: xr.Dataset, model, log=print):
     """The border curves and stable segments of the job's modes, from its finished cells."""
     from ..cycles import ContinuationOptions, ShootingOptions, continue_orbit, shoot, special_point_curves
-    from ..cycles.curves import CurveOptions
+    from ..cycles.curves import CurveOptions, rolling_margin
 
     rows, cols = list(job.grid)  # (a, eps): rows are the second parameter of the curves
     first, second = cols, rows
@@ -231,20 +251,24 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
     labels = cfg.modes if cfg.modes != "auto" else _auto_modes(ds, cfg.min_cells)
     logscale = job.grid[cols].logspace is not None
     levels = ds[second].values
-    n_r = ds["n_r"].values
     curves, segments, starts, tried = [], [], [], 0
-    for i, j, s_, label in _candidates(ds, labels, cfg.start):
+    regions, known = {}, None
+    for i, j, s_, label, rolls in _candidates(ds, labels, cfg.start):
         if len(starts) >= cfg.max_branches or tried >= 2 * cfg.max_branches:
             break
-        predicted = predict_n_r(segments, curves, first, second, ds[first].values, levels, logscale)
-        if n_r[i, j] <= predicted[i, j]:
-            continue  # the cell is explained by the branches so far
+        if known != (len(segments), len(curves)):  # recomputed only when a branch has added something
+            regions = predicted_regions(segments, curves, first, second, ds[first].values, levels, logscale)
+            known = (len(segments), len(curves))
+        predicted = bool(regions[label][i, j]) if label in regions else False
+        if predicted == rolls:
+            continue  # the cell is explained by the branches so far: its mode predicted where it rolls, only there
         tried += 1
         params = base.replace(**{rows: float(ds[rows].values[i]), cols: float(ds[cols].values[j])}).validate()
         state = ds["attractor_state"].values[i, j, s_]
         period = float(ds["attractor_period"].values[i, j, s_])
         orbit = shoot(model, params, state, period, int(label.split(":")[0]), options=shooting)
-        where = (f"rolling {label} at {rows} = {params_value(params, rows):.4g}, "
+        kind = "rolling" if rolls else "backforth_drifting"
+        where = (f"{kind} {label} at {rows} = {params_value(params, rows):.4g}, "
                  f"{cols} = {params_value(params, cols):.4g}")
         if not orbit.converged:
             log(f"[{job.name}] borders: {where} did not converge: not continued")
@@ -253,14 +277,20 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
                                 options=ContinuationOptions(shooting=shooting, max_period=cfg.max_period,
                                                             max_steps=cfg.max_steps))
         at = params_value(params, second)
-        new = [seg for seg in _stable_segments(branch, [], 0, label, at, first_range)]
+        margin = rolling_margin(model, params, branch, shooting)[0]
+        new = [seg for seg in _stable_segments(branch, [], 0, label, at, first_range, margin)]
+        types = None
         if all(_duplicate(seg, segments, curves, first, second, levels, logscale, first_range) for seg in new):
-            log(f"[{job.name}] borders: {where}: its branch's stable parts are known already")
-            continue
+            if rolls:
+                log(f"[{job.name}] borders: {where}: its branch's stable parts are known already")
+                continue
+            types = ("reversal",)  # a back-and-forth start: what it adds is where the cycle stops rolling
         found = special_point_curves(model, params, branch, second, second_range, first_range,
-                                     options=curve_options)
+                                     options=curve_options, **({"types": types} if types else {}))
+        found = [_reversal_labelled(c, ds, first, second, i) for c in found]
         new = [_label_from_map(seg, branch, ds, first, i, k)
-               for k, seg in enumerate(_stable_segments(branch, found, len(curves), label, at, first_range))]
+               for k, seg in enumerate(_stable_segments(branch, found, len(curves), label, at, first_range,
+                                                        margin))]
         new = [seg for seg in new
                if not _duplicate(seg, segments, curves + found, first, second, levels, logscale, first_range)]
         log(f"[{job.name}] borders: {where}: branch of {len(branch.points)} points ({branch.stop_reason}), "
@@ -269,6 +299,56 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
         curves += found
         starts.append({"label": label, rows: params_value(params, rows), cols: params_value(params, cols)})
     return curves, segments, starts
+
+
+def _reversal_labelled(curve, ds: xr.Dataset, first: str, second: str, row: int):
+    """A reversal curve with `stable_label` the p:q the certified map gives the rolling cycle
+    next to its origin (one column into the rolling side, the period within 2 %); other
+    curves unchanged."""
+    if curve.type != "reversal" or not curve.bounds_stability or curve.origin.rolling_side is None:
+        return curve
+    axis = ds[first].values
+    j = int(np.searchsorted(axis, curve.origin.value))
+    j = min(j, axis.size - 1) if curve.origin.rolling_side > 0 else max(j - 1, 0)
+    names = [str(n) for n in ds["class"].values]
+    for s_, c in enumerate(ds["attractor_class"].values[row, j]):
+        name = names[c] if c >= 0 else ""
+        period = float(ds["attractor_period"].values[row, j, s_])
+        if name.startswith("rolling ") and ds["attractor_certified"].values[row, j, s_] == CODES[STABLE] \
+                and abs(period - curve.origin.period) <= 0.02 * curve.origin.period:
+            return dataclasses.replace(curve, stable_label=name.split(" ")[1])
+    return curve
+
+
+def reversing_side(curve, first_axis, second_axis, logscale: bool) -> np.ndarray:
+    """(rows, cols) True for the cells on the side of a reversal curve where its cycle changes
+    the sign of v_b: the side of the nearest piece of the polyline (pieces beyond the ends
+    extended along them), compared with the side the orbit rolls on at the curve's origin."""
+    first, second = curve.params
+    x = _transform(np.asarray(curve.values[first], dtype=float), logscale)
+    y = np.asarray(curve.values[second], dtype=float)
+    fx, fy = _transform(np.asarray(first_axis, dtype=float), logscale), np.asarray(second_axis, dtype=float)
+    sx, sy = max(np.ptp(fx), 1e-12), max(np.ptp(fy), 1e-12)  # the box's own scale on both axes
+    P = np.stack([x / sx, y / sy], axis=1)
+    P = P[np.all(np.isfinite(P), axis=1)]
+    if len(P) < 2:
+        return np.zeros((fy.size, fx.size), dtype=bool)
+    start, d = P[:-1], np.diff(P, axis=0)
+    length2 = np.maximum((d ** 2).sum(axis=1), 1e-300)
+
+    def side(q):  # q (n, 2): the sign of the cross product with the nearest piece
+        w = np.clip((((q[:, None, :] - start[None]) * d[None]).sum(-1)) / length2, 0.0, 1.0)
+        near = start[None] + w[..., None] * d[None]
+        k = np.argmin(((q[:, None, :] - near) ** 2).sum(-1), axis=1)
+        rel = q - start[k]
+        return np.sign(d[k, 0] * rel[:, 1] - d[k, 1] * rel[:, 0])
+
+    o = np.array([[float(_transform(curve.origin.value, logscale)) / sx,
+                   curve.origin_values[second] / sy]])
+    rolling = side(o + np.array([[0.01 * curve.origin.rolling_side, 0.0]]))[0]
+    X, Y = np.meshgrid(fx / sx, fy / sy)
+    cells = side(np.stack([X.ravel(), Y.ravel()], axis=1)).reshape(fy.size, fx.size)
+    return cells == -rolling
 
 
 def _label_from_map(seg: StableSegment, branch, ds: xr.Dataset, first: str, row: int, k: int) -> StableSegment:
@@ -348,8 +428,10 @@ def borders_dataset(job, ds: xr.Dataset, model, log=print) -> xr.Dataset:
     # the curves' provenance, on the variable (the store rewrites the dataset's attributes)
     out["border_curve"].attrs.update(
         starts=json.dumps(starts),
-        curves=json.dumps([{"type": c.type, "label": c.label, "stop_reason": c.stop_reason,
-                            "bounds_stability": bool(c.bounds_stability), "origin": {first: float(c.origin.value)}}
+        curves=json.dumps([{"type": c.type, "label": c.label, "stable_label": c.stable_label,
+                            "rolling_side": c.origin.rolling_side, "stop_reason": c.stop_reason,
+                            "bounds_stability": bool(c.bounds_stability),
+                            "origin": c.origin_values or {first: float(c.origin.value)}}
                            for c in curves]),
         segments=json.dumps([{"label": g.label, second: g.at, first: list(g.interval), "curves": list(g.ends)}
                              for g in segments]))
