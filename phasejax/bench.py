@@ -2,7 +2,7 @@
 one after the other in one process.
 
 W1: 4096 one-rod barrel trajectories at a = 1.9, ε = 0.25 from random states in
-the standard box (`attractors.default_box`, seed 0), integrated to t = 600 s,
+the standard box (`attractors.default_box(..., scaled=False)`, seed 0), integrated to t = 600 s,
 final states only, float64 (`--quick`: 512 trajectories to t = 60 s). Each
 method is warmed up first; its compile (or first-call) time is reported apart.
 
@@ -234,7 +234,7 @@ def run_benchmark(quick: bool = False, n_scipy: int | None = None, log=print, si
     n_scipy = n_scipy or (4 if quick else 16)
     model = get_model("barrel1")
     params = model.default_params()
-    y0 = sample_box(model, default_box(model, params), n, seed=0)
+    y0 = sample_box(model, default_box(model, params, scaled=False), n, seed=0)
     workload = {"name": "W1", "model": "barrel1", "a": 1.9, "eps": 0.25, "n_trajectories": n, "t1": t1,
                 "dtype": "float64", "box_seed": 0, "machine": _machine(), "host_devices": len(host_devices())}
 

@@ -39,7 +39,7 @@ def median_time(fn, repeat):
 
 def engine(n, t1, repeat, dtype):
     """trajectory-steps/s of the RK4 kernel on 1 device and on all of them."""
-    y0 = sample_box(MODEL, default_box(MODEL, PARAMS), n, seed=0)
+    y0 = sample_box(MODEL, default_box(MODEL, PARAMS, scaled=False), n, seed=0)
     steps = int(round(t1 / 0.01))
     params = PARAMS.broadcast((n,), dtype)
     args = (params, jnp.asarray(y0.T, dtype=dtype), jnp.asarray(0.01, dtype=dtype), jnp.int32(steps), jnp.int32(1))
@@ -54,7 +54,7 @@ def engine(n, t1, repeat, dtype):
 
 def accuracy(n=64):
     """max and median final-state error of RK4 (and float32) against Tsit5 at rtol 1e-12."""
-    y0 = sample_box(MODEL, default_box(MODEL, PARAMS), n, seed=1)
+    y0 = sample_box(MODEL, default_box(MODEL, PARAMS, scaled=False), n, seed=1)
     out = {}
     for t1 in (5.0, 60.0):
         ref = phasejax.integrate(MODEL, PARAMS, y0, t1, solver=phasejax.Solver(method="tsit5", rtol=1e-12, atol=1e-12))

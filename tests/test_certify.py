@@ -112,6 +112,8 @@ def test_barrel_cycles_certified_stable_and_match_dopri8_shooting(barrel1, barre
     assert {("rolling", "1:1"), ("rolling", "1:3"), ("cycle", "0:1")} <= kinds
     assert cat.n_r == sampled.n_r == cat.n_r_sampled == 2
     for a in cat.attractors:
+        if a.kind == "diverged":  # starts the model's box flings off the rod (docs/attractors.md, section 1)
+            continue
         assert a.certified == "stable"
         winding = a.p * (a.direction or 1)
         orbit = shoot(barrel1, p, a.state, a.period, winding)
@@ -134,6 +136,8 @@ def test_attractors_cli_reports_certification(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["certified"] and out["n_r"] == 2
     for att in out["attractors"]:
+        if att["kind"] == "diverged":  # starts the model's box flings off the rod (docs/attractors.md, section 1)
+            continue
         assert att["certified"] == "stable"
         assert 0 < att["max_multiplier"] < 1 and att["trivial_multiplier_error"] < 1e-8
         assert len(att["multipliers"]) == 5

@@ -369,7 +369,9 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     registry = ClassRegistry.from_dict(store.registry)
     done = store.tiles_done
     base = model.default_params().replace(**job.params)
-    box = default_box(model, base) | {k: tuple(v) for k, v in (job.initial_conditions.box or {}).items()}
+    # jobs sample the fixed box they always had (their configs widen phi' themselves)
+    box = default_box(model, base, scaled=False) | {k: tuple(v)
+                                                    for k, v in (job.initial_conditions.box or {}).items()}
 
     start, trajectories, cells_done = time.perf_counter(), 0, 0
     total_cells = grid.n_rows * grid.n_cols
