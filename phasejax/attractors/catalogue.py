@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from ..models import AbstractModel
+from ..models import AbstractModel, ParameterError
 from .classify import Outcome
 from .group import group_outcomes, same_motion_group, symmetry_classes
 from .mapping import MappingOptions, map_initial_conditions
@@ -90,6 +90,9 @@ class Catalogue:
         }
 
 
+SEED_ONLY = "reached from the seed states only: its basin missed the sample"
+
+
 def _wrap_state(model: AbstractModel, state) -> list[float]:
     state = np.array(state, dtype=float)
     for i in model.angle_indices:
@@ -141,7 +144,8 @@ def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes
 
     atts = [dataclasses.replace(a) for a in cat.attractors]
     for k, a in enumerate(atts):
-        c, a.note = certs.get(k), notes.get(k)
+        c = certs.get(k)
+        a.note = "; ".join(filter(None, [a.note, notes.get(k)])) or None
         if c is None:
             continue
         a.certified, a.max_multiplier, a.trivial_multiplier_error = c.verdict, c.max_multiplier, c.trivial_error
@@ -177,6 +181,8 @@ def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes
         a.count = sum(atts[j].count for j in range(len(atts)) if into[j] == k)
         a.basin_fraction = a.count / n
         a.basin_fraction_se = math.sqrt(a.basin_fraction * (1 - a.basin_fraction) / n)
+        if a.count and a.note == SEED_ONLY:  # merged with an entry the sample did reach
+            a.note = None
     new_index = {k: i for i, k in enumerate(keep)}
     labels = np.array([new_index[into[k]] for k in cat.labels], dtype=int) if len(cat.labels) else cat.labels
     merged = [atts[k] for k in keep]
@@ -197,9 +203,15 @@ def _stats(mapped, wall: float) -> dict:
 
 
 def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: int = 256, seed: int = 0,
-              box=None, options: MappingOptions = MappingOptions(), certify=True) -> Catalogue:
+              box=None, seeds=None, options: MappingOptions = MappingOptions(), certify=True) -> Catalogue:
     """Every attractor reached from `initial_conditions` (or from `n_ic` samples
     of `box`, default `sampling.default_box`, with `seed`) at one parameter point.
+
+    `seeds`: further states (m, dim) integrated with the others, to reach
+    attractors whose basins the sample misses (a state near a known orbit, an
+    orbit continued from elsewhere). Their attractors join the catalogue, but
+    basin fractions count the sampled states only: an attractor reached from
+    seeds alone has basin 0 and a note saying so.
 
     `certify`: True (default) or a `CertifyOptions` refines every fixpoint and
     cycle by Newton and decides its stability (`certify.py`); False keeps the
@@ -210,14 +222,36 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
     else:
         y0 = np.asarray(initial_conditions, dtype=float).reshape(-1, model.dim)
         seed = None
+    n_sampled = len(y0)
+    if seeds is not None:
+        seeds = np.asarray(seeds, dtype=float).reshape(-1, model.dim)
+        if not np.all(np.isfinite(seeds)):
+            raise ParameterError("seeds", seeds[~np.isfinite(seeds)].flat[0].item(), "finite numbers")
+        y0 = np.concatenate([y0, seeds])
     start = time.perf_counter()
     mapped = map_initial_conditions(model, params, y0, options)
     stats = _stats(mapped, 0.0)
     cat = _assemble(model, params.as_dict(), mapped.outcomes, seed, stats)
+    if len(y0) > n_sampled:
+        cat = _sampled_basins(cat, n_sampled)
     if certify:
         cat = _certify(model, [params], [cat], certify)[0]
     cat.stats["wall_s"] = round(time.perf_counter() - start, 3)
     return cat
+
+
+def _sampled_basins(cat: Catalogue, n_sampled: int) -> Catalogue:
+    """Counts and basin fractions from the first `n_sampled` initial conditions
+    (the sample); the rest were seeds. Labels keep the sample's."""
+    labels = cat.labels[:n_sampled]
+    for k, a in enumerate(cat.attractors):
+        a.count = int(np.sum(labels == k))
+        a.basin_fraction = a.count / n_sampled
+        a.basin_fraction_se = math.sqrt(a.basin_fraction * (1 - a.basin_fraction) / n_sampled)
+        if a.count == 0:
+            a.note = SEED_ONLY
+    stats = dict(cat.stats, n_seeds=len(cat.labels) - n_sampled)
+    return dataclasses.replace(cat, n_ic=n_sampled, labels=labels, stats=stats)
 
 
 def _certify(model, cell_params, cats, certify):

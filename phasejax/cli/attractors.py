@@ -16,7 +16,7 @@ from ._app import app, model_and_params
 @click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9).")
 @click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25).")
 @click.option("--n-ic", type=int, default=256, show_default=True,
-              help="Initial conditions sampled from the default box.")
+              help="Initial conditions sampled from the box (the model's default box, changed by --box).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the initial-condition sampler.")
 @click.option("--t-transient", type=float, default=300.0, show_default=True,
               help="Integration time before each recorded window (s).")
@@ -24,18 +24,29 @@ from ._app import app, model_and_params
 @click.option("--max-time", type=float, default=1600.0, show_default=True,
               help="Integration budget per trajectory (s); unsettled ones are integrated up to it.")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE", help="Any other parameter (repeatable).")
+@click.option("--box", "box_", multiple=True, metavar="NAME=LO,HI",
+              help="Sampling range of one state coordinate, e.g. --box dphi=-7,7 (repeatable); the others keep "
+                   "the default box's (docs/attractors.md).")
+@click.option("--seed-state", "seed_states", multiple=True, metavar="STATE",
+              help="A further initial condition, comma-separated in the model's order (repeatable): its attractor "
+                   "is listed, basin fractions count the sampled states only.")
 @click.option("--certify/--no-certify", default=True, show_default=True,
               help="Refine every fixpoint and cycle by Newton and decide its stability.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
-def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, certify, json_output):
+def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, box_, seed_states, certify,
+               json_output):
     """Catalogue every attractor reached from random initial conditions at one (a, ε)."""
-    from ..attractors import MappingOptions, catalogue
+    from ..attractors import MappingOptions, catalogue, default_box
+    from ._states import parse_box, parse_states
 
     m, params = model_and_params(model, a, eps, set_)
     options = MappingOptions(t_transient=t_transient, window=window, max_time=max_time)
-    cat = catalogue(m, params, n_ic=n_ic, seed=seed, options=options, certify=certify)
+    box = default_box(m, params) | parse_box(box_, m)
+    seeds = parse_states("--seed-state", seed_states, m)
+    cat = catalogue(m, params, n_ic=n_ic, seed=seed, box=box, seeds=seeds, options=options, certify=certify)
     out = cat.as_dict()
     out["model"] = model
+    out["box"] = {k: list(v) for k, v in box.items()}
     stats = out["stats"]
     print(f"{stats['rounds']} round(s), {stats['wall_s']:.1f} s; early stopping saved "
           f"{100 * stats['early_stop_saving']:.0f} % of the integration budget"
@@ -44,7 +55,8 @@ def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, c
     if json_output:
         print(json.dumps(out))
         return
-    print(f"{model} at a = {params.a:g}, eps = {params.eps:g}: {n_ic} initial conditions, seed {seed}")
+    print(f"{model} at a = {params.a:g}, eps = {params.eps:g}: {n_ic} initial conditions, seed {seed}"
+          + ("" if seeds is None else f", {len(seeds)} seed state(s)"))
     sampled = f" (sampled: {out['n_r_sampled']})" if cat.certified and out["n_r_sampled"] != out["n_r"] else ""
     print(f"n_r = {out['n_r']}{sampled}  n_backforth = {out['n_backforth']}  n_nonrolling = {out['n_nonrolling']}  "
           f"unresolved = {out['n_unresolved']}  diverged = {out['n_diverged']}")

@@ -26,7 +26,11 @@ def _common(f):
         click.option("--model", required=True, help=f"Model: {', '.join(MODEL_NAMES)}."),
         click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9)."),
         click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25)."),
-        click.option("--mode", required=True, help="p:q label of the catalogue's attractor to start from, e.g. 1:1."),
+        click.option("--mode", default=None,
+                     help="p:q label of the catalogue's attractor to start from, e.g. 1:1 (or give --y0)."),
+        click.option("--y0", default=None, metavar="STATE",
+                     help="Start from the orbit the trajectory from this state settles on, instead of a catalogue "
+                          "entry (comma-separated, in the model's order)."),
         click.option("--direction", "sense", type=click.Choice(["1", "-1"]), default="1", show_default=True,
                      help="Rolling direction of the catalogue entry (mirror twins)."),
         click.option("--n-ic", type=int, default=256, show_default=True,
@@ -41,14 +45,23 @@ def _common(f):
     return f
 
 
-def _seed(model, a, eps, mode, sense, n_ic, seed, segments, set_, max_newton=20):
+def _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, max_newton=20):
     from ..cycles import ShootingOptions, seed_orbit
+    from ..cycles.seeding import orbit_from_state
+    from ._states import parse_state
 
     if n_ic < 1:
         raise CliError(f"--n-ic = {n_ic} is not allowed: it must be an integer >= 1")
+    if mode is None and y0 is None:
+        raise CliError("--mode = None is not allowed: give --mode P:Q (a catalogue entry) or --y0 STATE")
     m, params = model_and_params(model, a, eps, set_)
     options = ShootingOptions(n_segments=segments, max_newton=max_newton)
-    orbit = seed_orbit(m, params, mode, direction=int(sense), n_ic=n_ic, seed=seed, options=options)
+    if y0 is not None:
+        orbit = orbit_from_state(m, params, parse_state("--y0", y0, m), options=options)
+        if mode is not None and orbit.label != mode:
+            raise CliError(f"--mode = {mode!r} is not allowed: the orbit from --y0 is {orbit.label}")
+    else:
+        orbit = seed_orbit(m, params, mode, direction=int(sense), n_ic=n_ic, seed=seed, options=options)
     return m, params, orbit, options
 
 
@@ -58,11 +71,11 @@ def _finite(v):
 
 @app.command()
 @_common
-def cycle(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_output):
+def cycle(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_output):
     """A periodic orbit by shooting from the catalogue's mode, with its Floquet multipliers."""
     from ..cycles import floquet
 
-    m, params, orbit, options = _seed(model, a, eps, mode, sense, n_ic, seed, segments, set_)
+    m, params, orbit, options = _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_)
     fl = floquet(m, params, orbit, options)
     out = {"model": model, "params": params.as_dict(), "label": orbit.label, "winding": orbit.winding,
            "period": orbit.period, "mean_velocity": orbit.mean_velocity(m), "state": orbit.state.tolist(),
@@ -102,7 +115,7 @@ def cycle(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_output):
               help="Bounds of the second parameter (default: eps 0.005 1.5; a 1.0 3.0).")
 @click.option("--curve-steps", type=int, default=100, show_default=True,
               help="Points per direction of each two-parameter curve at most.")
-def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_output, param, range_, both,
+def continue_(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_output, param, range_, both,
               max_steps, ds_max, plot, second, range2, curve_steps):
     """Continue the catalogue's mode in one parameter, locating folds, period doublings and torus points."""
     from ..cycles import ContinuationOptions, continue_orbit
@@ -122,10 +135,11 @@ def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_outpu
         raise CliError(f"--range2 = {range2[0]!r} {range2[1]!r} is not allowed: it needs --curves PARAM")
     if second is not None:
         range2 = _second_range(params, param, second, range2, curve_steps)
-    m, params, orbit, options = _seed(model, a, eps, mode, sense, n_ic, seed, segments, set_,
+    m, params, orbit, options = _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_,
                                       max_newton=CONTINUATION_SHOOTING.max_newton)
     if not orbit.converged:
-        raise CliError(f"--mode = {mode!r} is not allowed: shooting from the catalogue entry did not converge")
+        given = f"--mode = {mode!r}" if y0 is None else f"--y0 = {y0!r}"
+        raise CliError(f"{given} is not allowed: shooting from it did not converge")
     copts = ContinuationOptions(max_steps=max_steps, ds_max=ds_max, shooting=options)
     print(f"continuing {orbit.label} in {param} over [{lo:g}, {hi:g}] ...", file=sys.stderr)
     branch = continue_orbit(m, params, orbit, param, (lo, hi), directions="both" if both else "up",

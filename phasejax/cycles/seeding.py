@@ -36,3 +36,27 @@ def seed_orbit(model: AbstractModel, params, mode: str, *, direction: int = 1, n
     orbit = shoot(model, params, entry.state, entry.period, winding, options=options)
     orbit.label = entry.label
     return orbit
+
+
+def orbit_from_state(model: AbstractModel, params, y0, *, mapping=None,
+                     options: ShootingOptions = DEFAULT_SHOOTING) -> PeriodicOrbit:
+    """Shoot from wherever the trajectory from `y0` settles: the attractor search
+    (`phasejax.attractors.mapping`) integrates it until it is periodic, and its
+    window's period, winding and state are the guess. A `ParameterError` on
+    `y0` if it settles on no periodic orbit."""
+    import numpy as np
+
+    from ..attractors.classify import PERIODIC_KINDS as SETTLED
+    from ..attractors.mapping import MappingOptions, map_initial_conditions
+
+    y0 = np.asarray(y0, dtype=float).reshape(1, model.dim)
+    outcome = map_initial_conditions(model, params, y0, mapping or MappingOptions()).outcomes[0]
+    if outcome.kind not in SETTLED or outcome.kind == "fixpoint" or not outcome.features.period:
+        raise ParameterError("y0", [float(v) for v in y0[0]],
+                             f"a state that settles on a periodic orbit (it went to: {outcome.kind})")
+    f = outcome.features
+    state = np.array(f.state, dtype=float)
+    state[list(model.angle_indices)] = np.mod(state[list(model.angle_indices)], 2 * np.pi)
+    orbit = shoot(model, params, state, f.period, int(f.p), options=options)
+    orbit.label = outcome.label
+    return orbit
