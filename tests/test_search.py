@@ -4,7 +4,6 @@
 import json
 import math
 
-import numpy as np
 import pytest
 
 from phasejax.attractors import catalogue, default_box
@@ -99,3 +98,10 @@ def test_default_catalogue_finds_the_fast_one_rod_mode(barrel1, eps):
     cat = catalogue(barrel1, p, certify=False)
     fast = [a for a in cat.attractors if a.kind == "rolling" and a.label == "1:1"]
     assert fast and all(abs(a.mean_velocity) > 5.5 for a in fast)
+
+
+def test_continue_needs_a_mode_or_a_state(capsys):
+    code, out, err = run_cli(capsys, "continue", "--model", "barrel1", "--a", "1.9", "--eps", "0.9")
+    assert code == 2 and "--mode" in err and "--y0" in err
+    code, out, err = run_cli(capsys, "continue", "--model", "barrel1", "--a", "1.9", "--eps", "0.9", "--y0", "1,2")
+    assert code == 2 and "needs 5 numbers" in err
