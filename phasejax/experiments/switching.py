@@ -79,7 +79,10 @@ def switching_experiment(model: AbstractModel, params: AbstractParams, y0, befor
 
     `params` are the base parameters, `before` / `after` the values that
     change ({"eps": 0.017} / {"eps": 0.02}). `with_phase` adds each run's
-    phase on the starting cycle (which must then be periodic). `trace`: also
+    phase on the starting cycle (which must then be periodic). With the
+    fixed-step RK4 engine (the default) the switches fall on its step grid:
+    each t_switch is rounded to a multiple of dt from the start (0.01 s), and
+    the runs report the rounded times. `trace`: also
     record v_b of every run from the end of the settling to `trace` seconds
     after the latest switch (for the paper's figure; needs `settle` > 0).
     """
@@ -88,9 +91,11 @@ def switching_experiment(model: AbstractModel, params: AbstractParams, y0, befor
         raise ParameterError("t_switch", t_switch.tolist(), "finite times >= 0 (s after the settling)")
     if not (math.isfinite(settle) and settle >= 0):
         raise ParameterError("settle", settle, "finite and >= 0")
+    solver = options.solver
+    if not solver.adaptive:  # the schedule runs on the RK4 step grid: report the times it used
+        t_switch = np.round(solver.dt * np.round((settle + t_switch) / solver.dt) - settle, 9)
     y0 = np.asarray(y0, dtype=float)
     p_before, p_after = params.replace(**before).validate(), params.replace(**after).validate()
-    solver = options.solver
 
     settled = integrate(model, p_before, y0, settle).final_state if settle > 0 else y0
     start = _starting_mode(model, p_before, settled, settle, with_phase, options)
