@@ -92,8 +92,9 @@ def test_cycle_from_a_state_and_the_fast_mode_by_default(capsys):
 
 @pytest.mark.parametrize("eps", [0.9, 0.97])
 def test_default_catalogue_finds_the_fast_one_rod_mode(barrel1, eps):
-    """With defaults the catalogue lists the 1:1 mode continuation finds up to
-    its fold at eps = 0.975 (basin 5 % at 0.9, 0.8 % at 0.97: two starts of 256)."""
+    """With defaults (seed 0) the catalogue lists the 1:1 mode continuation finds
+    up to its fold at eps = 0.975 (4.7 % of the starts at 0.9; at 0.97 one start
+    of 256, and other sampler seeds can miss it: docs/attractors.md)."""
     p = barrel1.default_params().replace(a=1.9, eps=eps)
     cat = catalogue(barrel1, p, certify=False)
     fast = [a for a in cat.attractors if a.kind == "rolling" and a.label == "1:1"]
