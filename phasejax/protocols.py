@@ -155,10 +155,9 @@ def integrate_schedule(
     saved = np.full((n, len(sample_t), model.dim), np.nan) if sample_t is not None else None
     if saved is not None and np.isclose(sample_t[0], t0):
         saved[:, 0] = state
-    names = params.field_names()
 
     for lo, hi in zip(edges[:-1], edges[1:]):
-        piece = _piece_params(params, scheds, lo, names, n_y0)
+        piece = _piece_params(params, scheds, lo, n_y0)
         alive = status == Status.OK
         # stopped trajectories ride along from a harmless state (their own start),
         # so that the batch keeps its shape; their results are dropped
@@ -174,7 +173,6 @@ def integrate_schedule(
             got = res.window if span > 0 else res.final_state[:, None, :]
             got = got[:, -len(inside):]
             saved[np.ix_(np.nonzero(alive)[0], inside)] = got[alive]
-            saved[np.ix_(np.nonzero(~alive)[0], inside)] = np.nan
         else:
             res = integrate(model, piece, y_in, hi, t0=lo, solver=solver, chunk_size=chunk_size)
         stopped_here = alive & (res.status != Status.OK)
@@ -205,7 +203,7 @@ def _looks_like_step(item) -> bool:
     return isinstance(item, (tuple, list)) and len(item) == 2 and isinstance(item[1], Mapping)
 
 
-def _piece_params(params: AbstractParams, scheds: list[Schedule], t: float, names, n_y0: int) -> AbstractParams:
+def _piece_params(params: AbstractParams, scheds: list[Schedule], t: float, n_y0: int) -> AbstractParams:
     """The parameters on the piece starting at t: one value per trajectory for
     every field some schedule has changed by then, scalars for the rest."""
     values = [s.values_at(t) for s in scheds]

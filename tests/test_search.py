@@ -106,3 +106,11 @@ def test_continue_needs_a_mode_or_a_state(capsys):
     assert code == 2 and "--mode" in err and "--y0" in err
     code, out, err = run_cli(capsys, "continue", "--model", "barrel1", "--a", "1.9", "--eps", "0.9", "--y0", "1,2")
     assert code == 2 and "needs 5 numbers" in err
+
+
+def test_default_catalogue_finds_the_two_rod_fast_modes(barrel2):
+    """The two-rod barrel at (1.9, 1.0): the 1:1 (⟨v_b⟩ ≈ 5.80 m/s, φ' beyond the
+    old box's 4 rad/s) and the 1:3 (2.77 m/s) with defaults."""
+    cat = catalogue(barrel2, barrel2.default_params().replace(a=1.9, eps=1.0), certify=False)
+    rolling = {(a.label, round(abs(a.mean_velocity), 1)) for a in cat.attractors if a.kind == "rolling"}
+    assert {("1:1", 5.8), ("1:3", 2.8)} <= rolling
