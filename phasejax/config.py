@@ -120,7 +120,8 @@ class BoxSampler(_Strict):
     count: Annotated[int, Field(ge=1, le=100_000)] = Field(64, description="Initial conditions per cell.")
     seed: Annotated[int, Field(ge=0)] = Field(0, description="Seed; cell c uses the seed sequence (seed, c).")
     box: dict[str, tuple[float, float]] | None = Field(
-        None, description="coordinate -> [low, high]; coordinates not given keep the default box's range.")
+        None, description="coordinate -> [low, high]; coordinates not given keep the jobs' fixed box's range "
+                          "(|dphi| <= 4 rad/s; docs/attractors.md).")
     seed_from_neighbours: Annotated[int, Field(ge=0, le=32)] = Field(
         8, description="Up to this many extra initial conditions per cell: states on the attractors found in the "
                        "neighbouring cells of the previous row (Attractors.jl's seeding). Not counted in basin "
