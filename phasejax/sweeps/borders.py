@@ -166,13 +166,16 @@ def _candidates(ds: xr.Dataset, labels: list[str], start: dict | None) -> list[t
 
 def _duplicate(seg: "StableSegment", segments: list, curves: list, first: str, second: str, levels, logscale,
                bounds, overlap: float = 0.5) -> bool:
-    """Whether `seg` is a segment already known: one whose region, followed to seg's row, covers
-    more than `overlap` of seg's interval (in the axis's own scale). Two stable cycles of one
-    family side by side at one parameter point would be missed this way; on the barrel the
-    branches found from different cells are the same families met again."""
+    """Whether `seg` is a segment already known: one of the same label whose region, followed to
+    seg's row, covers more than `overlap` of seg's interval (in the axis's own scale). Two
+    stable cycles of one family side by side at one parameter point would be missed this way;
+    on the barrel the branches found from different cells are the same families met again.
+    Another label's region is no evidence: the 1:3 of the n_r = 2 island lies inside the 1:1's."""
     row = np.asarray([seg.at])
     lo, hi = _transform(np.asarray(seg.interval), logscale)
     for other in segments:
+        if other.label != seg.label:
+            continue
         there = segment_intervals(other, curves, first, second, row, logscale, bounds)[0]
         if not np.all(np.isfinite(there)):
             continue
@@ -253,6 +256,7 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
     levels = ds[second].values
     curves, segments, starts, tried = [], [], [], 0
     regions, known = {}, None
+    rows_tried = set()  # (row, label): a branch in ε at that row already met every cycle of the family there
     for i, j, s_, label, rolls in _candidates(ds, labels, cfg.start):
         if len(starts) >= cfg.max_branches or tried >= 2 * cfg.max_branches:
             break
@@ -260,9 +264,10 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
             regions = predicted_regions(segments, curves, first, second, ds[first].values, levels, logscale)
             known = (len(segments), len(curves))
         predicted = bool(regions[label][i, j]) if label in regions else False
-        if predicted == rolls:
+        if predicted == rolls or (i, label) in rows_tried:
             continue  # the cell is explained by the branches so far: its mode predicted where it rolls, only there
         tried += 1
+        rows_tried.add((i, label))
         params = base.replace(**{rows: float(ds[rows].values[i]), cols: float(ds[cols].values[j])}).validate()
         state = ds["attractor_state"].values[i, j, s_]
         period = float(ds["attractor_period"].values[i, j, s_])
