@@ -1,17 +1,22 @@
 """phasejax: JAX-vectorised phase diagrams of sensorimotor barrel robots.
 
-Importing phasejax
+`import phasejax` is cheap: it does not import JAX. Its names (`integrate`,
+`Solver`, `FlowResult`, `Status`, `models`) are imported on first use, and
+JAX is configured when the first phasejax module that needs it is imported
+(`phasejax/_jaxconfig.py`):
 
-- switches on JAX's 64-bit mode (``jax_enable_x64``): every computation
+- JAX's 64-bit mode (``jax_enable_x64``) is switched on: every computation
   defaults to float64; float32 is a per-call choice (the `dtype` argument of
   `phasejax.flow.integrate`), since float64 must be enabled for it to be
-  available at all;
-- if jax has not started yet, asks XLA for one CPU device per core
+  available at all. `import phasejax` also sets ``JAX_ENABLE_X64=1`` in the
+  environment where it is unset and jax is not imported yet, so that jax
+  imported afterwards starts in 64-bit mode too;
+- if jax has not started yet, XLA is asked for one CPU device per core
   (``--xla_force_host_platform_device_count``; override the count with the
   environment variable ``PHASEJAX_HOST_DEVICES``), because XLA does not spread
   the small operations of an ensemble integration over cores by itself: the
   RK4 engine splits each batch over these devices;
-- switches on JAX's persistent compilation cache, so that a second process
+- JAX's persistent compilation cache is switched on, so that a second process
   does not compile again what a first one did (the certification and shooting
   solves take seconds to compile): in ``$PHASEJAX_CACHE_DIR``, else
   ``$XDG_CACHE_HOME/phasejax/jax`` (``~/.cache/phasejax/jax``); set
@@ -19,7 +24,11 @@ Importing phasejax
   already (``JAX_COMPILATION_CACHE_DIR``) is left alone.
 """
 
+import importlib as _importlib
 import os as _os
+import sys as _sys
+
+__version__ = "0.1.0"
 
 
 def _request_host_devices() -> None:
@@ -31,27 +40,24 @@ def _request_host_devices() -> None:
 
 
 _request_host_devices()
+if "jax" in _sys.modules:  # jax came first: configure it now, before it computes anything more
+    from . import _jaxconfig  # noqa: F401
+else:
+    _os.environ.setdefault("JAX_ENABLE_X64", "1")
 
-import jax  # noqa: E402
-
-jax.config.update("jax_enable_x64", True)
-
-
-def _compilation_cache() -> None:
-    if _os.environ.get("PHASEJAX_NO_CACHE") or jax.config.jax_compilation_cache_dir:
-        return
-    base = _os.environ.get("XDG_CACHE_HOME") or _os.path.join(_os.path.expanduser("~"), ".cache")
-    jax.config.update("jax_compilation_cache_dir",
-                      _os.environ.get("PHASEJAX_CACHE_DIR") or _os.path.join(base, "phasejax", "jax"))
-    # the default (1 s) would leave out the many half-second compilations of a command
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.2)
+_LAZY = {"integrate": ".flow", "FlowResult": ".flow", "Solver": ".flow", "Status": ".flow"}
 
 
-_compilation_cache()
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(_importlib.import_module(_LAZY[name], __name__), name)
+    if name == "models":
+        return _importlib.import_module(".models", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
-from . import models  # noqa: E402
-from .flow import FlowResult, Solver, Status, integrate  # noqa: E402
 
-__version__ = "0.1.0"
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY) | {"models"})
+
 
 __all__ = ["models", "integrate", "FlowResult", "Solver", "Status", "__version__"]

@@ -25,7 +25,8 @@ import pydantic
 import yaml
 from pydantic import BaseModel, ConfigDict, Field
 
-from .models import MODEL_NAMES, ParameterError, get_model
+from .models import spec
+from .models.spec import MODEL_NAMES, ParameterError
 
 
 class ConfigError(ValueError):
@@ -263,9 +264,7 @@ def _path(loc) -> str:
 def _check_against_model(job) -> list[str]:
     """Parameters, swept parameters and coordinates that the model does not have or allow."""
     errors = []
-    model = get_model(job.model)
-    defaults = model.default_params()
-    fields = defaults.field_names()
+    fields = spec.parameter_names(job.model)
     for name, value in job.params.items():
         if name not in fields:
             errors.append(f"params.{name} = {value!r} is not allowed: {job.model} has parameters {', '.join(fields)}")
@@ -277,19 +276,19 @@ def _check_against_model(job) -> list[str]:
             errors.append(f"grid.{name} is not allowed: {name} is also fixed in params")
     if errors:
         return errors
-    base = defaults.replace(**job.params)
+    base = {**spec.default_values(job.model), **job.params}
     checks = [("params", base)]
     for name, axis in swept.items():
         for value in axis.array():
-            checks.append((f"grid.{name}", base.replace(**{name: float(value)})))
-    for where, params in checks:
+            checks.append((f"grid.{name}", {**base, name: float(value)}))
+    for where, values in checks:
         try:
-            params.validate()
+            spec.check_values(job.model, values)
         except ParameterError as err:
             prefix = where if where.startswith("grid") else f"params.{err.field}"
             errors.append(f"{prefix} = {err.value!r} is not allowed: {err.field} must be {err.allowed}")
             break
-    coordinates = model.state_names
+    coordinates = spec.state_names(job.model)
     if isinstance(job, PhaseDiagramJob):
         for name, pair in (job.initial_conditions.box or {}).items():
             if name not in coordinates:

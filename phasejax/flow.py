@@ -49,6 +49,7 @@ import functools
 import math
 from typing import Literal
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import diffrax
 import equinox as eqx
 import jax

@@ -1,6 +1,6 @@
 import pytest
 
-import phasejax  # noqa: F401  (switches on float64)
+import phasejax._jaxconfig  # noqa: F401  (switches on float64)
 from phasejax.models import get_model
 
 

@@ -143,3 +143,26 @@ def test_plot_writes_beside_the_dataset(capsys, tmp_path, monkeypatch, name):
     assert code == 0 and seen["opened"] == dataset
     assert seen["out"] == tmp_path / "results" / "job.png"
     assert err == f"wrote {tmp_path / 'results' / 'job.png'}\n"
+
+
+@pytest.mark.parametrize("args", [["--help"], ["validate", "configs/quick.yaml"], []], ids=["help", "validate", "bare"])
+def test_help_and_validate_do_not_import_jax(args):
+    """`phasejax --help` and `validate` answer without starting JAX (fast start)."""
+    import pathlib
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    script = ("import sys\nfrom phasejax.cli import main\ntry:\n    main(sys.argv[1:])\nexcept SystemExit as e:\n"
+              "    code = e.code\nheavy = sorted(m for m in ('jax', 'equinox', 'diffrax', 'matplotlib', 'xarray')"
+              " if m in sys.modules)\nprint('HEAVY', heavy, code, file=sys.stderr)\n")
+    done = subprocess.run([sys.executable, "-c", script, *args], capture_output=True, text=True, cwd=root,
+                          timeout=60)
+    assert "HEAVY [] 0" in done.stderr, done.stderr
+
+
+def test_import_phasejax_is_lazy_and_still_float64():
+    script = ("import sys, phasejax\nassert 'jax' not in sys.modules\nimport jax.numpy as jnp\n"
+              "assert jnp.ones(2).dtype == jnp.float64\nassert phasejax.integrate.__module__ == 'phasejax.flow'\n"
+              "import jax\nassert jax.config.jax_compilation_cache_dir\nprint('ok')\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
+                          env={k: v for k, v in __import__("os").environ.items() if k != "JAX_ENABLE_X64"})
+    assert done.stdout == "ok\n", done.stderr

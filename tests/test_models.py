@@ -102,3 +102,23 @@ def test_parameter_validation_names_field_value_and_range():
     with pytest.raises(ValueError, match="rod_angles"):
         Barrel(rod_angles=(0.5,))
     assert BarrelParams().validate().as_dict()["gamma"] == pytest.approx(2 * math.sqrt(200))
+
+
+@pytest.mark.parametrize("name", ["fixed_rod", "barrel1", "barrel2"])
+def test_jax_free_spec_matches_the_models(name):
+    """models.spec (what validate and the CLI read without JAX) says what the model classes say."""
+    from phasejax.models import spec
+
+    model = get_model(name)
+    assert spec.state_names(name) == model.state_names
+    assert spec.default_values(name) == model.default_params().as_dict()
+    assert spec.MODELS[name][1] == type(model.default_params()).constraints
+
+
+def test_params_repr_shows_values():
+    p = BarrelParams()
+    text = repr(p)
+    assert text.startswith("BarrelParams(a=1.9, eps=0.25, omega2=200,") and "psi=0.3" in text
+    assert "array(11,) 1 .. 2" in repr(p.replace(a=np.linspace(1, 2, 11)))
+    html = p._repr_html_()
+    assert html.startswith("<table>") and "<td>inertia_factor</td><td>0.5</td>" in html

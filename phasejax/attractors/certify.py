@@ -53,6 +53,7 @@ import dataclasses
 import math
 import time
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import equinox as eqx
 import jax
 import jax.numpy as jnp

@@ -17,6 +17,7 @@ import dataclasses
 import functools
 import math
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import jax
 import numpy as np
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import equinox as eqx
 import jax
 import jax.numpy as jnp

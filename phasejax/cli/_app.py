@@ -13,7 +13,7 @@ import sys
 
 import click
 
-from ..models import ParameterError, get_model
+from ..models import ParameterError
 
 
 def package_version() -> str:
@@ -64,6 +64,8 @@ def parse_settings(settings: list[str]) -> dict[str, float]:
 
 
 def model_and_params(model: str, a, eps, set_):
+    from ..models import get_model
+
     m = get_model(model)
     changes = parse_settings(set_)
     changes.update({k: v for k, v in (("a", a), ("eps", eps)) if v is not None})

@@ -12,6 +12,7 @@ oriented along t_prev.
 
 from __future__ import annotations
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import equinox as eqx
 import jax
 import jax.numpy as jnp

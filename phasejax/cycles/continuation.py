@@ -37,6 +37,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import jax.numpy as jnp
 import numpy as np
 

@@ -37,6 +37,7 @@ import dataclasses
 import itertools
 import math
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import equinox as eqx
 import jax
 import jax.numpy as jnp

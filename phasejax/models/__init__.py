@@ -3,34 +3,50 @@
 `get_model(name)` returns a model by the names the CLI and configs use:
 ``fixed_rod`` (model A), ``barrel1`` (one rod) and ``barrel2`` (two
 perpendicular rods).
+
+`MODEL_NAMES`, `ParameterError` and `spec` (each model's parameters and
+state names) are available without importing JAX; the model classes are
+imported on first use.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 
-from ._base import AbstractModel, AbstractParams, ParameterError
-from .barrel import Barrel, BarrelParams
-from .fixed_rod import FixedRod, FixedRodParams
+from . import spec
+from .spec import MODEL_NAMES, ParameterError
 
-_MODELS = {
-    "fixed_rod": FixedRod,
-    "barrel1": lambda: Barrel(rod_angles=(0.0,)),
-    "barrel2": lambda: Barrel(rod_angles=(0.0, math.pi / 2)),
-}
-
-MODEL_NAMES = tuple(_MODELS)
+_LAZY = {"AbstractModel": "._base", "AbstractParams": "._base", "Barrel": ".barrel", "BarrelParams": ".barrel",
+         "FixedRod": ".fixed_rod", "FixedRodParams": ".fixed_rod"}
 
 
-def get_model(name: str) -> AbstractModel:
-    """The model registered under `name` (one of `MODEL_NAMES`)."""
-    try:
-        return _MODELS[name]()
-    except KeyError:
-        raise ParameterError("model", name, f"one of {', '.join(MODEL_NAMES)}") from None
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
+
+def get_model(name: str):
+    """The model registered under `name` (one of `MODEL_NAMES`): an `AbstractModel`."""
+    from .barrel import Barrel
+    from .fixed_rod import FixedRod
+
+    models = {
+        "fixed_rod": FixedRod,
+        "barrel1": lambda: Barrel(rod_angles=(0.0,)),
+        "barrel2": lambda: Barrel(rod_angles=(0.0, math.pi / 2)),
+    }
+    if name not in models:
+        raise ParameterError("model", name, f"one of {', '.join(MODEL_NAMES)}")
+    return models[name]()
 
 
 __all__ = [
     "AbstractModel", "AbstractParams", "ParameterError", "Barrel", "BarrelParams",
-    "FixedRod", "FixedRodParams", "get_model", "MODEL_NAMES",
+    "FixedRod", "FixedRodParams", "get_model", "MODEL_NAMES", "spec",
 ]

@@ -12,32 +12,15 @@ import abc
 import dataclasses
 from typing import Callable, ClassVar
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from .._display import html_table, value_text
+from .spec import ParameterError, check_value
+
 StateMap = Callable[[jnp.ndarray], jnp.ndarray]
-
-
-class ParameterError(ValueError):
-    """A parameter value outside what the model allows.
-
-    The message names the field, the value and the allowed range, e.g.
-    ``a = -1.0 is not allowed: a must be > 0``.
-    """
-
-    def __init__(self, field: str, value, allowed: str):
-        self.field = field
-        self.value = value
-        self.allowed = allowed
-        super().__init__(f"{field} = {value!r} is not allowed: {field} must be {allowed}")
-
-
-_COMPARE = {
-    ">0": (lambda v: v > 0, "> 0"),
-    ">=0": (lambda v: v >= 0, ">= 0"),
-    "any": (lambda v: np.ones_like(v, dtype=bool), "a finite number"),
-}
 
 
 class AbstractParams(eqx.Module):
@@ -78,15 +61,18 @@ class AbstractParams(eqx.Module):
             out[name] = value.item() if value.ndim == 0 else value.tolist()
         return out
 
+    def __repr__(self) -> str:
+        fields = ", ".join(f"{n}={value_text(getattr(self, n))}" for n in self.field_names())
+        return f"{type(self).__name__}({fields})"
+
+    def _repr_html_(self) -> str:
+        return html_table(("parameter", "value"), [(n, getattr(self, n)) for n in self.field_names()],
+                          caption=type(self).__name__)
+
     def validate(self) -> "AbstractParams":
         """Raise `ParameterError` for the first field outside its allowed range."""
         for name in self.field_names():
-            value = np.asarray(getattr(self, name), dtype=float)
-            check, allowed = _COMPARE[self.constraints.get(name, "any")]
-            bad = ~(np.isfinite(value) & check(value))
-            if np.any(bad):
-                shown = value.item() if value.ndim == 0 else value[bad].flat[0].item()
-                raise ParameterError(name, shown, allowed if allowed.startswith("a ") else f"finite and {allowed}")
+            check_value(name, getattr(self, name), self.constraints.get(name, "any"))
         return self
 
 

@@ -28,12 +28,13 @@ from __future__ import annotations
 import math
 from typing import ClassVar
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import neuron
+from . import neuron, spec
 from ._base import AbstractModel, AbstractParams
 from .fixed_rod import G
 
@@ -56,10 +57,7 @@ class BarrelParams(AbstractParams):
     inertia_factor: float = 0.5
     g: float = G
 
-    constraints: ClassVar[dict[str, str]] = {
-        "a": ">0", "eps": ">=0", "omega2": ">0", "gamma": ">=0", "m": ">0", "M": ">0",
-        "R": ">0", "psi": ">=0", "inertia_factor": ">=0", "g": ">=0",
-    }
+    constraints: ClassVar[dict[str, str]] = spec.BARREL_CONSTRAINTS
 
 
 def _mod_2pi_close(angle: float, target: float) -> bool:

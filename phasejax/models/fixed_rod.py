@@ -16,12 +16,13 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import jax.numpy as jnp
 
-from . import neuron
+from . import neuron, spec
 from ._base import AbstractModel, AbstractParams
 
-G = 9.81
+G = spec.G
 
 
 class FixedRodParams(AbstractParams):
@@ -35,9 +36,7 @@ class FixedRodParams(AbstractParams):
     phi0: float = 0.0
     g: float = G
 
-    constraints: ClassVar[dict[str, str]] = {
-        "a": ">0", "eps": ">=0", "omega2": ">0", "gamma": ">=0", "R": ">0", "phi0": "any", "g": ">=0",
-    }
+    constraints: ClassVar[dict[str, str]] = spec.FIXED_ROD_CONSTRAINTS
 
 
 class FixedRod(AbstractModel):

@@ -18,6 +18,7 @@ All functions are elementwise, so one call serves every rod of a barrel.
 
 from __future__ import annotations
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import jax
 import jax.numpy as jnp
 

@@ -1,0 +1,90 @@
+"""What the models are, without JAX: names, parameters, constraints, state names.
+
+This module imports nothing heavier than numpy, so that the command line can
+check a job file (`phasejax validate`) or an argument without starting JAX.
+The equinox parameter classes (`BarrelParams`, `FixedRodParams`) declare the
+same fields and defaults; a test keeps the two in step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+G = 9.81
+
+
+class ParameterError(ValueError):
+    """A parameter value outside what the model allows.
+
+    The message names the field, the value and the allowed range, e.g.
+    ``a = -1.0 is not allowed: a must be > 0``.
+    """
+
+    def __init__(self, field: str, value, allowed: str):
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field} = {value!r} is not allowed: {field} must be {allowed}")
+
+
+#: Each constraint's test and the words that name it.
+COMPARE = {
+    ">0": (lambda v: v > 0, "> 0"),
+    ">=0": (lambda v: v >= 0, ">= 0"),
+    "any": (lambda v: np.ones_like(v, dtype=bool), "a finite number"),
+}
+
+FIXED_ROD_DEFAULTS = {"a": 1.9, "eps": 0.25, "omega2": 200.0, "gamma": 2.0 * 200.0**0.5, "R": 1.0,
+                      "phi0": 0.0, "g": G}
+FIXED_ROD_CONSTRAINTS = {"a": ">0", "eps": ">=0", "omega2": ">0", "gamma": ">=0", "R": ">0", "phi0": "any",
+                         "g": ">=0"}
+
+BARREL_DEFAULTS = {"a": 1.9, "eps": 0.25, "omega2": 200.0, "gamma": 2.0 * 200.0**0.5, "m": 1.0, "M": 1.0,
+                   "R": 1.0, "psi": 0.3, "inertia_factor": 0.5, "g": G}
+BARREL_CONSTRAINTS = {"a": ">0", "eps": ">=0", "omega2": ">0", "gamma": ">=0", "m": ">0", "M": ">0",
+                      "R": ">0", "psi": ">=0", "inertia_factor": ">=0", "g": ">=0"}
+
+#: name -> (parameter defaults, constraints, state names), in the order of `MODEL_NAMES`.
+MODELS = {
+    "fixed_rod": (FIXED_ROD_DEFAULTS, FIXED_ROD_CONSTRAINTS, ("x", "v", "b")),
+    "barrel1": (BARREL_DEFAULTS, BARREL_CONSTRAINTS, ("phi", "dphi", "x", "dx", "b")),
+    "barrel2": (BARREL_DEFAULTS, BARREL_CONSTRAINTS, ("phi", "dphi", "x1", "dx1", "b1", "x2", "dx2", "b2")),
+}
+
+MODEL_NAMES = tuple(MODELS)
+
+
+def _spec(model: str):
+    try:
+        return MODELS[model]
+    except KeyError:
+        raise ParameterError("model", model, f"one of {', '.join(MODEL_NAMES)}") from None
+
+
+def parameter_names(model: str) -> tuple[str, ...]:
+    return tuple(_spec(model)[0])
+
+
+def default_values(model: str) -> dict[str, float]:
+    return dict(_spec(model)[0])
+
+
+def state_names(model: str) -> tuple[str, ...]:
+    return _spec(model)[2]
+
+
+def check_value(name: str, value, constraint: str) -> None:
+    """Raise `ParameterError` if `value` (a number or an array) is not finite or breaks `constraint`."""
+    value = np.asarray(value, dtype=float)
+    check, allowed = COMPARE[constraint]
+    bad = ~(np.isfinite(value) & check(value))
+    if np.any(bad):
+        shown = value.item() if value.ndim == 0 else value[bad].flat[0].item()
+        raise ParameterError(name, shown, allowed if allowed.startswith("a ") else f"finite and {allowed}")
+
+
+def check_values(model: str, values: dict) -> None:
+    """Raise `ParameterError` for the first of `values` (every parameter of `model`) outside its range."""
+    constraints = _spec(model)[1]
+    for name in parameter_names(model):
+        check_value(name, values[name], constraints.get(name, "any"))
