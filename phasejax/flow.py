@@ -56,6 +56,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._display import html_table, value_text
 from .models._base import AbstractModel, AbstractParams, ParameterError
 
 
@@ -137,6 +138,26 @@ class FlowResult:
 
     def status_counts(self) -> dict[str, int]:
         return {s.label: int(np.sum(self.status == s)) for s in Status}
+
+    @property
+    def status_names(self) -> np.ndarray:
+        """`status` as names (``ok``, ``max_steps``, ``non_finite``, ``off_rod``, ``solver_failed``), same shape."""
+        names = np.array([s.label for s in Status])
+        return names[np.asarray(self.status, dtype=int)]
+
+    def _summary(self) -> list[tuple[str, str]]:
+        rows = [("batch shape", str(self.batch_shape)), ("dim", str(self.final_state.shape[-1])),
+                ("status", ", ".join(f"{k} {v}" for k, v in self.status_counts().items() if v) or "-"),
+                ("t_final", value_text(self.t_final)), ("steps", value_text(self.n_steps))]
+        if self.window_t is not None:
+            rows.append(("window", f"{len(self.window_t)} samples, t {self.window_t[0]:g} .. {self.window_t[-1]:g}"))
+        return rows
+
+    def __repr__(self) -> str:
+        return "FlowResult(" + "; ".join(f"{k} {v}" for k, v in self._summary()) + ")"
+
+    def _repr_html_(self) -> str:
+        return html_table(("", "FlowResult"), self._summary())
 
 
 def host_devices() -> list:

@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from .._display import html_table, text_table, value_text
 from ..models import AbstractModel
 from .classify import Outcome
 from .group import group_outcomes, same_motion_group, symmetry_classes
@@ -79,6 +80,30 @@ class Catalogue:
 
     def _count(self, kind) -> int:
         return sum(a.count for a in self.attractors if a.kind == kind)
+
+    _COLUMNS = ("class", "kind", "label", "dir", "<v_b> m/s", "period s", "ampl m", "basin", "± se", "certified",
+                "max|mu|")
+
+    def _rows(self):
+        return [(a.symmetry_class, a.kind, a.label, a.direction, a.mean_velocity, a.period, a.amplitude,
+                 round(a.basin_fraction, 4), round(a.basin_fraction_se, 4), a.certified, a.max_multiplier)
+                for a in self.attractors]
+
+    def _title(self) -> str:
+        where = ", ".join(f"{k} = {value_text(self.params[k])}" for k in ("a", "eps") if k in self.params)
+        sampled = ("" if not self.certified or self.n_r_sampled in (None, self.n_r)
+                   else f" (sampled: {self.n_r_sampled})")
+        return (f"{self.model} at {where}: {self.n_ic} initial conditions, seed {self.seed}"
+                + (", certified" if self.certified else "")
+                + f"; n_r = {self.n_r}{sampled}, n_backforth = {self.n_backforth}, "
+                  f"n_nonrolling = {self.n_nonrolling}, unresolved = {self._count('unresolved')}, "
+                  f"diverged = {self._count('diverged')}")
+
+    def __repr__(self) -> str:
+        return f"Catalogue({self._title()})\n" + text_table(self._COLUMNS, self._rows())
+
+    def _repr_html_(self) -> str:
+        return html_table(self._COLUMNS, self._rows(), caption=self._title())
 
     def as_dict(self) -> dict:
         return {

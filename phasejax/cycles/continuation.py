@@ -41,6 +41,7 @@ import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, be
 import jax.numpy as jnp
 import numpy as np
 
+from .._display import html_table, text_table
 from ..models import AbstractModel, ParameterError
 from . import _extended as ext
 from .floquet import floquet
@@ -106,6 +107,26 @@ class Branch:
 
     def column(self, name: str) -> np.ndarray:
         return np.array([getattr(p, name) for p in self.points])
+
+    _COLUMNS = ("type", "value", "± tol", "<v_b> m/s", "period s", "max|mu|")
+
+    def _rows(self):
+        return [(sp.type, sp.value, sp.tolerance, sp.mean_velocity, sp.period, sp.max_multiplier)
+                for sp in self.special_points]
+
+    def _title(self) -> str:
+        values = self.column("value") if self.points else np.array([np.nan])
+        n_stable = sum(bool(p.stable) for p in self.points)
+        return (f"branch {self.label or ''} in {self.param}: {len(self.points)} points ({n_stable} stable), "
+                f"{self.param} {np.nanmin(values):.6g} .. {np.nanmax(values):.6g}; "
+                f"{len(self.special_points)} special points; stop: {self.stop_reason}")
+
+    def __repr__(self) -> str:
+        table = text_table(self._COLUMNS, self._rows()) if self.special_points else "(no special points)"
+        return f"Branch({self._title()})\n{table}"
+
+    def _repr_html_(self) -> str:
+        return html_table(self._COLUMNS, self._rows(), caption=self._title())
 
     def as_dict(self) -> dict:
         velocity = [p.mean_velocity for p in self.points]

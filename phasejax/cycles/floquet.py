@@ -39,6 +39,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._display import html_table, text_table
 from ..flow import flow_map
 from .shooting import DEFAULT_SHOOTING, PeriodicOrbit, ShootingOptions, jax_params
 
@@ -58,6 +59,20 @@ class Floquet:
     @property
     def nontrivial(self) -> np.ndarray:
         return np.delete(self.multipliers, self.trivial)
+
+    def _rows(self):
+        return [(i, z.real, z.imag, abs(z), "trivial" if i == self.trivial else "")
+                for i, z in enumerate(np.asarray(self.multipliers, dtype=complex))]
+
+    def _title(self) -> str:
+        return (f"max nontrivial |mu| = {self.max_multiplier:.6g}, "
+                f"{'stable' if self.stable else 'unstable'}; trivial multiplier error {self.trivial_error:.1e}")
+
+    def __repr__(self) -> str:
+        return f"Floquet({self._title()})\n" + text_table(("#", "re", "im", "|mu|", ""), self._rows())
+
+    def _repr_html_(self) -> str:
+        return html_table(("#", "re", "im", "|mu|", ""), self._rows(), caption=self._title())
 
     def as_pairs(self) -> list[list[float]]:
         """[[re, im], …], for JSON."""

@@ -38,6 +38,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from .._display import html_table, value_text
 from ..flow import flow_map
 from ..models import AbstractModel, ParameterError
 
@@ -90,6 +91,17 @@ class PeriodicOrbit:
     n_newton: int
     params: object = None
     label: str | None = None  # the p:q label of the catalogue entry it was seeded from
+
+    def _rows(self) -> list[tuple[str, object]]:
+        return [("label", self.label), ("period (s)", self.period), ("winding p", self.winding),
+                ("converged", self.converged), ("residual", self.residual), ("Newton steps", self.n_newton),
+                ("segments", len(self.segments)), ("state", self.state)]
+
+    def __repr__(self) -> str:
+        return "PeriodicOrbit(" + ", ".join(f"{k} {value_text(v)}" for k, v in self._rows()) + ")"
+
+    def _repr_html_(self) -> str:
+        return html_table(("", "PeriodicOrbit"), self._rows())
 
     def mean_velocity(self, model: AbstractModel) -> float | None:
         """⟨v_b⟩ = R · 2πp / T for a rolling model (exactly: φ advances 2πp per period)."""
