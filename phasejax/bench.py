@@ -224,8 +224,13 @@ def _scipy(model, params, y0, t1, n_subset):
     return _timed(run, lambda: rhs(0.0, y0[0]))
 
 
-def run_benchmark(quick: bool = False, n_scipy: int | None = None, log=print, size: tuple | None = None) -> dict:
-    """W1 through every method; `size` = (trajectories, t1) overrides the workload (tests)."""
+def run_benchmark(quick: bool = False, n_scipy: int | None = None, log=print, size: tuple | None = None,
+                  progress=None) -> dict:
+    """W1 through every method; `size` = (trajectories, t1) overrides the workload (tests).
+
+    `progress(k, n_methods, name)`, if given, is called before each method (k from 0) and once at the end
+    (k = n_methods, name None). A method that measured fewer trajectories than the workload (scipy) has
+    its wall time and steps scaled to the workload and ``"scaled": true``."""
     from .attractors import default_box, sample_box
     from .flow import host_devices
     from .models import get_model
@@ -247,7 +252,9 @@ def run_benchmark(quick: bool = False, n_scipy: int | None = None, log=print, si
         ("vmap_diffrax", lambda: _vmap_diffrax(model, params, y0, t1)),
         ("scipy_dop853", lambda: _scipy(model, params, y0, t1, n_scipy)),
     ]
-    for name, method in methods:
+    for k, (name, method) in enumerate(methods):
+        if progress is not None:
+            progress(k, len(methods), name)
         log(f"bench: {name} ...")
         final, steps, wall, compile_s, peak = method()
         measured = len(final)
@@ -256,10 +263,13 @@ def run_benchmark(quick: bool = False, n_scipy: int | None = None, log=print, si
             "wall_s": round(wall * scale, 3), "compile_s": round(compile_s, 3),
             "traj_steps_per_s": round(steps / wall), "steps": int(round(steps * scale)),
             "peak_rss_mb": None if peak is None else round(peak, 1), "trajectories_measured": measured,
+            "scaled": measured != n,
         }
         finals[name] = final
         log(f"bench: {name}: {results[name]}")
 
+    if progress is not None:
+        progress(len(methods), len(methods), None)
     reference = finals["scipy_dop853"]
     subset = {name: float(np.max(_difference(f[:len(reference)], reference))) for name, f in finals.items()}
     agreement = {name: float(np.mean(_difference(f, finals["phasejax"]) < TOLERANCE))

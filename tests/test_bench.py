@@ -15,4 +15,7 @@ def test_all_methods_agree_on_a_small_w1():
     assert out["max_final_state_diff"] < TOLERANCE
     assert out["fraction_within_tolerance_of_phasejax"]["numba_rk4_same_formulation"] == 1.0
     assert min(out["fraction_within_tolerance_of_phasejax"].values()) > 0.9
+    # scipy measures 2 of the 64 and is scaled; the others measure all
+    assert out["results"]["scipy_dop853"]["scaled"] and out["results"]["scipy_dop853"]["trajectories_measured"] == 2
+    assert not any(r["scaled"] for k, r in out["results"].items() if k != "scipy_dop853")
     json.dumps(out)  # the --json output is serialisable

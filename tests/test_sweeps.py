@@ -195,3 +195,15 @@ def test_a_store_whose_creation_was_interrupted_is_made_again(tmp_path):
     template = xr.Dataset({"label": ("row", np.full(2, -1, np.int32))})
     store = TileStore.open_or_create(path, lambda: template, "row", 2, {"job": 1}, {"names": []})
     assert store.tiles_done == [False, False] and json.loads(store.attrs["config"]) == {"job": 1}
+
+
+def test_progress_replaces_the_tile_lines(tmp_path):
+    calls, lines = [], []
+    job = parse_job({**BASINS, "name": "progress", "certify": False})
+    run_job(job, tmp_path, log=lines.append, progress=lambda *a: calls.append(a))
+    assert [c[:2] for c in calls] == [(0, 30), (12, 30), (24, 30), (30, 30)]
+    assert all(c[2] > 0 and c[3] >= 0 for c in calls[1:]) and calls[-1][3] == 0
+    assert not any("tile" in line for line in lines)
+    lines.clear()
+    run_job(parse_job({**BASINS, "name": "lines", "certify": False}), tmp_path, log=lines.append)
+    assert sum("tile" in line and "ETA" in line for line in lines) == 3

@@ -222,13 +222,15 @@ def _stats(mapped, wall: float) -> dict:
 
 
 def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: int = 256, seed: int = 0,
-              box=None, options: MappingOptions = MappingOptions(), certify=True) -> Catalogue:
+              box=None, options: MappingOptions = MappingOptions(), certify=True, progress=None) -> Catalogue:
     """Every attractor reached from `initial_conditions` (or from `n_ic` samples
     of `box`, default `sampling.default_box`, with `seed`) at one parameter point.
 
     `certify`: True (default) or a `CertifyOptions` refines every fixpoint and
     cycle by Newton and decides its stability (`certify.py`); False keeps the
-    sampled catalogue."""
+    sampled catalogue. `progress(stage, done, total)`, if given, is called with
+    ``"integrating"`` (trajectories settled) after every round and with
+    ``"certifying"`` (catalogue entries) before and after the certification."""
     params = params.validate()
     if initial_conditions is None:
         y0 = sample_box(model, box if box is not None else default_box(model, params), n_ic, seed)
@@ -236,11 +238,16 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
         y0 = np.asarray(initial_conditions, dtype=float).reshape(-1, model.dim)
         seed = None
     start = time.perf_counter()
-    mapped = map_initial_conditions(model, params, y0, options)
+    mapped = map_initial_conditions(model, params, y0, options,
+                                    None if progress is None else lambda done, n: progress("integrating", done, n))
     stats = _stats(mapped, 0.0)
     cat = _assemble(model, params.as_dict(), mapped.outcomes, seed, stats)
     if certify:
+        if progress is not None:
+            progress("certifying", 0, len(cat.attractors))
         cat = _certify(model, [params], [cat], certify)[0]
+        if progress is not None:
+            progress("certifying", len(cat.attractors), len(cat.attractors))
     cat.stats["wall_s"] = round(time.perf_counter() - start, 3)
     return cat
 

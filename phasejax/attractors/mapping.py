@@ -90,9 +90,11 @@ def _take(params, index):
     return jax.tree_util.tree_map(lambda leaf: leaf[index], params)
 
 
-def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: MappingOptions) -> MappingResult:
+def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: MappingOptions,
+                           progress=None) -> MappingResult:
     """Outcomes of the states y0 (n, dim); `params` is one parameter point or
-    one per initial condition (fields broadcastable to (n,))."""
+    one per initial condition (fields broadcastable to (n,)). `progress(settled, n)`,
+    if given, is called after every round of integration."""
     n = len(y0)
     params = params.broadcast((n,))
     outcomes: list[Outcome | None] = [None] * n
@@ -133,6 +135,8 @@ def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: M
             else:
                 still.append(i)
         active = np.asarray(still, dtype=int)
+        if progress is not None:
+            progress(n - active.size, n)
 
     if unsettled:
         exponents = largest_lyapunov(model, _take(params, np.asarray(unsettled)), state[unsettled], opts)

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 
 import click
 
 from ..models import MODEL_NAMES
 from ._app import app, model_and_params
+from ._progress import Bar, quiet_option
 
 
 @app.command()
@@ -27,13 +29,27 @@ from ._app import app, model_and_params
 @click.option("--certify/--no-certify", default=True, show_default=True,
               help="Refine every fixpoint and cycle by Newton and decide its stability.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
-def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, certify, json_output):
+@quiet_option
+def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, certify, json_output, quiet):
     """Catalogue every attractor reached from random initial conditions at one (a, ε)."""
     from ..attractors import MappingOptions, catalogue
 
     m, params = model_and_params(model, a, eps, set_)
     options = MappingOptions(t_transient=t_transient, window=window, max_time=max_time)
-    cat = catalogue(m, params, n_ic=n_ic, seed=seed, options=options, certify=certify)
+    with Bar("trajectories settled", n_ic, quiet=quiet) as bar:
+        rounds, max_rounds = [0], math.ceil(options.max_time / (options.t_transient + options.window) - 1e-9)
+
+        def progress(stage, done, total):
+            if stage == "integrating":
+                rounds[0] += 1
+                bar.update(done, f"after round {rounds[0]} of at most {max_rounds}")
+            elif done == 0:
+                bar.update(0, f"Newton on {total} entries", total=total, description="entries certified")
+            else:
+                bar.update(total, "")
+
+        cat = catalogue(m, params, n_ic=n_ic, seed=seed, options=options, certify=certify,
+                        progress=progress if bar.enabled else None)
     out = cat.as_dict()
     out["model"] = model
     stats = out["stats"]

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..models import MODEL_NAMES, ParameterError
 from ._app import OPTION_OF_FIELD, CliError, app, model_and_params
+from ._progress import Bar, quiet_option
 
 OPTION_OF_FIELD.update({"mode": "--mode", "param": "--param", "range": "--range", "n_segments": "--segments",
                         "directions": "--direction", "second": "--curves", "bounds2": "--range2"})
@@ -102,8 +103,9 @@ def cycle(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_output):
               help="Bounds of the second parameter (default: eps 0.005 1.5; a 1.0 3.0).")
 @click.option("--curve-steps", type=int, default=100, show_default=True,
               help="Points per direction of each two-parameter curve at most.")
+@quiet_option
 def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_output, param, range_, both,
-              max_steps, ds_max, plot, second, range2, curve_steps):
+              max_steps, ds_max, plot, second, range2, curve_steps, quiet):
     """Continue the catalogue's mode in one parameter, locating folds, period doublings and torus points."""
     from ..cycles import ContinuationOptions, continue_orbit
     from ..cycles.continuation import CONTINUATION_SHOOTING
@@ -128,8 +130,19 @@ def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_outpu
         raise CliError(f"--mode = {mode!r} is not allowed: shooting from the catalogue entry did not converge")
     copts = ContinuationOptions(max_steps=max_steps, ds_max=ds_max, shooting=options)
     print(f"continuing {orbit.label} in {param} over [{lo:g}, {hi:g}] ...", file=sys.stderr)
-    branch = continue_orbit(m, params, orbit, param, (lo, hi), directions="both" if both else "up",
-                            options=copts, label=orbit.label)
+    found: list[str] = []
+    with Bar(f"{orbit.label} in {param}: points", max_steps * (2 if both else 1), quiet=quiet) as bar:
+        def progress(point, specials):
+            found.extend(f"{sp.type} {sp.value:.4g}" for sp in specials)
+            for sp in specials:
+                bar.log(f"{sp.type} at {param} = {sp.value:.8f}")
+            bar.update(None, f"{param} {point.value:.5g}, T {point.period:.4g} s; special: "
+                       + (", ".join(found) if found else "none yet"))
+            bar.advance()
+
+        branch = continue_orbit(m, params, orbit, param, (lo, hi), directions="both" if both else "up",
+                                options=copts, label=orbit.label, progress=progress if bar.enabled else None)
+        bar.update(len(branch.points), total=len(branch.points))
     out = {"model": model, "params": params.as_dict(), **branch.as_dict()}
     out["branch"]["mean_velocity"] = [_finite(v) for v in out["branch"]["mean_velocity"]]
     out["branch"]["amplitude"] = [_finite(v) for v in out["branch"]["amplitude"]]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -10,6 +11,14 @@ import click
 
 from ..config import ConfigError, load_job
 from ._app import CliError, app
+from ._progress import Bar, quiet_option
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "-"
+    minutes, secs = divmod(int(round(seconds)), 60)
+    return f"{minutes} min {secs:02d} s" if minutes else f"{secs} s"
 
 
 def _load(job_file: str):
@@ -45,17 +54,24 @@ def validate(job_file, json_output):
 @click.option("--netcdf", is_flag=True, help="Also export the dataset as NetCDF beside the zarr store.")
 @click.option("--no-figures", is_flag=True, help="Do not write the job's figures.")
 @click.option("--json", "json_output", is_flag=True, help="Print the run summary as one JSON object.")
-def run(job_file, out_dir, netcdf, no_figures, json_output):
+@quiet_option
+def run(job_file, out_dir, netcdf, no_figures, json_output, quiet):
     """Run (or resume) a YAML job: phase diagram or basin map, stored as zarr tile by tile."""
+    job = _load(job_file)
     from ..plotting.sweeps import plot_dataset
     from ..sweeps import export_netcdf, run_job
 
-    job = _load(job_file)
     directory = out_dir or Path(job.output.directory or Path("results") / job.name)
-    try:
-        ds, summary = run_job(job, directory, log=lambda msg: print(msg, file=sys.stderr))
-    except ConfigError as err:
-        raise CliError(str(err)) from None
+    unit = "cells" if job.kind == "phase_diagram" else "pixels"
+    with Bar(f"{job.name}: {unit}", None, quiet=quiet) as bar:
+        def progress(done, total, rate, eta):
+            info = "" if math.isnan(rate) else f"{rate:,.0f} trajectories/s, ETA {_duration(eta)}"
+            bar.update(done, info, total=total)
+
+        try:
+            ds, summary = run_job(job, directory, log=bar.log, progress=progress if bar.enabled else None)
+        except ConfigError as err:
+            raise CliError(str(err)) from None
     files = []
     if job.output.figures and not no_figures:
         files += [str(p) for p in plot_dataset(ds, directory, stem=job.name)]

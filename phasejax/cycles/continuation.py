@@ -185,7 +185,8 @@ class _Stepper:
         return bp
 
 
-def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opts: ContinuationOptions, max_period):
+def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opts: ContinuationOptions, max_period,
+                   progress=None):
     """Step from `start` along sign · tangent until a stop condition; returns
     (points from the start on, special points found, stop reason)."""
     lo, hi = bounds
@@ -231,6 +232,8 @@ def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opt
             return points, specials, "amplitude_vanished"
         specials += found
         points.append(new)
+        if progress is not None:
+            progress(new, found)
         if hit_bound:
             return points, specials, "parameter_bound"
         if new.amplitude < opts.min_amplitude:
@@ -246,11 +249,13 @@ def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opt
 
 def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: str, bounds, *,
                    directions: str = "both", options: ContinuationOptions = DEFAULT_CONTINUATION,
-                   label: str | None = None) -> Branch:
+                   label: str | None = None, progress=None) -> Branch:
     """Continue `orbit` (a converged `PeriodicOrbit` at `params`) in the field
     `param` within `bounds` = (lo, hi); `directions` is ``"up"`` (λ increasing
     first), ``"down"``, or ``"both"`` (the branch is returned ordered from its
-    lower-λ-going end to its other end)."""
+    lower-λ-going end to its other end). `progress(point, special_points)`, if
+    given, is called with every new `BranchPoint` and the special points found
+    just before it."""
     params = params.validate()
     if param not in params.field_names():
         raise ParameterError("param", param, f"one of {', '.join(params.field_names())}")
@@ -274,7 +279,7 @@ def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: st
     runs = {}
     for name, sign in (("down", -1), ("up", 1)):
         if directions in (name, "both"):
-            runs[name] = _one_direction(stepper, start, sign, (lo, hi), options, max_period)
+            runs[name] = _one_direction(stepper, start, sign, (lo, hi), options, max_period, progress)
     points, specials = [], []
     if "down" in runs:
         points += runs["down"][0][::-1]

@@ -64,8 +64,10 @@ def _fixed(job, model) -> dict:
     return {n: float(ic.fixed.get(n, 0.0)) for n in model.state_names if n not in (ic.x.coordinate, ic.y.coordinate)}
 
 
-def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
-    """Compute (or resume) the basin map into `directory`/<name>.zarr; return it and a run summary."""
+def run_basins(job, directory, *, log=print, progress=None) -> tuple[xr.Dataset, dict]:
+    """Compute (or resume) the basin map into `directory`/<name>.zarr; return it and a run summary.
+
+    `log` and `progress` as for `run_phase_diagram` (pixels instead of cells)."""
     model = get_model(job.model)
     params = model.default_params().replace(**job.params).validate()
     options = mapping_options(job)
@@ -85,6 +87,8 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     base_state = np.array([_fixed(job, model).get(n, 0.0) for n in model.state_names])
     iy, ix = model.state_names.index(ic.y.coordinate), model.state_names.index(ic.x.coordinate)
     start, pixels, total = time.perf_counter(), 0, len(ys) * len(xs)
+    if progress is not None:
+        progress(sum(len(tiles[k]) for k in range(len(tiles)) if done[k]) * len(xs), total, math.nan, math.nan)
     with executor_for(job.executor, needed=not all(done)) as executor:
         for t, rows in enumerate(tiles):
             if done[t]:
@@ -104,8 +108,11 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
             pixels += labels.size
             elapsed = time.perf_counter() - start
             left = sum(len(tiles[k]) for k in range(t + 1, len(tiles)) if not done[k]) * len(xs)
-            log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {pixels} pixels now, {pixels / elapsed:,.0f} "
-                f"trajectories/s, ETA {elapsed / pixels * left:.0f} s")
+            if progress is not None:
+                progress(total - left, total, pixels / elapsed, elapsed / pixels * left)
+            else:
+                log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {pixels} pixels now, {pixels / elapsed:,.0f} "
+                    f"trajectories/s, ETA {elapsed / pixels * left:.0f} s")
     wall = time.perf_counter() - start
     ds = store.result(lambda stored: _derived(stored, registry))
     summary = {"job": job.name, "dataset": str(path), "pixels": total, "tiles": len(tiles),

@@ -355,8 +355,11 @@ def _compute_tile(job, model, grid: _Grid, rows, base, box, prev, executor, regi
     return records, source, sum(len(y) for y in cell_y0)
 
 
-def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
-    """Compute (or resume) the job into `directory`/<name>.zarr; return the dataset and a run summary."""
+def run_phase_diagram(job, directory, *, log=print, progress=None) -> tuple[xr.Dataset, dict]:
+    """Compute (or resume) the job into `directory`/<name>.zarr; return the dataset and a run summary.
+
+    `log` gets one line per tile (unless `progress` is given) and per stage; `progress`, if given, is
+    called at the start and after every tile with (cells done, cells in all, trajectories/s, ETA in s)."""
     model = get_model(job.model)
     grid = _Grid(job)
     options = mapping_options(job)
@@ -374,6 +377,9 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     start, trajectories, cells_done = time.perf_counter(), 0, 0
     total_cells = grid.n_rows * grid.n_cols
     prev = None
+    if progress is not None:
+        progress(sum(len(tiles[k]) for k in range(len(tiles)) if done[k]) * grid.n_cols, total_cells,
+                 math.nan, math.nan)
     with executor_for(job.executor, needed=not all(done)) as executor:
         for t, rows in enumerate(tiles):
             if done[t]:
@@ -391,8 +397,11 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
             computed = sum(len(tiles[k]) for k in range(t + 1) if not done[k]) * grid.n_cols
             remaining = total_cells - cells_done
             eta = elapsed / computed * remaining if computed else math.nan
-            log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {cells_done}/{total_cells} cells, "
-                f"{trajectories / elapsed:,.0f} trajectories/s, ETA {eta:.0f} s")
+            if progress is not None:
+                progress(cells_done, total_cells, trajectories / elapsed, eta)
+            else:
+                log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {cells_done}/{total_cells} cells, "
+                    f"{trajectories / elapsed:,.0f} trajectories/s, ETA {eta:.0f} s")
     ds = store.result(lambda stored: _finished(job, model, stored, registry, log))
     wall = time.perf_counter() - start
     summary = {"job": job.name, "dataset": str(path), "cells": total_cells, "tiles": len(tiles),
