@@ -60,6 +60,10 @@ def _grid_axes(ds):
     return dims[0], dims[1] if len(dims) > 1 else None
 
 
+#: diameter (points) of the dots that mark cells near a boundary, in the map and in its legend
+NEAR_DOT_SIZE = 3.0
+
+
 def plot_phase_diagram(ds, path: str | Path) -> Path:
     """n_r in every cell; the Hopf line of model A on top; cells near a boundary dotted."""
     row, col = _grid_axes(ds)
@@ -67,7 +71,7 @@ def plot_phase_diagram(ds, path: str | Path) -> Path:
     top = max(2, int(n_r.max()))
     colours = plt.get_cmap("viridis", top + 1)(np.arange(top + 1))
     cmap, norm = ListedColormap(colours), BoundaryNorm(np.arange(-0.5, top + 1.5), top + 1)
-    fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(7.5, 6.2), layout="constrained")
     if col is None:
         x = ds[row].values
         ax.step(x, n_r, where="mid", color="k")
@@ -84,8 +88,10 @@ def plot_phase_diagram(ds, path: str | Path) -> Path:
         jj, ii = np.meshgrid(np.arange(len(xs)), np.arange(len(ys)))
         handles = []
         if near.any():
-            ax.scatter(xs[jj[near]], ys[ii[near]], s=6, c="w", edgecolors="k", linewidths=0.3)
-            handles.append(plt.Line2D([], [], ls="", marker="o", ms=4, mfc="w", mec="k",
+            # the legend's marker is drawn exactly as the dots are (ms is the diameter, s the area, in points)
+            ax.scatter(xs[jj[near]], ys[ii[near]], s=NEAR_DOT_SIZE ** 2, c="w", edgecolors="k", linewidths=0.4,
+                       zorder=4)
+            handles.append(plt.Line2D([], [], ls="", marker="o", ms=NEAR_DOT_SIZE, mfc="w", mec="k", mew=0.4,
                                       label="cell near a boundary (docs/jobs.md)"))
         if "hopf_a" in ds and len(ds["hopf_a"]):
             a, eps = ds["hopf_a"].values, ds["hopf_eps"].values
@@ -102,9 +108,8 @@ def plot_phase_diagram(ds, path: str | Path) -> Path:
         ax.set_ylim(_edges(ys, ylog)[[0, -1]])
         ax.set_xlabel(_axis_label(ds, col))
         ax.set_ylabel(_axis_label(ds, row))
-        if handles:
-            ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.12), ncol=2, fontsize=8,
-                      framealpha=0.9)
+        if handles:  # below the axes, outside the data
+            fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=8, markerscale=1.0)
     cfg = ds.attrs.get("job_name", "")
     ax.set_title(f"{ds.attrs.get('model', '')} phase diagram ({cfg}): {ds.sizes.get('ic', 0)} random initial "
                  "conditions per cell")
@@ -173,7 +178,13 @@ def plot_basin_fractions(ds, path: str | Path, *, max_panels: int = 9) -> Path:
             ax.set_xlabel(_axis_label(ds, col))
             ax.set_ylabel(_axis_label(ds, row))
         ax.set_title(names[k], fontsize=10)
-    fig.suptitle("basin fraction of each attractor class (random initial conditions)")
+    reached = int((weight > 0).sum())
+    left_out = reached - len(order)
+    shown = (f"all {reached} classes reached" if not left_out else
+             f"the {len(order)} most widespread of {reached} classes reached; {left_out} not shown")
+    never = len(names) - reached
+    fig.suptitle("basin fraction of each attractor class (random initial conditions): " + shown
+                 + (f" ({never} more classes of the registry never reached by a random start)" if never else ""))
     path = Path(path)
     fig.savefig(path, dpi=110)
     plt.close(fig)
