@@ -137,3 +137,15 @@ def test_attractors_cli_reports_certification(capsys):
         assert att["certified"] == "stable"
         assert 0 < att["max_multiplier"] < 1 and att["trivial_multiplier_error"] < 1e-8
         assert len(att["multipliers"]) == 5
+
+
+def test_no_cycle_converging_gives_not_converged_not_an_error(barrel1):
+    """A batch where no cycle is shot (every period guess beyond max_period) certifies all as not_converged."""
+    import numpy as np
+
+    from phasejax.attractors.certify import NOT_CONVERGED, CertifyOptions, _cycle_certificates, _Job
+
+    params = barrel1.default_params().broadcast((1,))
+    jobs = [_Job(cell=0, entry=0, state=np.array([0.0, 3.0, 0.1, 0.0, 0.0]), period=100.0, winding=1, q=1)]
+    certs = _cycle_certificates(barrel1, params, jobs, CertifyOptions(max_period=60.0))
+    assert [c.verdict for c in certs] == [NOT_CONVERGED]

@@ -204,8 +204,10 @@ def _cycle_certificates(model, params, jobs: list[_Job], opts: CertifyOptions) -
         orbits[k] = o
     converged = [k for k, o in enumerate(orbits) if o.converged]
     samples = _orbit_samples(model, [orbits[k] for k in converged], sh)
+    # none converged: no samples to reshape (reshape(0, -1, dim) is ambiguous and raises)
     inside = _inside(model, _take(params, cells[converged]), np.asarray(samples).reshape(len(converged), -1,
-                                                                                          model.dim))
+                                                                                          model.dim)) \
+        if converged else np.zeros(0, dtype=bool)
     good = [k for k, ok in zip(converged, inside) if ok]
     out = [Certificate(NOT_CONVERGED, state=o.state, period=o.period, winding=o.winding, q=j.q)
            for o, j in zip(orbits, jobs)]
