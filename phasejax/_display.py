@@ -46,4 +46,7 @@ def text_table(headers, rows) -> str:
     """The same table as aligned plain text."""
     cells = [[str(h) for h in headers]] + [[value_text(v) for v in row] for row in rows]
     widths = [max(len(r[i]) for r in cells) for i in range(len(headers))]
-    return "\n".join("  ".join(c.rjust(w) for c, w in zip(r, widths)).rstrip() for r in cells)
+    # text columns (kind, label, verdict) to the left, numbers to the right
+    left = [bool(rows) and all(isinstance(row[i], str) or row[i] is None for row in rows) for i in range(len(headers))]
+    return "\n".join("  ".join(c.ljust(w) if lj else c.rjust(w) for c, w, lj in zip(r, widths, left)).rstrip()
+                     for r in cells)

@@ -18,8 +18,8 @@ def _compilation_cache() -> None:
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     jax.config.update("jax_compilation_cache_dir",
                       os.environ.get("PHASEJAX_CACHE_DIR") or os.path.join(base, "phasejax", "jax"))
-    # the default (1 s) would leave out the many half-second compilations of a command
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.2)
+    # every compilation: the default (1 s) would leave out the many sub-second ones, which add up
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 
 
 _compilation_cache()

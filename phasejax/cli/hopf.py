@@ -43,9 +43,6 @@ def _nulls(values):
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
 def hopf(model, a, eps, curve, a_range, eps_range, n_scan, set_, plot, json_output):
     """Hopf points of the off mode along a cut (--a or --eps), or its Hopf curve (--curve)."""
-    from ..bifurcations import hopf_curve, hopf_points
-    from ..plotting.hopf import plot_hopf_curve
-
     if model not in MODELS:
         raise CliError(f"--model = {model!r} is not allowed: it must be one of {', '.join(MODELS)}")
     if not curve and (a is None) == (eps is None):
@@ -56,6 +53,7 @@ def hopf(model, a, eps, curve, a_range, eps_range, n_scan, set_, plot, json_outp
     a_range = _range("--a-range", a_range, "0 <")
     eps_range = _range("--eps-range", eps_range, "0 <")
     m, params = model_and_params(model, a, eps, set_)
+    from ..bifurcations import hopf_curve, hopf_points
 
     points, out = [], {"model": model}
     traced = None
@@ -73,6 +71,8 @@ def hopf(model, a, eps, curve, a_range, eps_range, n_scan, set_, plot, json_outp
         out["omega"] = [p.omega for p in points]
         out["lyapunov"] = [p.lyapunov for p in points]
     if plot is not None:
+        from ..plotting.hopf import plot_hopf_curve
+
         traced = traced or hopf_curve(m, params, a_range=a_range, eps_range=eps_range)
         plot_hopf_curve({model: traced}, points=points, path=plot, title=f"Hopf curve of the off mode, {model}")
         print(f"wrote {plot}", file=sys.stderr)
