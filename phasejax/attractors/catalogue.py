@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from .._display import html_table, text_table, value_text
 from ..models import AbstractModel, ParameterError
 from .classify import Outcome
 from .group import group_outcomes, same_motion_group, symmetry_classes
@@ -79,6 +80,30 @@ class Catalogue:
 
     def _count(self, kind) -> int:
         return sum(a.count for a in self.attractors if a.kind == kind)
+
+    _COLUMNS = ("class", "kind", "label", "dir", "<v_b> m/s", "period s", "ampl m", "basin", "± se", "certified",
+                "max|mu|")
+
+    def _rows(self):
+        return [(a.symmetry_class, a.kind, a.label, a.direction, a.mean_velocity, a.period, a.amplitude,
+                 round(a.basin_fraction, 4), round(a.basin_fraction_se, 4), a.certified, a.max_multiplier)
+                for a in self.attractors]
+
+    def _title(self) -> str:
+        where = ", ".join(f"{k} = {value_text(self.params[k])}" for k in ("a", "eps") if k in self.params)
+        sampled = ("" if not self.certified or self.n_r_sampled in (None, self.n_r)
+                   else f" (sampled: {self.n_r_sampled})")
+        return (f"{self.model} at {where}: {self.n_ic} initial conditions, seed {self.seed}"
+                + (", certified" if self.certified else "")
+                + f"; n_r = {self.n_r}{sampled}, n_backforth = {self.n_backforth}, "
+                  f"n_nonrolling = {self.n_nonrolling}, unresolved = {self._count('unresolved')}, "
+                  f"diverged = {self._count('diverged')}")
+
+    def __repr__(self) -> str:
+        return f"Catalogue({self._title()})\n" + text_table(self._COLUMNS, self._rows())
+
+    def _repr_html_(self) -> str:
+        return html_table(self._COLUMNS, self._rows(), caption=self._title())
 
     def as_dict(self) -> dict:
         return {
@@ -203,7 +228,8 @@ def _stats(mapped, wall: float) -> dict:
 
 
 def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: int = 256, seed: int = 0,
-              box=None, seeds=None, options: MappingOptions = MappingOptions(), certify=True) -> Catalogue:
+              box=None, seeds=None, options: MappingOptions = MappingOptions(), certify=True,
+              progress=None) -> Catalogue:
     """Every attractor reached from `initial_conditions` (or from `n_ic` samples
     of `box`, default `sampling.default_box`, with `seed`) at one parameter point.
 
@@ -215,7 +241,9 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
 
     `certify`: True (default) or a `CertifyOptions` refines every fixpoint and
     cycle by Newton and decides its stability (`certify.py`); False keeps the
-    sampled catalogue."""
+    sampled catalogue. `progress(stage, done, total)`, if given, is called with
+    ``"integrating"`` (trajectories settled) after every round and with
+    ``"certifying"`` (catalogue entries) before and after the certification."""
     params = params.validate()
     if initial_conditions is None:
         y0 = sample_box(model, box if box is not None else default_box(model, params), n_ic, seed)
@@ -229,13 +257,18 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
             raise ParameterError("seeds", seeds[~np.isfinite(seeds)].flat[0].item(), "finite numbers")
         y0 = np.concatenate([y0, seeds])
     start = time.perf_counter()
-    mapped = map_initial_conditions(model, params, y0, options)
+    mapped = map_initial_conditions(model, params, y0, options,
+                                    None if progress is None else lambda done, n: progress("integrating", done, n))
     stats = _stats(mapped, 0.0)
     cat = _assemble(model, params.as_dict(), mapped.outcomes, seed, stats)
     if len(y0) > n_sampled:
         cat = _sampled_basins(cat, n_sampled)
     if certify:
+        if progress is not None:
+            progress("certifying", 0, len(cat.attractors))
         cat = _certify(model, [params], [cat], certify)[0]
+        if progress is not None:
+            progress("certifying", len(cat.attractors), len(cat.attractors))
     cat.stats["wall_s"] = round(time.perf_counter() - start, 3)
     return cat
 

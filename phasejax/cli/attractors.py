@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 
 import click
 
 from ..models import MODEL_NAMES
 from ._app import app, model_and_params
+from ._progress import Bar, quiet_option
 
 
 @app.command()
@@ -33,8 +35,9 @@ from ._app import app, model_and_params
 @click.option("--certify/--no-certify", default=True, show_default=True,
               help="Refine every fixpoint and cycle by Newton and decide its stability.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
+@quiet_option
 def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, box_, seed_states, certify,
-               json_output):
+               json_output, quiet):
     """Catalogue every attractor reached from random initial conditions at one (a, ε)."""
     from ..attractors import MappingOptions, catalogue, default_box
     from ._states import parse_box, parse_states
@@ -43,7 +46,20 @@ def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, b
     options = MappingOptions(t_transient=t_transient, window=window, max_time=max_time)
     box = default_box(m, params) | parse_box(box_, m)
     seeds = parse_states("--seed-state", seed_states, m)
-    cat = catalogue(m, params, n_ic=n_ic, seed=seed, box=box, seeds=seeds, options=options, certify=certify)
+    with Bar("trajectories settled", n_ic + (0 if seeds is None else len(seeds)), quiet=quiet) as bar:
+        rounds, max_rounds = [0], math.ceil(options.max_time / (options.t_transient + options.window) - 1e-9)
+
+        def progress(stage, done, total):
+            if stage == "integrating":
+                rounds[0] += 1
+                bar.update(done, f"after round {rounds[0]} of at most {max_rounds}")
+            elif done == 0:
+                bar.update(0, f"Newton on {total} entries", total=total, description="entries certified")
+            else:
+                bar.update(total, "")
+
+        cat = catalogue(m, params, n_ic=n_ic, seed=seed, box=box, seeds=seeds, options=options, certify=certify,
+                        progress=progress if bar.enabled else None)
     out = cat.as_dict()
     out["model"] = model
     out["box"] = {k: list(v) for k, v in box.items()}

@@ -37,9 +37,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import jax.numpy as jnp
 import numpy as np
 
+from .._display import html_table, text_table
 from ..models import AbstractModel, ParameterError
 from . import _extended as ext
 from .floquet import floquet
@@ -106,6 +108,26 @@ class Branch:
     def column(self, name: str) -> np.ndarray:
         return np.array([getattr(p, name) for p in self.points])
 
+    _COLUMNS = ("type", "value", "± tol", "<v_b> m/s", "period s", "max|mu|")
+
+    def _rows(self):
+        return [(sp.type, sp.value, sp.tolerance, sp.mean_velocity, sp.period, sp.max_multiplier)
+                for sp in self.special_points]
+
+    def _title(self) -> str:
+        values = self.column("value") if self.points else np.array([np.nan])
+        n_stable = sum(bool(p.stable) for p in self.points)
+        return (f"branch {self.label or ''} in {self.param}: {len(self.points)} points ({n_stable} stable), "
+                f"{self.param} {np.nanmin(values):.6g} .. {np.nanmax(values):.6g}; "
+                f"{len(self.special_points)} special points; stop: {self.stop_reason}")
+
+    def __repr__(self) -> str:
+        table = text_table(self._COLUMNS, self._rows()) if self.special_points else "(no special points)"
+        return f"Branch({self._title()})\n{table}"
+
+    def _repr_html_(self) -> str:
+        return html_table(self._COLUMNS, self._rows(), caption=self._title())
+
     def as_dict(self) -> dict:
         velocity = [p.mean_velocity for p in self.points]
         return {
@@ -163,7 +185,8 @@ class _Stepper:
         return bp
 
 
-def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opts: ContinuationOptions, max_period):
+def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opts: ContinuationOptions, max_period,
+                   progress=None):
     """Step from `start` along sign · tangent until a stop condition; returns
     (points from the start on, special points found, stop reason)."""
     lo, hi = bounds
@@ -209,6 +232,8 @@ def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opt
             return points, specials, "amplitude_vanished"
         specials += found
         points.append(new)
+        if progress is not None:
+            progress(new, found)
         if hit_bound:
             return points, specials, "parameter_bound"
         if new.amplitude < opts.min_amplitude:
@@ -224,11 +249,13 @@ def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opt
 
 def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: str, bounds, *,
                    directions: str = "both", options: ContinuationOptions = DEFAULT_CONTINUATION,
-                   label: str | None = None) -> Branch:
+                   label: str | None = None, progress=None) -> Branch:
     """Continue `orbit` (a converged `PeriodicOrbit` at `params`) in the field
     `param` within `bounds` = (lo, hi); `directions` is ``"up"`` (λ increasing
     first), ``"down"``, or ``"both"`` (the branch is returned ordered from its
-    lower-λ-going end to its other end)."""
+    lower-λ-going end to its other end). `progress(point, special_points)`, if
+    given, is called with every new `BranchPoint` and the special points found
+    just before it."""
     params = params.validate()
     if param not in params.field_names():
         raise ParameterError("param", param, f"one of {', '.join(params.field_names())}")
@@ -252,7 +279,7 @@ def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: st
     runs = {}
     for name, sign in (("down", -1), ("up", 1)):
         if directions in (name, "both"):
-            runs[name] = _one_direction(stepper, start, sign, (lo, hi), options, max_period)
+            runs[name] = _one_direction(stepper, start, sign, (lo, hi), options, max_period, progress)
     points, specials = [], []
     if "down" in runs:
         points += runs["down"][0][::-1]
