@@ -230,9 +230,26 @@ def _stable_segments(branch, curves: list, offset: int, label: str, at: float, b
             pieces.append((float(value), curve))
         (lo, c_lo), (hi, c_hi) = sorted(pieces, key=lambda piece: piece[0])
         if hi > lo:
-            out.append(StableSegment(label, at, (lo, hi), (c_lo, c_hi), (k, end)))
+            out.append((StableSegment(label, at, (lo, hi), (c_lo, c_hi), (k, end)), pieces[0][1], pieces[1][1]))
         k = end + 1
-    return out
+    return _stability_passed_on(out, curves, offset)
+
+
+def _stability_passed_on(runs: list[tuple], curves: list, offset: int, gap: int = 2) -> list[StableSegment]:
+    """The segments of `runs` ((segment, curve at its first point, curve at its last point), in
+    branch order), those that meet the next run at a branch point with at most `gap` unstable
+    points between them made known at their own row only: stability passes there to the
+    bifurcating branch, which is not continued, so that end bounds nothing."""
+    def is_branch_point(c):
+        return c is not None and 0 <= c - offset < len(curves) and curves[c - offset].type == "branch_point"
+
+    passed = set()
+    for k in range(len(runs) - 1):
+        (one, _, last), (two, first, _) = runs[k], runs[k + 1]
+        if two.points[0] - one.points[1] - 1 <= gap and (is_branch_point(last) or is_branch_point(first)):
+            passed.update((k, k + 1))
+    return [dataclasses.replace(seg, ends=(None, None)) if k in passed else seg
+            for k, (seg, _, _) in enumerate(runs)]
 
 
 def compute_borders(job, ds: xr.Dataset, model, log=print):
