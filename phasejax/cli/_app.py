@@ -3,13 +3,19 @@
 The `phasejax` command line is a thin layer over the Python API.
 
 Every command that computes has ``--json``: one JSON object on stdout and
-nothing else there; messages go to stderr. Bad input exits with code 2 and a
-one-line message naming the argument, the value and what is allowed.
+nothing else there; messages go to stderr. Every command fails with one line
+on stderr (no traceback unless ``--debug``): exit code 2 for bad input (an
+argument, a job file, a path that cannot be read or written), 1 for a failure
+during the work, 130 for Ctrl-C (docs/reliability.md).
 """
 
 from __future__ import annotations
 
+import os
+import signal
 import sys
+import tempfile
+from pathlib import Path
 
 import click
 
@@ -31,7 +37,8 @@ def package_version() -> str:
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_version(), "--version", prog_name="phasejax", message="%(prog)s %(version)s",
                       help="Print the version and exit.")
-def app():
+@click.option("--debug", is_flag=True, help="On an error, show the Python traceback (also PHASEJAX_DEBUG=1).")
+def app(debug):
     """Phase diagrams, attractors and limit cycles of sensorimotor barrel robots."""
 
 # ParameterError fields that are set by an option of their own; the rest by --set.
@@ -43,6 +50,54 @@ OPTION_OF_FIELD = {"a": "--a", "eps": "--eps", "y0": "--y0", "t1": "--t1", "wind
 
 class CliError(Exception):
     """Bad command-line input: printed as one line, exit code 2."""
+
+
+class Interrupted(BaseException):
+    """Ctrl-C (SIGINT): raised by our handler instead of KeyboardInterrupt, which
+    click would turn into an empty line on stderr and exit code 1."""
+
+
+INTERRUPTED = "interrupted: rerun the same command to resume"
+
+
+def _probe(folder: Path) -> None:
+    """Write and remove a file in `folder`: the only test of writability that
+    holds for every user and file system (os.access lies to root, /proc, ...)."""
+    with tempfile.NamedTemporaryFile(dir=folder, prefix=".phasejax-probe-"):
+        pass
+
+
+def _make_writable(path: Path) -> None:
+    if path.exists() and not path.is_dir():
+        raise NotADirectoryError(20, "it is a file, not a folder")
+    path.mkdir(parents=True, exist_ok=True)
+    _probe(path)
+
+
+def writable_dir(option: str, path) -> Path:
+    """`path` as an output folder: made if missing, and written to once, before any work."""
+    path = Path(path)
+    try:
+        _make_writable(path)
+    except OSError as err:
+        raise CliError(f"{option} = {str(path)!r} is not allowed: cannot write there "
+                       f"({err.strerror or err})") from None
+    return path
+
+
+def writable_file(option: str, path) -> Path:
+    """`path` as an output file: its folder made if missing and written to once, before any work."""
+    path = Path(path)
+    try:
+        if path.is_dir():
+            raise IsADirectoryError(21, "it is a folder, not a file")
+        _make_writable(path.parent)
+        if path.exists() and not os.access(path, os.W_OK):
+            raise PermissionError(13, "the file cannot be overwritten")
+    except OSError as err:
+        raise CliError(f"{option} = {str(path)!r} is not allowed: cannot write there "
+                       f"({err.strerror or err})") from None
+    return path
 
 
 def parse_floats(option: str, text: str) -> list[float]:
@@ -74,25 +129,59 @@ def _one_line(prog: str, message: str) -> None:
     print(f"{prog}: error: {' '.join(message.split())}", file=sys.stderr)
 
 
+def _on_sigint(signum, frame):
+    raise Interrupted()
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Entry point; turns every input error into one line on stderr and exit code 2."""
+    """Entry point: every error one line on stderr; exit 2 for bad input, 1 for a
+    failure during the work, 130 for Ctrl-C; `--debug` shows the traceback instead."""
+    from ..config import ConfigError
+
     prog = "phasejax"
     args = sys.argv[1:] if argv is None else list(argv)
+    debug = os.environ.get("PHASEJAX_DEBUG", "") not in ("", "0")
+    if "--debug" in args:  # anywhere on the line: it decides how errors below are shown
+        debug = True
+        args = [a for a in args if a != "--debug"]
     if not args:  # the bare command: its help on stdout, exit 0 (click would make it a usage error)
         args = ["--help"]
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is signal.default_int_handler:  # not when a caller (a test, a notebook) has its own
+        signal.signal(signal.SIGINT, _on_sigint)
     try:
         code = app.main(args=args, prog_name=prog, standalone_mode=False)
     except click.exceptions.UsageError as err:
         _one_line(prog, err.format_message())
         sys.exit(2)
     except ParameterError as err:
+        if debug:
+            raise
         option = OPTION_OF_FIELD.get(err.field, f"--set {err.field}")
         _one_line(prog, f"{option} = {err.value!r} is not allowed: {err.field} must be {err.allowed}")
         sys.exit(2)
-    except CliError as err:
-        _one_line(prog, str(err))
+    except (CliError, ConfigError) as err:
+        if debug:
+            raise
+        _one_line(prog, str(err).splitlines()[0] if str(err) else type(err).__name__)
         sys.exit(2)
-    except click.exceptions.Abort:
+    except (Interrupted, KeyboardInterrupt, click.exceptions.Abort):
+        if debug:
+            raise
+        _one_line(prog, INTERRUPTED)
+        sys.exit(130)
+    except OSError as err:  # a disk or file problem during the work
+        if debug:
+            raise
+        where = f"{err.filename}: " if err.filename else ""
+        _one_line(prog, f"{where}{err.strerror or err} (rerun the same command to resume once it is fixed)")
         sys.exit(1)
+    except Exception as err:  # noqa: BLE001  (a failure inside the work: one line, the traceback with --debug)
+        if debug:
+            raise
+        _one_line(prog, f"failed: {type(err).__name__}: {err} (rerun with --debug for the traceback)")
+        sys.exit(1)
+    finally:
+        if previous is signal.default_int_handler:
+            signal.signal(signal.SIGINT, previous)
     sys.exit(code if isinstance(code, int) else 0)
-

@@ -12,7 +12,7 @@ import click
 import numpy as np
 
 from ..models import MODEL_NAMES, ParameterError
-from ._app import OPTION_OF_FIELD, CliError, app, model_and_params
+from ._app import OPTION_OF_FIELD, CliError, app, model_and_params, writable_file
 
 OPTION_OF_FIELD.update({"mode": "--mode", "param": "--param", "range": "--range", "n_segments": "--segments",
                         "directions": "--direction", "second": "--curves", "bounds2": "--range2"})
@@ -118,6 +118,8 @@ def continue_(model, a, eps, mode, sense, n_ic, seed, segments, set_, json_outpu
                         ("--segments", segments, segments >= 1)):
         if not ok:
             raise CliError(f"{name} = {v!r} is not allowed: it must be > 0")
+    if plot is not None:
+        writable_file("--plot", plot)
     if range2 is not None and second is None:
         raise CliError(f"--range2 = {range2[0]!r} {range2[1]!r} is not allowed: it needs --curves PARAM")
     if second is not None:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from ._app import OPTION_OF_FIELD, CliError, app, model_and_params
+from ._app import OPTION_OF_FIELD, CliError, app, model_and_params, writable_file
 
 MODELS = ("fixed_rod", "barrel1")
 OPTION_OF_FIELD.update({"a_range": "--a-range", "eps_range": "--eps-range", "n_scan": "--n-scan"})
@@ -56,6 +56,8 @@ def hopf(model, a, eps, curve, a_range, eps_range, n_scan, set_, plot, json_outp
     a_range = _range("--a-range", a_range, "0 <")
     eps_range = _range("--eps-range", eps_range, "0 <")
     m, params = model_and_params(model, a, eps, set_)
+    if plot is not None:
+        writable_file("--plot", plot)
 
     points, out = [], {"model": model}
     traced = None

@@ -9,7 +9,12 @@ from pathlib import Path
 import click
 
 from ..config import ConfigError, load_job
-from ._app import CliError, app
+from ._app import CliError, app, writable_dir, writable_file
+
+
+def _where(job_file: str, line: str) -> str:
+    """`line` of a job file's error, prefixed with the file once (read errors already name it)."""
+    return line if line.startswith(f"{Path(job_file)}:") else f"{job_file}: {line}"
 
 
 def _load(job_file: str):
@@ -18,7 +23,7 @@ def _load(job_file: str):
     except ConfigError as err:
         lines = str(err).splitlines()
         more = f" (and {len(lines) - 1} more: run phasejax validate)" if len(lines) > 1 else ""
-        raise CliError(f"{job_file}: {lines[0]}{more}") from None
+        raise CliError(f"{_where(job_file, lines[0])}{more}") from None
 
 
 @app.command()
@@ -30,7 +35,7 @@ def validate(job_file, json_output):
         job = load_job(job_file)
     except ConfigError as err:
         for line in str(err).splitlines():
-            print(f"phasejax: error: {job_file}: {line}", file=sys.stderr)
+            print(f"phasejax: error: {_where(job_file, line)}", file=sys.stderr)
         sys.exit(2)
     if json_output:
         print(json.dumps(job.model_dump(mode="json")))
@@ -52,6 +57,8 @@ def run(job_file, out_dir, netcdf, no_figures, json_output):
 
     job = _load(job_file)
     directory = out_dir or Path(job.output.directory or Path("results") / job.name)
+    # before any work: a job must not fail after an hour because its folder cannot be written
+    writable_dir("--out" if out_dir else "output.directory", directory)
     try:
         ds, summary = run_job(job, directory, log=lambda msg: print(msg, file=sys.stderr))
     except ConfigError as err:
@@ -138,11 +145,15 @@ def plot(dataset, out):
     from ..plotting.sweeps import plot_dataset
     from ..sweeps import open_dataset
 
+    if out is None:
+        out = figure_beside(dataset)
+    if out.suffix.lower() == ".png":
+        writable_file("--out", out)
+    else:
+        writable_dir("--out", out)
     try:
         ds = open_dataset(dataset)
     except _ConfigError as err:
         raise CliError(str(err)) from None
-    if out is None:
-        out = figure_beside(dataset)
     for path in plot_dataset(ds, out):
         print(f"wrote {path}", file=sys.stderr)

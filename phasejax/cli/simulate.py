@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from ..models import MODEL_NAMES
-from ._app import CliError, app, model_and_params, parse_floats
+from ._app import CliError, app, model_and_params, parse_floats, writable_file
 
 
 @app.command()
@@ -36,6 +36,8 @@ def simulate(model, y0, a, eps, t1, window, save_dt, rtol, atol, set_, plot, jso
     from ..plotting import plot_window
 
     m, params = model_and_params(model, a, eps, set_)
+    if plot is not None:
+        writable_file("--plot", plot)
     state = parse_floats("--y0", y0)
     if len(state) != m.dim:
         raise CliError(f"--y0 = {y0!r} is not allowed: {model} needs {m.dim} numbers ({','.join(m.state_names)})")
