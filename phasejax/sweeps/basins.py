@@ -79,7 +79,7 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     from ..config import resolved
 
     store = TileStore.open_or_create(path, lambda: _template(job, model, params), ydim, len(tiles), resolved(job),
-                                     ClassRegistry(fold_mirror=False).as_dict())
+                                     ClassRegistry(fold_mirror=False).as_dict(), tile_size=rows_per_tile)
     registry = ClassRegistry.from_dict(store.registry)
     done = store.tiles_done
     base_state = np.array([_fixed(job, model).get(n, 0.0) for n in model.state_names])

@@ -24,6 +24,14 @@ import numpy as np
 from ..attractors import catalogue_cells
 
 
+def _remote_catalogues(*args, **kwargs):
+    """`catalogue_cells` as a Dask task (with the worker-loss test hook of `faults`)."""
+    from . import faults
+
+    faults.worker_task()
+    return catalogue_cells(*args, **kwargs)
+
+
 class AbstractExecutor(abc.ABC):
     @abc.abstractmethod
     def catalogues(self, model, cell_params: list, cell_y0: list, *, seed, options, certify=True) -> list:
@@ -61,7 +69,7 @@ class DaskExecutor(AbstractExecutor):
     def catalogues(self, model, cell_params, cell_y0, *, seed, options, certify=True):
         workers = max(1, len(self.client.scheduler_info()["workers"]))
         parts = [p for p in np.array_split(np.arange(len(cell_params)), workers) if len(p)]
-        futures = [self.client.submit(catalogue_cells, model, [cell_params[c] for c in part],
+        futures = [self.client.submit(_remote_catalogues, model, [cell_params[c] for c in part],
                                       [cell_y0[c] for c in part], seed=seed, options=options, certify=certify,
                                       pure=False)
                    for part in parts]

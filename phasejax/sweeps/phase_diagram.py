@@ -365,7 +365,7 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     path = Path(directory) / f"{job.name}.zarr"
     registry = ClassRegistry(fold_mirror=True)
     store = TileStore.open_or_create(path, lambda: _template(job, grid, model, _hopf_line(job, grid)), grid.names[0],
-                                     len(tiles), _config(job), registry.as_dict())
+                                     len(tiles), _config(job), registry.as_dict(), tile_size=rows_per_tile)
     registry = ClassRegistry.from_dict(store.registry)
     done = store.tiles_done
     base = model.default_params().replace(**job.params)

@@ -1,22 +1,37 @@
 """A zarr store written tile by tile, so that a killed job resumes.
 
-The store is created once, whole, from a template dataset (every variable at
-its final shape, filled with its fill value) and the resolved job config. Each
-tile is then written into its region along the tile dimension, and only after
-that is it marked done, together with the class registry as it stands, in the
-store's attributes. A rerun of the same job opens the store, skips the tiles
-marked done, restores the registry and goes on; a tile interrupted half-way
-is simply computed again (the computation is deterministic). When every tile
-is in, `finish` adds the variables derived from all tiles and marks the
-dataset complete.
+Every state a kill can leave is one of three: no store, a valid store with
+some tiles done, or a finished store (docs/reliability.md):
 
-A store made by a different job config is never reused: that is an error,
-not a silent overwrite.
+- **Creation** builds the whole store (every variable's metadata at its final
+  shape, the resolved config and ``tiles_done`` in the attributes) under a
+  temporary name beside it and renames it into place: the store appears whole
+  or not at all. The tiled variables' chunks are not written then: a chunk
+  exists only once its tile has been computed.
+- **A tile** is written into its region (one chunk per variable: chunks along
+  the tile dimension are exactly one tile), and only after that is it marked
+  done, together with the class registry as it stands, in one attribute write
+  (zarr writes each file under a temporary name and renames it). A tile
+  interrupted half-way is simply computed again (the computation is
+  deterministic).
+- **Finishing** writes the variables derived from all tiles, checks that every
+  chunk of every variable is there, and only then writes ``complete`` (with
+  the list of variables) as the last write.
+
+Every chunk is written even where it holds only fill values, so a missing
+chunk file is damage, never data: opening a store checks that every chunk of
+every tile marked done (of every variable, once complete) is present, and a
+damaged store is refused with a message naming what is missing, as is a store
+made by a different job config (naming the fields that differ; settings that
+change no data, ``output.*``, are not compared).
 """
 
 from __future__ import annotations
 
+import itertools
 import json
+import math
+import os
 import shutil
 from pathlib import Path
 
@@ -25,18 +40,98 @@ import xarray as xr
 import zarr
 
 from ..config import ConfigError
-
+from . import faults
 
 # zarr format 2: its fixed-length string type (class names) is specified; format 3's is not yet
 ZARR_FORMAT = 2
+# job settings that change no stored data: a resume may change them
+NO_DATA_FIELDS = ("output",)
 
 
 def _attrs(path: Path) -> dict:
     return dict(zarr.open_group(str(path), mode="r").attrs)
 
 
+def _flatten(value, prefix=""):
+    if isinstance(value, dict):
+        out = {}
+        for k, v in value.items():
+            out.update(_flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out or {prefix: {}}
+    return {prefix: value}
+
+
+def config_differences(stored: dict, wanted: dict, ignore=NO_DATA_FIELDS) -> list[str]:
+    """'field: stored -> wanted' for every field (dotted path) of two resolved job configs that
+    differ, leaving out the fields under `ignore`."""
+    a, b = _flatten(stored), _flatten(wanted)
+    keep = lambda k: not any(k == f or k.startswith(f + ".") for f in ignore)
+    return [f"{k}: {json.dumps(a.get(k, '(absent)'))} -> {json.dumps(b.get(k, '(absent)'))}"
+            for k in sorted(set(a) | set(b)) if keep(k) and a.get(k, "(absent)") != b.get(k, "(absent)")]
+
+
+def _chunk_keys(path: Path, name: str, tile_axis: int | None = None, tile: int | None = None):
+    """The chunk files variable `name` has when written whole (or, with `tile`, at that
+    index along axis `tile_axis`), from its .zarray metadata."""
+    meta = json.loads((path / name / ".zarray").read_text())
+    shape, chunks = meta["shape"], meta["chunks"]
+    sep = meta.get("dimension_separator") or "."
+    if any(n == 0 for n in shape):
+        return []
+    if not shape:
+        return ["0"]
+    grids = [range(math.ceil(n / max(c, 1))) for n, c in zip(shape, chunks)]
+    if tile is not None:
+        grids[tile_axis] = [tile]
+    return [sep.join(map(str, index)) for index in itertools.product(*grids)]
+
+
+def _missing(path: Path, names, tile_dim=None, tiles=None, tiled=()) -> list[str]:
+    """Chunk files (name/key) absent from the store: of the `tiled` variables' chunks at
+    `tiles` along `tile_dim` (one chunk a tile) and of the others whole; or all, whole."""
+    missing = []
+    for name in names:
+        if not (path / name / ".zarray").exists():
+            missing.append(f"{name} (the whole variable)")
+            continue
+        dims = json.loads((path / name / ".zattrs").read_text()).get("_ARRAY_DIMENSIONS", [])
+        if tiles is not None and name in tiled:
+            keys = [k for t in tiles for k in _chunk_keys(path, name, dims.index(tile_dim), t)]
+        else:
+            keys = _chunk_keys(path, name)
+        missing += [f"{name}/{k}" for k in keys if not (path / name / k).exists()]
+    return missing
+
+
+def _damaged(path: Path, what: str) -> ConfigError:
+    return ConfigError(f"{path} is damaged ({what}): it cannot be trusted; remove it and rerun the job")
+
+
+def _arrays(path: Path) -> list[str]:
+    return sorted(p.name for p in path.iterdir() if (p / ".zarray").exists())
+
+
+def _temporary(path: Path, pid: int | None = None) -> Path:
+    return path.with_name(f".{path.name}.tmp-{os.getpid() if pid is None else pid}")
+
+
+def _remove_stale_temporaries(path: Path) -> None:
+    """Temporary stores of creations that were killed (their process is gone)."""
+    for tmp in path.parent.glob(f".{path.name}.tmp-*"):
+        pid = tmp.name.rsplit("-", 1)[-1]
+        if pid.isdigit() and int(pid) != os.getpid():
+            try:
+                os.kill(int(pid), 0)
+                continue  # that process still runs: not ours to remove
+            except ProcessLookupError:
+                pass
+            except PermissionError:
+                continue
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 class TileStore:
-    """One job's dataset on disk, `n_tiles` regions along `tile_dim`."""
+    """One job's dataset on disk, `n_tiles` regions of `tile_size` along `tile_dim`."""
 
     def __init__(self, path: Path, tile_dim: str, n_tiles: int):
         self.path = Path(path)
@@ -45,29 +140,78 @@ class TileStore:
 
     @classmethod
     def open_or_create(cls, path: Path, make_template, tile_dim: str, n_tiles: int, config: dict,
-                       registry: dict) -> TileStore:
-        """Open the store of this config at `path`, or create it from
-        `make_template()` (called only when the store has to be made)."""
+                       registry: dict, tile_size: int | None = None) -> TileStore:
+        """Open the store of this config at `path` (checked: attributes, every chunk of every
+        tile marked done), or create it from `make_template()` (called only when the store has
+        to be made; `tile_size`: positions of `tile_dim` per tile, default all in one)."""
+        faults.install()
         store = cls(path, tile_dim, n_tiles)
-        config_json = json.dumps(config, sort_keys=True)
-        if store.path.exists():
-            try:
-                attrs = _attrs(store.path)
-            except Exception:  # noqa: BLE001  (an unreadable store is one that was never finished creating)
-                attrs = {}
-            if "config" not in attrs or "tiles_done" not in attrs:
-                shutil.rmtree(store.path)  # creation itself was interrupted: nothing of value there
-            elif attrs["config"] != config_json:
-                raise ConfigError(f"{store.path} holds the result of a different job config: remove it, "
-                                  "or write this job elsewhere with --out")
-            else:
-                return store
+        if store.path.parent.exists():
+            _remove_stale_temporaries(store.path)
+        if store.path.exists() or store.path.is_symlink():
+            store._check(config)
+            return store
         template = make_template().copy()
-        template.attrs.update(config=config_json, tiles_done=[False] * n_tiles,
-                              registry=json.dumps(registry), complete=False)
+        size = template.sizes[tile_dim]
+        tile_size = size if tile_size is None else tile_size
+        tiled = [n for n, v in template.data_vars.items() if tile_dim in v.dims]
+        template.attrs.update(config=json.dumps(config, sort_keys=True), tiles_done=[False] * n_tiles,
+                              registry=json.dumps(registry), complete=False, tiled_variables=tiled)
+        encoding = {n: {"chunks": tuple(max(1, min(tile_size, size)) if d == tile_dim else max(1, n_)
+                                        for d, n_ in template[n].sizes.items())} for n in tiled}
         store.path.parent.mkdir(parents=True, exist_ok=True)
-        template.to_zarr(store.path, mode="w", consolidated=False, zarr_format=ZARR_FORMAT)
+        tmp = _temporary(store.path)
+        shutil.rmtree(tmp, ignore_errors=True)
+        template.to_zarr(tmp, mode="w", consolidated=False, zarr_format=ZARR_FORMAT, encoding=encoding,
+                         write_empty_chunks=True)
+        for name in tiled:  # a tile's chunks exist once it is computed, not before
+            for chunk in (tmp / name).iterdir():
+                if not chunk.name.startswith("."):
+                    chunk.unlink()
+        faults.step("create: rename into place")
+        os.rename(tmp, store.path)  # the store appears whole, or not at all
         return store
+
+    def _check(self, config: dict) -> None:
+        """Refuse a store that is not this job's, or is damaged."""
+        path = self.path
+        if not path.is_dir():
+            raise ConfigError(f"{path} is in the way: it is not a store (remove it, or write this job "
+                              "elsewhere with --out)")
+        try:
+            attrs = _attrs(path)
+        except Exception as err:  # noqa: BLE001  (not a zarr group, or its metadata is unreadable)
+            raise ConfigError(f"{path} is not a phasejax store ({type(err).__name__}): remove it, or write this "
+                              "job elsewhere with --out") from None
+        if "config" not in attrs:
+            raise ConfigError(f"{path} is not a phasejax store (no job config in it): remove it, or write this "
+                              "job elsewhere with --out")
+        try:
+            stored = json.loads(attrs["config"])
+            done = attrs["tiles_done"]
+            json.loads(attrs["registry"])
+        except (KeyError, TypeError, ValueError) as err:
+            raise _damaged(path, f"attribute {err} unreadable") from None
+        differences = config_differences(stored, config)
+        if differences:
+            more = f" (and {len(differences) - 3} more)" if len(differences) > 3 else ""
+            raise ConfigError(f"{path} holds the result of a different job config ({'; '.join(differences[:3])}"
+                              f"{more}): remove it, or write this job elsewhere with --out")
+        if not (isinstance(done, list) and len(done) == self.n_tiles and all(isinstance(d, bool) for d in done)):
+            raise _damaged(path, f"tiles_done = {done!r} is not {self.n_tiles} true/false values")
+        self.verify()
+
+    def verify(self) -> None:
+        """Every chunk of every tile marked done is there (of every variable, once complete)."""
+        attrs = self.attrs
+        if attrs.get("complete", False):
+            _check_complete(self.path, attrs)
+            return
+        done = [t for t, d in enumerate(attrs["tiles_done"]) if d]
+        missing = _missing(self.path, _arrays(self.path), self.tile_dim, done, attrs.get("tiled_variables", []))
+        if missing:
+            raise _damaged(self.path, f"{len(missing)} chunk(s) of tiles marked done missing: "
+                                      f"{', '.join(missing[:4])}")
 
     @property
     def attrs(self) -> dict:
@@ -91,13 +235,15 @@ class TileStore:
     def write_tile(self, tile: int, region: slice, data: dict[str, np.ndarray], registry: dict) -> None:
         """Write one tile's arrays (name -> values over the region, in the stored
         variable's dimensions) into their region, then mark the tile done."""
+        faults.step(f"tile {tile}: write chunks")
         stored = self._lazy()
         xr.Dataset({name: (stored[name].dims, values) for name, values in data.items()}).to_zarr(
-            self.path, region={self.tile_dim: region}, consolidated=False)
+            self.path, region={self.tile_dim: region}, consolidated=False, write_empty_chunks=True)
         group = zarr.open_group(str(self.path), mode="r+")
         attrs = group.attrs.asdict()
         attrs["tiles_done"] = [bool(d) or k == tile for k, d in enumerate(attrs["tiles_done"])]
         attrs["registry"] = json.dumps(registry)
+        faults.step(f"tile {tile}: mark done")
         # one atomic write (zarr writes a temporary file and renames it): `attrs.update`
         # would write key by key, and a kill between the two left a tile marked done
         # with the registry of before it, so its labels named the wrong classes
@@ -112,29 +258,68 @@ class TileStore:
 
     def result(self, derive) -> xr.Dataset:
         """The finished dataset: `derive(stored)`'s variables added once, when every tile is in."""
-        return self.read() if self.complete else self.finish(derive(self.read()))
+        return open_dataset(self.path) if self.complete else self.finish(derive(self.read()))
 
     def finish(self, derived: xr.Dataset) -> xr.Dataset:
-        """Add the variables derived from all tiles, mark the dataset complete."""
+        """Add the variables derived from all tiles; check every chunk; mark the dataset complete last."""
+        attrs = self.attrs
         derived = derived.copy()
-        derived.attrs = self.attrs | {"complete": True}  # appending replaces the group's attributes
-        derived.to_zarr(self.path, mode="a", consolidated=False)
+        derived.attrs = attrs  # appending replaces the group's attributes: keep them, still not complete
+        derived.to_zarr(self.path, mode="a", consolidated=False, write_empty_chunks=True)
+        names = _arrays(self.path)
+        missing = _missing(self.path, names)
+        if missing:
+            raise _damaged(self.path, f"chunks missing after finishing: {', '.join(missing[:4])}")
+        group = zarr.open_group(str(self.path), mode="r+")
+        faults.step("finish: mark complete")
+        group.attrs.put(attrs | {"complete": True, "variables": names})  # the last write of the job
         zarr.consolidate_metadata(str(self.path))
         return open_dataset(self.path)
 
 
+def _check_complete(path: Path, attrs: dict) -> None:
+    if not all(attrs.get("tiles_done", [True])):
+        raise _damaged(path, "marked complete with tiles not done")
+    names = attrs.get("variables")
+    if not isinstance(names, list) or not names:
+        raise _damaged(path, "marked complete without its list of variables")
+    missing = _missing(path, names)
+    if missing:
+        raise _damaged(path, f"{len(missing)} chunk(s) missing: {', '.join(missing[:4])}")
+
+
+def _open_zarr(path: Path) -> xr.Dataset:
+    try:
+        attrs = _attrs(path)
+    except Exception:  # noqa: BLE001  (an empty folder, a folder of something else)
+        raise ConfigError(f"{path}: not a dataset (a zarr folder or a NetCDF file)") from None
+    if "tiles_done" in attrs:  # a phasejax store: finished, and whole
+        if not attrs.get("complete", False):
+            done = np.asarray(attrs["tiles_done"], dtype=bool)
+            raise ConfigError(f"{path}: the job is not finished ({done.sum()} of {done.size} tiles): "
+                              "rerun it to resume")
+        _check_complete(path, attrs)
+    try:
+        return xr.open_zarr(path, consolidated=False).load()
+    except Exception as err:  # noqa: BLE001  (a chunk that does not decode, metadata edited)
+        raise _damaged(path, f"{type(err).__name__}: {err}") from None
+
+
 def open_dataset(path: str | Path) -> xr.Dataset:
-    """A finished job's dataset (zarr folder or NetCDF file), loaded into memory."""
+    """A finished job's dataset (zarr folder or NetCDF file), loaded into memory and checked."""
     path = Path(path)
     if not path.exists():
         raise ConfigError(f"{path}: no such dataset")
     if path.is_dir():
-        ds = xr.open_zarr(path, consolidated=False).load()
-    else:
+        return _open_zarr(path)
+    try:
         ds = xr.open_dataset(path).load()
-        for key in ("grid_dims", "tiles_done"):  # NetCDF attributes hold lists as JSON text
-            if isinstance(ds.attrs.get(key), str):
-                ds.attrs[key] = json.loads(ds.attrs[key])
+    except Exception as err:  # noqa: BLE001  (not NetCDF, truncated, unreadable)
+        reason = err.strerror if isinstance(err, OSError) and err.strerror else "neither a zarr folder nor NetCDF"
+        raise ConfigError(f"{path}: not a dataset ({reason})") from None
+    for key in ("grid_dims", "tiles_done", "variables", "tiled_variables"):  # NetCDF attributes hold lists as JSON text
+        if isinstance(ds.attrs.get(key), str):
+            ds.attrs[key] = json.loads(ds.attrs[key])
     if not ds.attrs.get("complete", False) and "tiles_done" in ds.attrs:
         done = np.asarray(ds.attrs["tiles_done"], dtype=bool)
         raise ConfigError(f"{path}: the job is not finished ({done.sum()} of {done.size} tiles): rerun it to resume")

@@ -1,0 +1,198 @@
+"""Faults: kills at every kind of write step, Ctrl-C, damaged stores, a lost Dask worker.
+
+The job is tiny (6 x 6 cells, 2 initial conditions each, short budgets): these
+tests are about the store and the command, not the dynamics. docs/reliability.md
+reports what they hold.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+import zarr
+
+from phasejax.config import ConfigError, parse_job
+from phasejax.sweeps import open_dataset, run_job
+from phasejax.sweeps.store import TileStore
+
+JOB = {"kind": "phase_diagram", "name": "tiny", "model": "barrel1",
+       "grid": {"a": {"linspace": [1.5, 2.3, 6]}, "eps": {"logspace": [0.05, 0.8, 6]}},
+       "initial_conditions": {"count": 2, "seed": 1, "seed_from_neighbours": 2},
+       "mapping": {"t_transient": 20, "window": 10, "max_time": 40, "solver": {"dt": 0.05}},
+       "hopf_line": False, "certify": False, "output": {"figures": False}}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    directory = tmp_path_factory.mktemp("reference")
+    ds, _ = run_job(parse_job(JOB), directory, log=lambda _: None)
+    return ds, directory / "tiny.zarr"
+
+
+def _cli(args, env=None, timeout=300):
+    full = dict(os.environ, **(env or {}))
+    return subprocess.run([sys.executable, "-m", "phasejax.cli", *args], capture_output=True, text=True,
+                          env=full, timeout=timeout)
+
+
+def _state(path, reference):
+    """What a kill left: 'none', 'resumable (k tiles)' or 'complete'; checks that the store
+    opens and that every tile marked done holds the reference's values."""
+    if not path.exists():
+        return "none"
+    store = TileStore(path, "a", 6)
+    store.verify()
+    if store.complete:
+        xr.testing.assert_identical(open_dataset(path), reference)
+        return "complete"
+    done = store.tiles_done
+    stored = xr.open_zarr(path, consolidated=False)
+    for t, d in enumerate(done):
+        if d:
+            for name in ("n_r", "label", "attractor_class", "attractor_state", "seed_label"):
+                np.testing.assert_array_equal(stored[name].values[t], reference[name].values[t], err_msg=name)
+    return f"resumable ({sum(done)} tiles)"
+
+
+# (steps counted, k, signal, the state it must leave): a chain of runs on one store,
+# each killed at its own k-th step of that kind, the last one uninterrupted
+SHORT = [
+    ("", 40, "KILL", "none"),                       # in the middle of creating the store
+    ("create: rename", 1, "KILL", "none"),          # created whole under a temporary name, not yet in place
+    ("tile 0: mark done", 1, "KILL", "resumable (0 tiles)"),  # the first tile's chunks written, not marked
+    ("tile", 3, "INT", "resumable (1 tiles)"),      # Ctrl-C as the second tile starts writing
+    ("tile 5: mark done", 1, "KILL", "resumable (5 tiles)"),  # between the last tile's chunks and its mark
+    ("write basin_fraction/", 1, "KILL", "resumable (6 tiles)"),  # finishing: derived variables half written
+    ("finish: mark complete", 1, "KILL", "resumable (6 tiles)"),  # every array in, `complete` not yet
+]
+FULL = [
+    ("", 1, "KILL", "none"),                        # the first write of the store's creation
+    ("", 40, "KILL", "none"),
+    ("create: rename", 1, "KILL", "none"),
+    ("tile 0: mark done", 1, "KILL", "resumable (0 tiles)"),
+    ("write n_r/", 1, "KILL", "resumable (0 tiles)"),         # half-way through a tile's chunks
+    ("tile", 3, "INT", "resumable (1 tiles)"),
+    (".zattrs", 2, "KILL", "resumable (2 tiles)"),  # as the third tile is marked done
+    ("tile 5: mark done", 1, "KILL", "resumable (5 tiles)"),
+    ("write basin_fraction/", 1, "KILL", "resumable (6 tiles)"),
+    ("finish: mark complete", 1, "KILL", "resumable (6 tiles)"),
+    (".zmetadata", 1, "KILL", "complete"),          # after `complete`, before the consolidated metadata
+]
+
+
+@pytest.mark.parametrize("chain", [SHORT, pytest.param(FULL, marks=pytest.mark.slow)], ids=["short", "full"])
+def test_kills_at_every_kind_of_write_step_resume_to_the_identical_dataset(reference, tmp_path, chain):
+    ref = reference[0]
+    job_file = tmp_path / "tiny.yaml"
+    job_file.write_text(yaml.safe_dump(JOB))
+    out = tmp_path / "out"
+    path = out / "tiny.zarr"
+    for match, k, sig, expected in chain:
+        result = _cli(["run", str(job_file), "--out", str(out)],
+                      env={"PHASEJAX_FAULT_MATCH": match, "PHASEJAX_FAULT_AT": str(k), "PHASEJAX_FAULT_SIGNAL": sig})
+        if sig == "KILL":
+            assert result.returncode == -9, (match, k, result.stderr[-2000:])
+        else:
+            assert result.returncode == 130, result.stderr[-2000:]
+            assert result.stderr.splitlines()[-1] == "phasejax: error: interrupted: rerun the same command to resume"
+            assert "Traceback" not in result.stderr
+        assert _state(path, ref) == expected, (match, k)
+    result = _cli(["run", str(job_file), "--out", str(out), "--json"])
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["tiles_computed_now"] == 0
+    xr.testing.assert_identical(open_dataset(path), ref)
+    assert not list(out.glob(".tiny.zarr.tmp-*"))  # the killed creations' leftovers are gone
+
+
+@pytest.fixture
+def finished(reference, tmp_path):
+    path = tmp_path / "tiny.zarr"
+    shutil.copytree(reference[1], path)
+    return path
+
+
+@pytest.mark.parametrize("chunk", ["n_r/0.0", "label/3.0.0", "basin_fraction/0.0.0", "a/0"])
+def test_a_missing_chunk_is_refused_never_read_as_data(finished, chunk, capsys):
+    from phasejax.cli import main
+
+    (finished / chunk).unlink()
+    with pytest.raises(ConfigError, match=f"damaged .*{chunk}"):
+        open_dataset(finished)
+    with pytest.raises(SystemExit) as exit_info:
+        main(["plot", str(finished), "--out", str(finished.parent / "fig.png")])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and err.count("\n") == 1 and chunk in err
+    with pytest.raises(ConfigError, match="damaged"):
+        run_job(parse_job(JOB), finished.parent, log=lambda _: None)
+
+
+def _edit(path, **changes):
+    group = zarr.open_group(str(path), mode="r+")
+    group.attrs.put(group.attrs.asdict() | changes)
+
+
+def test_edited_attributes_are_refused(finished):
+    attrs = dict(zarr.open_group(str(finished), mode="r").attrs)
+    # an unfinished store whose tiles_done claims a tile whose chunks were never written
+    _edit(finished, complete=False)
+    (finished / "n_r" / "4.0").unlink()
+    with pytest.raises(ConfigError, match="not finished"):
+        open_dataset(finished)
+    with pytest.raises(ConfigError, match=r"tiles marked done missing: n_r/4\.0"):
+        run_job(parse_job(JOB), finished.parent, log=lambda _: None)
+    _edit(finished, tiles_done=[True] * 5)
+    with pytest.raises(ConfigError, match="tiles_done .* is not 6 true/false values"):
+        run_job(parse_job(JOB), finished.parent, log=lambda _: None)
+    _edit(finished, tiles_done=attrs["tiles_done"], complete=True, variables=attrs["variables"])
+    with pytest.raises(ConfigError, match="n_r/4.0"):
+        open_dataset(finished)
+    _edit(finished, registry="{not json")
+    with pytest.raises(ConfigError, match="damaged"):
+        run_job(parse_job(JOB), finished.parent, log=lambda _: None)
+
+
+def test_complete_written_early_is_caught(finished):
+    attrs = dict(zarr.open_group(str(finished), mode="r").attrs)
+    shutil.rmtree(finished / "basin_fraction")
+    with pytest.raises(ConfigError, match="basin_fraction"):
+        open_dataset(finished)
+    _edit(finished, variables=None)
+    with pytest.raises(ConfigError, match="without its list of variables"):
+        open_dataset(finished)
+    _edit(finished, variables=attrs["variables"], tiles_done=[True, False] + [True] * 4)
+    with pytest.raises(ConfigError, match="complete with tiles not done"):
+        open_dataset(finished)
+
+
+def test_a_refused_rerun_names_the_fields_and_output_settings_do_not_block(finished, reference):
+    other = json.loads(json.dumps(JOB))
+    other["initial_conditions"]["count"] = 3
+    other["mapping"]["max_time"] = 50
+    with pytest.raises(ConfigError) as info:
+        run_job(parse_job(other), finished.parent, log=lambda _: None)
+    message = str(info.value)
+    assert "initial_conditions.count: 2 -> 3" in message and "mapping.max_time: 40.0 -> 50.0" in message
+    same_data = dict(JOB, output={"figures": True, "netcdf": True, "directory": "elsewhere"})
+    ds, summary = run_job(parse_job(same_data), finished.parent, log=lambda _: None)
+    assert summary["tiles_computed_now"] == 0
+    xr.testing.assert_identical(ds, reference[0])
+
+
+def test_a_dask_worker_killed_mid_job_is_replaced_and_the_result_is_identical(reference, tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    flag = tmp_path / "killed"
+    monkeypatch.setenv("PHASEJAX_FAULT_WORKER", str(flag))
+    small = dict(JOB, grid={"a": {"linspace": [1.5, 2.3, 6]}, "eps": {"logspace": [0.05, 0.8, 6]}},
+                 executor={"kind": "dask", "n_workers": 2, "processes": True})
+    ds, summary = run_job(parse_job(small), tmp_path, log=lambda _: None)
+    assert flag.exists()  # a worker was killed (its pid is in the flag file)
+    assert summary["tiles_computed_now"] == 6
+    ref = reference[0]
+    for name in ref.data_vars:
+        xr.testing.assert_identical(ds[name], ref[name])
