@@ -32,8 +32,14 @@ class ConfigError(ValueError):
     """A job file that cannot run: one message per mistake, each naming field, value and what is allowed."""
 
 
+# the most values one axis may have: a grid beyond this is a typo, not a job (and is
+# refused before numpy is asked for the array); the cost guard refuses far smaller ones
+MAX_AXIS = 10_000
+
+
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # NaN and inf are refused in every float field (a budget of inf s would never end)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 def _finite(value: float, what: str) -> float:
@@ -60,6 +66,8 @@ class Axis(_Strict):
         if given[0] == "values":
             if not spec:
                 raise ValueError("values must hold at least one number")
+            if len(spec) > MAX_AXIS:
+                raise ValueError(f"values must hold at most {MAX_AXIS} numbers (got {len(spec)})")
             for v in spec:
                 _finite(v, "every value")
             if any(b <= a for a, b in zip(spec, spec[1:])):
@@ -68,8 +76,8 @@ class Axis(_Strict):
             low, high, count = spec
             _finite(low, "low")
             _finite(high, "high")
-            if count < 1:
-                raise ValueError(f"count = {count} must be >= 1")
+            if not 1 <= count <= MAX_AXIS:
+                raise ValueError(f"count = {count} must be between 1 and {MAX_AXIS}")
             if count > 1 and not low < high:
                 raise ValueError(f"low = {low} must be < high = {high}")
             if given[0] == "logspace" and low <= 0:
@@ -136,8 +144,8 @@ class SliceAxis(_Strict):
         low, high, count = self.linspace
         _finite(low, "low")
         _finite(high, "high")
-        if count < 2 or not low < high:
-            raise ValueError(f"linspace = {list(self.linspace)} must have low < high and count >= 2")
+        if not 2 <= count <= MAX_AXIS or not low < high:
+            raise ValueError(f"linspace = {list(self.linspace)} must have low < high and 2 <= count <= {MAX_AXIS}")
         return self
 
     def array(self) -> np.ndarray:

@@ -35,7 +35,7 @@ MISTAKES = [
     ("logspace from zero", lambda d: d["grid"].update(eps={"logspace": [0, 1, 3]}), "grid.eps =", "> 0"),
     ("values not increasing", lambda d: d["grid"].update(a={"values": [2.0, 1.0]}), "grid.a =",
      "strictly increasing"),
-    ("nan in values", lambda d: d["grid"].update(a={"values": [float("nan")]}), "grid.a =", "finite"),
+    ("nan in values", lambda d: d["grid"].update(a={"values": [float("nan")]}), "grid.a.values.0 = nan", "finite"),
     ("no initial conditions", lambda d: d["initial_conditions"].update(count=0), "initial_conditions.count = 0",
      "greater than or equal to 1"),
     ("misspelt key", lambda d: d["initial_conditions"].update(cuont=3), "initial_conditions.cuont = 3",

@@ -40,7 +40,11 @@ def validate(job_file, json_output):
     if json_output:
         print(json.dumps(job.model_dump(mode="json")))
     else:
-        print(f"{job_file}: valid {job.kind} job {job.name!r} ({job.model})")
+        from ..sweeps.cost import describe, estimate
+
+        cost = estimate(job)
+        print(f"{job_file}: valid {job.kind} job {job.name!r} ({job.model}); {cost['trajectories']:,} trajectories, "
+              f"up to {describe(cost['seconds'])} on a 2-core machine")
 
 
 @app.command()
@@ -50,12 +54,20 @@ def validate(job_file, json_output):
 @click.option("--netcdf", is_flag=True, help="Also export the dataset as NetCDF beside the zarr store.")
 @click.option("--no-figures", is_flag=True, help="Do not write the job's figures.")
 @click.option("--json", "json_output", is_flag=True, help="Print the run summary as one JSON object.")
-def run(job_file, out_dir, netcdf, no_figures, json_output):
+@click.option("--yes", is_flag=True, help="Run even a job estimated to take longer than 30 min.")
+def run(job_file, out_dir, netcdf, no_figures, json_output, yes):
     """Run (or resume) a YAML job: phase diagram or basin map, stored as zarr tile by tile."""
     from ..plotting.sweeps import plot_dataset
     from ..sweeps import export_netcdf, run_job
+    from ..sweeps.cost import LIMIT_S, describe, estimate
 
     job = _load(job_file)
+    cost = estimate(job)
+    if cost["seconds"] > LIMIT_S and not yes:
+        raise CliError(f"{job_file}: this job is estimated to take up to {describe(cost['seconds'])} on a 2-core "
+                       f"machine ({cost['trajectories']:,} trajectories x up to {job.mapping.max_time:g} s each; "
+                       f"more than {describe(LIMIT_S)}): rerun with --yes to run it anyway, or make the grid, "
+                       "initial_conditions.count or mapping.max_time smaller")
     directory = out_dir or Path(job.output.directory or Path("results") / job.name)
     # before any work: a job must not fail after an hour because its folder cannot be written
     writable_dir("--out" if out_dir else "output.directory", directory)

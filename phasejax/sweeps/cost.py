@@ -1,0 +1,58 @@
+"""How long a job will take, estimated before any work from its size alone.
+
+The estimate is deliberately pessimistic: every trajectory is taken to run its
+whole `max_time` budget (early stopping, which usually ends most of them far
+sooner, is not counted on), at a conservative rate of trajectory-steps per
+second for this project's 2-core machine (docs/performance.md measured the
+RK4 kernel at 21–40 M/s for the one-rod barrel; 20 M/s is used here, less for
+the bigger models and much less for the adaptive solvers), plus certification
+per cell and the borders per branch. `phasejax run` refuses a job estimated
+beyond `LIMIT_S` unless given `--yes` (docs/reliability.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+LIMIT_S = 30 * 60
+# trajectory-steps per second: RK4 on 2 cores (conservative, docs/performance.md)
+RK4_RATE = {"fixed_rod": 30e6, "barrel1": 20e6, "barrel2": 10e6}
+ADAPTIVE_SLOWDOWN = 20.0   # vmapped diffrax Tsit5 ran ~25x slower than RK4 (docs/performance.md)
+ADAPTIVE_DT = 0.01         # assumed mean step of an adaptive solver (s)
+CERTIFY_S_PER_CELL = 0.1   # fig2: ~150 s of certification over 2 500 cells
+BORDERS_S_PER_BRANCH = 90.0  # fig2: 323 s for 6 branches
+
+
+def estimate(job) -> dict:
+    """{'trajectories', 'steps', 'seconds', 'parts'}: the job's worst-case cost on this machine."""
+    mapping = job.mapping
+    if job.kind == "phase_diagram":
+        cells = math.prod(len(axis.array()) for axis in job.grid.values())
+        per_cell = job.initial_conditions.count + job.initial_conditions.seed_from_neighbours
+        trajectories = cells * per_cell
+    else:
+        ic = job.initial_conditions
+        cells = 1
+        trajectories = ic.x.linspace[2] * ic.y.linspace[2]
+    solver = mapping.solver
+    dt = solver.dt if solver.method == "rk4" else ADAPTIVE_DT
+    rate = RK4_RATE.get(job.model, min(RK4_RATE.values()))
+    if solver.method != "rk4":
+        rate /= ADAPTIVE_SLOWDOWN
+    steps = trajectories * mapping.max_time / dt
+    parts = {"integration": steps / rate}
+    if job.certify:
+        parts["certification"] = cells * CERTIFY_S_PER_CELL if job.kind == "phase_diagram" else 60.0
+    borders = getattr(job, "borders", None)
+    if borders is not None:
+        parts["borders"] = borders.max_branches * BORDERS_S_PER_BRANCH
+    return {"trajectories": int(trajectories), "steps": float(steps), "seconds": float(sum(parts.values())),
+            "parts": {k: round(v, 1) for k, v in parts.items()}}
+
+
+def describe(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
