@@ -264,7 +264,8 @@ _FIELD_MESSAGE = re.compile(r"^(?P<name>\w+) = (?P<value>\S+) (?P<allowed>must b
 
 
 def _path(loc) -> str:
-    parts = [str(p) for p in loc if p not in ("phase_diagram", "basins")]
+    # a key that is not a plain name is quoted: one with a newline would split the message
+    parts = [str(p) if re.fullmatch(r"[\w-]+", str(p)) else repr(p) for p in loc if p not in ("phase_diagram", "basins")]
     return ".".join(parts) or "(top level)"
 
 

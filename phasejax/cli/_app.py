@@ -34,7 +34,20 @@ def package_version() -> str:
         return getattr(phasejax, "__version__", "unknown")
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class Interrupted(BaseException):
+    """Ctrl-C (SIGINT): raised by our handler instead of KeyboardInterrupt, which
+    click would turn into an empty line on stderr and exit code 1."""
+
+
+class _Group(click.Group):
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:  # raised where our SIGINT handler is not installed
+            raise Interrupted() from None
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_version(), "--version", prog_name="phasejax", message="%(prog)s %(version)s",
                       help="Print the version and exit.")
 @click.option("--debug", is_flag=True, help="On an error, show the Python traceback (also PHASEJAX_DEBUG=1).")
@@ -50,11 +63,6 @@ OPTION_OF_FIELD = {"a": "--a", "eps": "--eps", "y0": "--y0", "t1": "--t1", "wind
 
 class CliError(Exception):
     """Bad command-line input: printed as one line, exit code 2."""
-
-
-class Interrupted(BaseException):
-    """Ctrl-C (SIGINT): raised by our handler instead of KeyboardInterrupt, which
-    click would turn into an empty line on stderr and exit code 1."""
 
 
 INTERRUPTED = "interrupted: rerun the same command to resume"
