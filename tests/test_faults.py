@@ -196,3 +196,44 @@ def test_a_dask_worker_killed_mid_job_is_replaced_and_the_result_is_identical(re
     ref = reference[0]
     for name in ref.data_vars:
         xr.testing.assert_identical(ds[name], ref[name])
+
+
+def _no_nan_in_summaries(ds):
+    for name in ("n_r", "n_r_sampled", "n_backforth", "n_nonrolling", "n_unresolved", "n_diverged",
+                 "basin_fraction", "found"):
+        assert np.isfinite(ds[name].values.astype(float)).all(), name
+
+
+def test_a_grid_where_balls_leave_the_rod_finishes_with_a_status_per_trajectory(tmp_path):
+    # large gains throw the ball off the rod (docs/model.md: the ball-off-the-rod rule)
+    wild = dict(JOB, name="wild", grid={"a": {"values": [2.4, 5.0, 12.0]}, "eps": {"values": [0.0, 0.01, 3.0]}},
+                initial_conditions={"count": 4, "seed": 2, "seed_from_neighbours": 0,
+                                    "box": {"dphi": [-20.0, 20.0], "dx": [-5.0, 5.0]}})
+    ds, summary = run_job(parse_job(wild), tmp_path, log=lambda _: None)
+    assert ds.attrs["complete"] and summary["tiles_computed_now"] == summary["tiles"]
+    assert ds["n_diverged"].values.sum() > 0  # trajectories that left the rod, recorded as such
+    assert "diverged" in list(ds["class"].values)
+    assert (ds["label"].values >= 0).all()  # every trajectory ends in a class
+    _no_nan_in_summaries(ds)
+
+
+def test_same_job_same_arrays_whatever_executor_runs_the_same_batches(tmp_path):
+    """The rule (docs/reliability.md): arrays are identical whenever every cell is integrated in a
+    batch of the same cells, whoever runs it: local tiles of 6 cells, Dask with 1 worker and
+    tiles of 6, Dask with 2 workers and tiles of 12 (6 a worker). Batches of other cells may
+    change trajectories (measured: tiles of 12 or 36 change labels in 7-9 of these 36 cells)."""
+    pytest.importorskip("distributed")
+    base = dict(JOB, initial_conditions={"count": 2, "seed": 4, "seed_from_neighbours": 0})
+    runs = {}
+    for key, executor in {"local 6": {"cells_per_tile": 6},
+                          "dask 1": {"kind": "dask", "n_workers": 1, "processes": False, "cells_per_tile": 6},
+                          "dask 2": {"kind": "dask", "n_workers": 2, "processes": False, "cells_per_tile": 12}}.items():
+        ds, _ = run_job(parse_job(dict(base, executor=executor)), tmp_path / key.replace(" ", "_"),
+                        log=lambda _: None)
+        runs[key] = ds
+    first = runs.pop("local 6")
+    for key, ds in runs.items():
+        for name in first.data_vars:
+            xr.testing.assert_identical(ds[name], first[name])
+        assert list(ds["class"].values) == list(first["class"].values), key
+        _no_nan_in_summaries(ds)
