@@ -217,21 +217,24 @@ def test_a_grid_where_balls_leave_the_rod_finishes_with_a_status_per_trajectory(
     _no_nan_in_summaries(ds)
 
 
-def test_same_job_same_arrays_whatever_executor_runs_the_same_batches(tmp_path):
-    """The rule (docs/reliability.md): arrays are identical whenever every cell is integrated in a
-    batch of the same cells, whoever runs it: local tiles of 6 cells, Dask with 1 worker and
-    tiles of 6, Dask with 2 workers and tiles of 12 (6 a worker). Batches of other cells may
-    change trajectories (measured: tiles of 12 or 36 change labels in 7-9 of these 36 cells)."""
+def test_same_job_same_arrays_whatever_the_tile_size_and_executor(tmp_path):
+    """Tiles of 6, 12 or 36 cells, local or Dask with 1 or 2 workers (threads; each worker's
+    part is a batch of its own): identical arrays, certification included. (Without seeding:
+    with it a tile is one row, as seeds come from the row before.) Before issue 15 tiles of 12
+    or 36 cells changed labels in 7-9 of these 36 cells: the attractor search decided on its
+    last round from the first trajectory of the batch, and one that had left its rod early
+    gave the whole batch another round; one such tile also crashed certification."""
     pytest.importorskip("distributed")
-    base = dict(JOB, initial_conditions={"count": 2, "seed": 4, "seed_from_neighbours": 0})
+    base = dict(JOB, initial_conditions={"count": 2, "seed": 4, "seed_from_neighbours": 0}, certify=True)
     runs = {}
-    for key, executor in {"local 6": {"cells_per_tile": 6},
-                          "dask 1": {"kind": "dask", "n_workers": 1, "processes": False, "cells_per_tile": 6},
-                          "dask 2": {"kind": "dask", "n_workers": 2, "processes": False, "cells_per_tile": 12}}.items():
+    for key, executor in {"local 6": {"cells_per_tile": 6}, "local 36": {"cells_per_tile": 36},
+                          "dask 1": {"kind": "dask", "n_workers": 1, "processes": False, "cells_per_tile": 12},
+                          "dask 2": {"kind": "dask", "n_workers": 2, "processes": False, "cells_per_tile": 36}}.items():
         ds, _ = run_job(parse_job(dict(base, executor=executor)), tmp_path / key.replace(" ", "_"),
                         log=lambda _: None)
         runs[key] = ds
     first = runs.pop("local 6")
+    assert (first["attractor_certified"].values >= 0).any()  # certification ran
     for key, ds in runs.items():
         for name in first.data_vars:
             xr.testing.assert_identical(ds[name], first[name])

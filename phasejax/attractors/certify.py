@@ -203,8 +203,9 @@ def _cycle_certificates(model, params, jobs: list[_Job], opts: CertifyOptions) -
         orbits[k] = o
     converged = [k for k, o in enumerate(orbits) if o.converged]
     samples = _orbit_samples(model, [orbits[k] for k in converged], sh)
-    inside = _inside(model, _take(params, cells[converged]), np.asarray(samples).reshape(len(converged), -1,
-                                                                                          model.dim))
+    # no orbit converged (a tile of cells whose cycles all failed Newton): nothing to check
+    inside = _inside(model, _take(params, cells[converged]), np.asarray(samples).reshape(
+        len(converged), -1, model.dim)) if converged else []
     good = [k for k, ok in zip(converged, inside) if ok]
     out = [Certificate(NOT_CONVERGED, state=o.state, period=o.period, winding=o.winding, q=j.q)
            for o, j in zip(orbits, jobs)]

@@ -109,7 +109,10 @@ def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: M
         elapsed[active] += result.t_final
         state[active] = result.final_state
         ok = result.status == Status.OK
-        last_round = elapsed[active[0]] + round_length > opts.max_time + 1e-9
+        # every trajectory still active has run `rounds` whole rounds; the first one's own
+        # elapsed time was used here, and where it had stopped early (off the rod) the whole
+        # batch got another round: results then depended on which cells shared the batch
+        last_round = (rounds + 1) * round_length > opts.max_time + 1e-9
         features = iter(())
         if ok.any():
             ok_params = _take(active_params, ok)
