@@ -265,7 +265,8 @@ _FIELD_MESSAGE = re.compile(r"^(?P<name>\w+) = (?P<value>\S+) (?P<allowed>must b
 
 def _path(loc) -> str:
     # a key that is not a plain name is quoted: one with a newline would split the message
-    parts = [str(p) if re.fullmatch(r"[\w-]+", str(p)) else repr(p) for p in loc if p not in ("phase_diagram", "basins")]
+    parts = [str(p) if re.fullmatch(r"[\w-]+", str(p)) else repr(p)
+             for p in loc if p not in ("phase_diagram", "basins")]
     return ".".join(parts) or "(top level)"
 
 

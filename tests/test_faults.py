@@ -149,7 +149,7 @@ def test_edited_attributes_are_refused(finished):
     _edit(finished, tiles_done=[True] * 5)
     with pytest.raises(ConfigError, match="tiles_done .* is not 6 true/false values"):
         run_job(parse_job(JOB), finished.parent, log=lambda _: None)
-    _edit(finished, tiles_done=attrs["tiles_done"], complete=True, variables=attrs["variables"])
+    _edit(finished, tiles_done=attrs["tiles_done"], complete=True, stored_variables=attrs["stored_variables"])
     with pytest.raises(ConfigError, match="n_r/4.0"):
         open_dataset(finished)
     _edit(finished, registry="{not json")
@@ -162,10 +162,10 @@ def test_complete_written_early_is_caught(finished):
     shutil.rmtree(finished / "basin_fraction")
     with pytest.raises(ConfigError, match="basin_fraction"):
         open_dataset(finished)
-    _edit(finished, variables=None)
+    _edit(finished, stored_variables=None)
     with pytest.raises(ConfigError, match="without its list of variables"):
         open_dataset(finished)
-    _edit(finished, variables=attrs["variables"], tiles_done=[True, False] + [True] * 4)
+    _edit(finished, stored_variables=attrs["stored_variables"], tiles_done=[True, False] + [True] * 4)
     with pytest.raises(ConfigError, match="complete with tiles not done"):
         open_dataset(finished)
 

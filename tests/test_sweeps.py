@@ -188,10 +188,18 @@ def test_a_tile_is_marked_done_with_its_registry_in_one_write(tmp_path, monkeypa
 
 
 def test_a_store_whose_creation_was_interrupted_is_made_again(tmp_path):
+    # creation builds the store under a temporary name: a kill leaves only that, which the
+    # next run removes; a folder at the store's path that holds no job config is not ours
+    # to delete, and is refused
     from phasejax.sweeps.store import TileStore
 
     path = tmp_path / "s.zarr"
-    zarr.open_group(str(path), mode="w")  # a group, but no config: killed while creating it
+    zarr.open_group(str(tmp_path / ".s.zarr.tmp-999999999"), mode="w")  # its process is gone
     template = xr.Dataset({"label": ("row", np.full(2, -1, np.int32))})
     store = TileStore.open_or_create(path, lambda: template, "row", 2, {"job": 1}, {"names": []})
     assert store.tiles_done == [False, False] and json.loads(store.attrs["config"]) == {"job": 1}
+    assert [p.name for p in tmp_path.iterdir()] == ["s.zarr"]
+    other = tmp_path / "other.zarr"
+    zarr.open_group(str(other), mode="w")
+    with pytest.raises(ConfigError, match="not a phasejax store"):
+        TileStore.open_or_create(other, lambda: template, "row", 2, {"job": 1}, {"names": []})

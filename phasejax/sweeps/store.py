@@ -272,7 +272,7 @@ class TileStore:
             raise _damaged(self.path, f"chunks missing after finishing: {', '.join(missing[:4])}")
         group = zarr.open_group(str(self.path), mode="r+")
         faults.step("finish: mark complete")
-        group.attrs.put(attrs | {"complete": True, "variables": names})  # the last write of the job
+        group.attrs.put(attrs | {"complete": True, "stored_variables": names})  # the last write of the job
         zarr.consolidate_metadata(str(self.path))
         return open_dataset(self.path)
 
@@ -280,7 +280,7 @@ class TileStore:
 def _check_complete(path: Path, attrs: dict) -> None:
     if not all(attrs.get("tiles_done", [True])):
         raise _damaged(path, "marked complete with tiles not done")
-    names = attrs.get("variables")
+    names = attrs.get("stored_variables")
     if not isinstance(names, list) or not names:
         raise _damaged(path, "marked complete without its list of variables")
     missing = _missing(path, names)
@@ -317,7 +317,8 @@ def open_dataset(path: str | Path) -> xr.Dataset:
     except Exception as err:  # noqa: BLE001  (not NetCDF, truncated, unreadable)
         reason = err.strerror if isinstance(err, OSError) and err.strerror else "neither a zarr folder nor NetCDF"
         raise ConfigError(f"{path}: not a dataset ({reason})") from None
-    for key in ("grid_dims", "tiles_done", "variables", "tiled_variables"):  # NetCDF attributes hold lists as JSON text
+    # NetCDF attributes hold lists as JSON text
+    for key in ("grid_dims", "tiles_done", "stored_variables", "tiled_variables"):
         if isinstance(ds.attrs.get(key), str):
             ds.attrs[key] = json.loads(ds.attrs[key])
     if not ds.attrs.get("complete", False) and "tiles_done" in ds.attrs:
