@@ -97,7 +97,7 @@ class Axis(_Strict):
 class SolverConfig(_Strict):
     method: Literal["rk4", "tsit5", "dopri5", "dopri8"] = Field(
         "rk4", description="rk4: fixed step (production); the others adaptive (diffrax).")
-    dt: Annotated[float, Field(gt=0, le=0.05)] = Field(0.01, description="RK4 step (s).")
+    dt: Annotated[float, Field(ge=1e-5, le=0.05)] = Field(0.01, description="RK4 step (s).")
     rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
     atol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
 
@@ -107,8 +107,9 @@ class MappingConfig(_Strict):
 
     t_transient: Annotated[float, Field(gt=0)] = Field(300.0, description="Integration before each window (s).")
     window: Annotated[float, Field(gt=0)] = Field(100.0, description="Recorded window per round (s).")
-    save_dt: Annotated[float, Field(gt=0)] = Field(0.05, description="Sampling interval of the window (s).")
-    max_time: Annotated[float, Field(gt=0)] = Field(1600.0, description="Integration budget per trajectory (s).")
+    save_dt: Annotated[float, Field(ge=1e-4)] = Field(0.05, description="Sampling interval of the window (s).")
+    max_time: Annotated[float, Field(gt=0, le=1e7)] = Field(1600.0,
+                                                           description="Integration budget per trajectory (s).")
     settle_tol: Annotated[float, Field(gt=0, lt=1)] = Field(1e-3, description="Relative return tolerance.")
     solver: SolverConfig = SolverConfig()
 
@@ -117,6 +118,10 @@ class MappingConfig(_Strict):
         if self.t_transient + self.window > self.max_time:
             raise ValueError(f"max_time = {self.max_time} must be >= t_transient + window = "
                              f"{self.t_transient + self.window}")
+        steps = (self.t_transient + self.window) / self.solver.dt
+        if steps > 2**31 - 1:  # the RK4 kernel counts a round's steps in a 32-bit integer
+            raise ValueError(f"t_transient = {self.t_transient} must be <= {(2**31 - 1) * self.solver.dt:g} - window "
+                             f"at solver.dt = {self.solver.dt} (2^31 steps a round)")
         if self.window < 4 * self.save_dt:
             raise ValueError(f"window = {self.window} must be >= 4 save_dt = {4 * self.save_dt}")
         return self

@@ -280,6 +280,9 @@ def _diffrax_chunk(model: AbstractModel, solver: Solver, n_window: int, params, 
     return jax.vmap(one)(params, y0)
 
 
+MAX_WINDOW_SAMPLES = 10_000_000  # samples per trajectory's window: beyond it, no memory holds a batch
+
+
 def integrate(
     model: AbstractModel,
     params: AbstractParams,
@@ -317,6 +320,9 @@ def integrate(
         if not (math.isfinite(window) and 0 < window <= t1 - t0):
             raise ParameterError("window", window, f"> 0 and <= t1 - t0 = {t1 - t0}")
         _check_finite_positive("save_dt", save_dt)
+        if not window / save_dt <= MAX_WINDOW_SAMPLES:  # a save_dt of 1e-300 overflowed int() here
+            raise ParameterError("save_dt", save_dt, f">= window / {MAX_WINDOW_SAMPLES:.0e} = "
+                                                     f"{window / MAX_WINDOW_SAMPLES:g} (at most that many samples)")
         n_window = int(round(window / save_dt)) + 1
     if chunk_size < 1:
         raise ParameterError("chunk_size", chunk_size, "an integer >= 1")

@@ -20,7 +20,7 @@ import pytest
 import yaml
 
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import HealthCheck, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from phasejax.cli import main  # noqa: E402
@@ -349,6 +349,7 @@ def _refused_naming(err, fields):
        y0=st.one_of(st.just([0.0, 4.0, 0.0, 0.0, 0.0]), st.lists(FLOAT, max_size=6)),
        t1=st.one_of(st.just(0.5), FLOAT), window=st.one_of(st.just(0.2), st.none(), FLOAT),
        save_dt=st.one_of(st.just(0.05), FLOAT))
+@example(a=1.9, eps=0.25, y0=[0.0, 4.0, 0.0, 0.0, 0.0], t1=0.5, window=0.2, save_dt=5e-324)  # found by nightly
 def test_integrate_arguments_work_or_are_refused_naming_the_field(a, eps, y0, t1, window, save_dt):
     model = get_model("barrel1")
     valid = (a == 1.9 and eps == 0.25 and len(y0) == 5 and y0[1] == 4.0 and t1 == 0.5 and window in (0.2, None)
