@@ -86,7 +86,11 @@ FULL = [
 ]
 
 
-@pytest.mark.parametrize("chain", [SHORT, pytest.param(FULL, marks=pytest.mark.slow)], ids=["short", "full"])
+NIGHTLY = os.environ.get("PHASEJAX_NIGHTLY", "") not in ("", "0")
+
+
+@pytest.mark.parametrize("chain", [SHORT, pytest.param(FULL, marks=[pytest.mark.slow, pytest.mark.skipif(
+    not NIGHTLY, reason="11 kills, ~90 s: PHASEJAX_NIGHTLY=1")])], ids=["short", "full"])
 def test_kills_at_every_kind_of_write_step_resume_to_the_identical_dataset(reference, tmp_path, chain):
     ref = reference[0]
     job_file = tmp_path / "tiny.yaml"

@@ -3,9 +3,9 @@
 Every input either works or is refused with one message naming the field; the
 generated job files and command lines are checked without running the engine
 (its entry points are replaced by a stub that says "reached"), the API's
-argument checks with the real functions. `HYPOTHESIS_PROFILE=nightly` runs 10x
-the examples, with fresh random ones (the default profile is derandomized:
-the same examples every run).
+argument checks with the real functions. `HYPOTHESIS_PROFILE=nightly` (or
+`PHASEJAX_NIGHTLY=1`) runs 10x the examples, with fresh random ones (the
+default profile is derandomized: the same examples every run).
 """
 
 import contextlib
@@ -34,8 +34,11 @@ from phasejax.flow import integrate as real_integrate  # noqa: E402
 settings.register_profile("default", derandomize=True, deadline=None, database=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("nightly", deadline=None, suppress_health_check=[HealthCheck.too_slow])
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
-SCALE = 10 if os.environ.get("HYPOTHESIS_PROFILE") == "nightly" else 1
+# HYPOTHESIS_PROFILE=nightly (or PHASEJAX_NIGHTLY=1, which also runs the long fault chain)
+PROFILE = os.environ.get("HYPOTHESIS_PROFILE") or (
+    "nightly" if os.environ.get("PHASEJAX_NIGHTLY", "") not in ("", "0") else "default")
+settings.load_profile(PROFILE)
+SCALE = 10 if PROFILE == "nightly" else 1
 
 CONFIGS = Path(__file__).parent.parent / "configs"
 
