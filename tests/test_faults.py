@@ -244,3 +244,16 @@ def test_same_job_same_arrays_whatever_the_tile_size_and_executor(tmp_path):
             xr.testing.assert_identical(ds[name], first[name])
         assert list(ds["class"].values) == list(first["class"].values), key
         _no_nan_in_summaries(ds)
+
+
+def test_a_finished_store_of_an_older_phasejax_still_opens(finished, reference):
+    # stores made before issue 15 have neither list and may lack all-fill chunks
+    group = zarr.open_group(str(finished), mode="r+")
+    attrs = group.attrs.asdict()
+    del attrs["tiled_variables"], attrs["stored_variables"]
+    group.attrs.put(attrs)
+    (finished / "seed_label" / "0.0.0").unlink()  # never written by zarr's default: all fill values
+    assert open_dataset(finished).attrs["complete"]
+    shutil.rmtree(finished / "basin_fraction")
+    with pytest.raises(ConfigError, match="without basin_fraction"):
+        open_dataset(finished)

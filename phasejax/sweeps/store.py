@@ -280,6 +280,12 @@ class TileStore:
 def _check_complete(path: Path, attrs: dict) -> None:
     if not all(attrs.get("tiles_done", [True])):
         raise _damaged(path, "marked complete with tiles not done")
+    if "tiled_variables" not in attrs and "stored_variables" not in attrs:
+        # made before chunks were all written and listed (older phasejax): the variables finishing
+        # writes must be there; its chunks cannot be checked (all-fill ones were never written)
+        if not (path / "basin_fraction" / ".zarray").exists():
+            raise _damaged(path, "marked complete without basin_fraction")
+        return
     names = attrs.get("stored_variables")
     if not isinstance(names, list) or not names:
         raise _damaged(path, "marked complete without its list of variables")
