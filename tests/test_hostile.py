@@ -395,6 +395,7 @@ def test_catalogue_arguments_are_refused_naming_the_field(a, n_ic, t_transient, 
 @settings(max_examples=150 * SCALE)
 @given(a=st.one_of(st.just(1.9), FLOAT), state=st.lists(FLOAT, min_size=0, max_size=7),
        period=FLOAT, winding=st.integers(-3, 3))
+@example(a=1.9, state=[0.0, 0.0, 0.0, 0.0, math.inf], period=1.0, winding=0)  # was accepted (full suite)
 def test_shoot_arguments_are_refused_naming_the_field(a, state, period, winding):
     from phasejax.cycles import shoot
 

@@ -185,6 +185,8 @@ def shoot_batch(model: AbstractModel, params, states, periods, windings, *,
         return []
     if not np.all(np.isfinite(periods) & (periods > 0)):
         raise ParameterError("period", periods.tolist(), "finite and > 0 for every orbit")
+    if not np.all(np.isfinite(states)):
+        raise ParameterError("state", states[~np.isfinite(states)].flat[0].item(), "finite numbers for every orbit")
     params = params.broadcast((n,))
     shifts = np.stack([np.asarray(angle_shift(model, int(w))) for w in windings])
     out: list[PeriodicOrbit | None] = [None] * n
@@ -225,6 +227,8 @@ def shoot(model: AbstractModel, params, state, period: float, winding: int = 0, 
     state = np.asarray(state, dtype=float)
     if state.shape != (model.dim,):
         raise ParameterError("state", f"shape {state.shape}", f"shape ({model.dim},)")
+    if not np.all(np.isfinite(state)):  # Newton from inf ran to its iteration limit (found by hypothesis)
+        raise ParameterError("state", state[~np.isfinite(state)].flat[0].item(), "finite numbers")
     if not (math.isfinite(period) and period > 0):
         raise ParameterError("period", period, "finite and > 0")
     shift = angle_shift(model, int(winding))
