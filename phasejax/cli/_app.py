@@ -19,6 +19,10 @@ from pathlib import Path
 
 import click
 
+from ..interrupt import MESSAGE as INTERRUPTED
+from ..interrupt import Interrupted
+from ..interrupt import handler as _on_sigint
+from ..interrupt import reset as _reset_interrupt
 from ..models import ParameterError, get_model
 
 
@@ -32,11 +36,6 @@ def package_version() -> str:
         import phasejax
 
         return getattr(phasejax, "__version__", "unknown")
-
-
-class Interrupted(BaseException):
-    """Ctrl-C (SIGINT): raised by our handler instead of KeyboardInterrupt, which
-    click would turn into an empty line on stderr and exit code 1."""
 
 
 class _Group(click.Group):
@@ -63,9 +62,6 @@ OPTION_OF_FIELD = {"a": "--a", "eps": "--eps", "y0": "--y0", "t1": "--t1", "wind
 
 class CliError(Exception):
     """Bad command-line input: printed as one line, exit code 2."""
-
-
-INTERRUPTED = "interrupted: rerun the same command to resume"
 
 
 def _probe(folder: Path) -> None:
@@ -137,10 +133,6 @@ def _one_line(prog: str, message: str) -> None:
     print(f"{prog}: error: {' '.join(message.split())}", file=sys.stderr)
 
 
-def _on_sigint(signum, frame):
-    raise Interrupted()
-
-
 def main(argv: list[str] | None = None) -> None:
     """Entry point: every error one line on stderr; exit 2 for bad input, 1 for a
     failure during the work, 130 for Ctrl-C; `--debug` shows the traceback instead."""
@@ -154,6 +146,14 @@ def main(argv: list[str] | None = None) -> None:
         args = [a for a in args if a != "--debug"]
     if not args:  # the bare command: its help on stdout, exit 0 (click would make it a usage error)
         args = ["--help"]
+    _reset_interrupt()
+    unraisable = sys.unraisablehook
+
+    def quiet_interrupt(info):  # a Ctrl-C raised in a gc callback: dropped there, raised again later
+        if not isinstance(info.exc_value, (Interrupted, KeyboardInterrupt)):
+            unraisable(info)
+
+    sys.unraisablehook = quiet_interrupt
     previous = signal.getsignal(signal.SIGINT)
     if previous is signal.default_int_handler:  # not when a caller (a test, a notebook) has its own
         signal.signal(signal.SIGINT, _on_sigint)
@@ -190,6 +190,7 @@ def main(argv: list[str] | None = None) -> None:
         _one_line(prog, f"failed: {type(err).__name__}: {err} (rerun with --debug for the traceback)")
         sys.exit(1)
     finally:
+        sys.unraisablehook = unraisable
         if previous is signal.default_int_handler:
             signal.signal(signal.SIGINT, previous)
     sys.exit(code if isinstance(code, int) else 0)

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from ..interrupt import check as check_interrupt
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
 from .executors import executor_for
@@ -87,6 +88,7 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     start, pixels, total = time.perf_counter(), 0, len(ys) * len(xs)
     with executor_for(job.executor, needed=not all(done)) as executor:
         for t, rows in enumerate(tiles):
+            check_interrupt()  # a Ctrl-C whose exception was lost (phasejax/interrupt.py)
             if done[t]:
                 continue
             # one catalogue per pixel row, all rows of the tile in one batch

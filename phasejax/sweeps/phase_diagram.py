@@ -36,6 +36,7 @@ import xarray as xr
 from ..attractors import MappingOptions, default_box, sample_box
 from ..attractors.certify import CODES, NOT_CONVERGED, UNSTABLE, CertifyOptions
 from ..flow import Solver
+from ..interrupt import check as check_interrupt
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
 from .executors import executor_for
@@ -376,6 +377,7 @@ def run_phase_diagram(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
     prev = None
     with executor_for(job.executor, needed=not all(done)) as executor:
         for t, rows in enumerate(tiles):
+            check_interrupt()  # a Ctrl-C whose exception was lost (phasejax/interrupt.py)
             if done[t]:
                 prev = None
                 cells_done += len(rows) * grid.n_cols

@@ -40,6 +40,7 @@ import xarray as xr
 import zarr
 
 from ..config import ConfigError
+from ..interrupt import check as check_interrupt
 from . import faults
 
 # zarr format 2: its fixed-length string type (class names) is specified; format 3's is not yet
@@ -244,6 +245,7 @@ class TileStore:
         attrs["tiles_done"] = [bool(d) or k == tile for k, d in enumerate(attrs["tiles_done"])]
         attrs["registry"] = json.dumps(registry)
         faults.step(f"tile {tile}: mark done")
+        check_interrupt()  # not marked done after a Ctrl-C: the tile is computed again on resume
         # one atomic write (zarr writes a temporary file and renames it): `attrs.update`
         # would write key by key, and a kill between the two left a tile marked done
         # with the registry of before it, so its labels named the wrong classes
