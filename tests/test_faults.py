@@ -216,9 +216,27 @@ def test_a_grid_where_balls_leave_the_rod_finishes_with_a_status_per_trajectory(
     ds, summary = run_job(parse_job(wild), tmp_path, log=lambda _: None)
     assert ds.attrs["complete"] and summary["tiles_computed_now"] == summary["tiles"]
     assert ds["n_diverged"].values.sum() > 0  # trajectories that left the rod, recorded as such
-    assert "diverged" in list(ds["class"].values)
     assert (ds["label"].values >= 0).all()  # every trajectory ends in a class
+    status, label = ds["status"].values, ds["label"].values
+    assert (status == 3).any()  # off_rod, per trajectory
+    diverged = list(ds["class"].values).index("diverged")
+    np.testing.assert_array_equal(np.isin(status, (2, 3)), label == diverged)
+    np.testing.assert_array_equal(np.isin(status, (2, 3)).sum(axis=-1), ds["n_diverged"].values)
     _no_nan_in_summaries(ds)
+
+
+def test_an_adaptive_solver_out_of_steps_is_recorded_per_trajectory():
+    from phasejax.attractors import MappingOptions, catalogue_cells
+    from phasejax.flow import Solver, Status
+    from phasejax.models import get_model
+
+    model = get_model("barrel1")
+    options = MappingOptions(t_transient=10, window=5, max_time=15, solver=Solver(method="tsit5", max_steps=16))
+    params = [model.default_params(), model.default_params().replace(a=2.2)]
+    y0 = [np.array([[0.0, 4.0, 0.0, 0.0, 0.0], [0.0, 0.5, 0.1, 0.0, 0.0]])] * 2
+    for cat in catalogue_cells(model, params, y0, options=options, certify=False):
+        assert list(cat.statuses) == [Status.MAX_STEPS] * 2
+        assert [a.kind for a in cat.attractors] == ["unresolved"] and cat.n_r == 0
 
 
 def test_same_job_same_arrays_whatever_the_tile_size_and_executor(tmp_path):

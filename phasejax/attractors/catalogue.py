@@ -57,6 +57,7 @@ class Catalogue:
     stats: dict
     certified: bool = False  # entries refined by Newton (`certify`), merged where one orbit
     n_r_sampled: int | None = None  # n_r before certification (None: not certified, then n_r)
+    statuses: np.ndarray | None = None  # how each initial condition's integration ended (flow.Status codes)
 
     def _classes(self, kinds) -> int:
         """Symmetry classes of these kinds; once certified, of certified stable entries only."""
@@ -128,7 +129,8 @@ def _assemble(model: AbstractModel, params_dict: dict, outcomes: list[Outcome], 
     class_ids: dict[int, int] = {}
     for a in attractors:  # classes numbered in order of appearance in the sorted list
         a.symmetry_class = class_ids.setdefault(a.symmetry_class, len(class_ids))
-    return Catalogue(model.name, params_dict, n, seed, attractors, labels, stats)
+    statuses = np.array([o.status for o in outcomes], dtype=np.int8)
+    return Catalogue(model.name, params_dict, n, seed, attractors, labels, stats, statuses=statuses)
 
 
 def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes: dict, options,
@@ -185,7 +187,7 @@ def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes
         a.symmetry_class = class_ids.setdefault(a.symmetry_class, len(class_ids))
     stats = dict(cat.stats, certify_wall_s=round(wall, 3), merged_entries=len(atts) - len(keep))
     return Catalogue(cat.model, cat.params, cat.n_ic, cat.seed, merged, labels, stats, certified=True,
-                     n_r_sampled=cat.n_r)
+                     n_r_sampled=cat.n_r, statuses=cat.statuses)
 
 
 def _stats(mapped, wall: float) -> dict:

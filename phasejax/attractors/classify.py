@@ -33,6 +33,7 @@ class Outcome:
     p: int | None = None
     q: int | None = None
     direction: int = 0
+    status: int = 0  # how its integration ended (flow.Status: 0 ok, 1 max_steps, 2 non_finite, 3 off_rod, ...)
 
     @property
     def label(self) -> str | None:
@@ -41,7 +42,7 @@ class Outcome:
 
 def from_status(status: int, features: Features) -> Outcome:
     kind = "diverged" if status in (Status.NON_FINITE, Status.OFF_ROD) else "unresolved"
-    return Outcome(kind, features)
+    return Outcome(kind, features, status=int(status))
 
 
 def classify_settled(f: Features) -> Outcome:

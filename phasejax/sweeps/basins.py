@@ -24,7 +24,7 @@ from ..interrupt import check as check_interrupt
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
 from .executors import executor_for
-from .phase_diagram import TRAJECTORIES_PER_TILE, certify_options, mapping_options
+from .phase_diagram import STATUS_DOC, TRAJECTORIES_PER_TILE, certify_options, mapping_options
 from .provenance import provenance
 from .store import TileStore
 
@@ -40,7 +40,9 @@ def _template(job, model, params) -> xr.Dataset:
     ds = xr.Dataset(
         {"label": ((ydim, xdim), np.full((len(ys), len(xs)), NO_CLASS, np.int32),
                    {"long_name": "attractor class reached from each initial condition",
-                    "description": "index into the class coordinate"})},
+                    "description": "index into the class coordinate"}),
+         "status": ((ydim, xdim), np.zeros((len(ys), len(xs)), np.int8),
+                    {"long_name": "how each initial condition's integration ended", "description": STATUS_DOC})},
         coords={dim: (dim, values, {"long_name": f"initial {_symbol(name)}", "units": _unit(name)})
                 for dim, values, name in ((ydim, ys, ic.y.coordinate), (xdim, xs, ic.x.coordinate))})
     ds.attrs.update(provenance(job), kind="basins", title=f"basins of {job.model}",
@@ -101,7 +103,9 @@ def run_basins(job, directory, *, log=print) -> tuple[xr.Dataset, dict]:
                                        certify=certify_options(job))
             labels = np.stack([np.asarray(registry.assign(cat.attractors), dtype=np.int32)[cat.labels]
                                for cat in cats])
-            store.write_tile(t, slice(rows[0], rows[-1] + 1), {"label": labels},
+            statuses = np.stack([np.zeros(len(xs), np.int8) if cat.statuses is None else cat.statuses
+                                 for cat in cats])
+            store.write_tile(t, slice(rows[0], rows[-1] + 1), {"label": labels, "status": statuses},
                              registry.as_dict())
             pixels += labels.size
             elapsed = time.perf_counter() - start

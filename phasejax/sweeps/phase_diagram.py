@@ -43,6 +43,8 @@ from .executors import executor_for
 from .provenance import provenance
 from .store import TileStore
 
+STATUS_DOC = ("0 ok (settled, or ran its whole budget), 1 max_steps (an adaptive solver ran out of steps), "
+              "2 non_finite (diverged), 3 off_rod (a ball left its rod), 4 solver_failed")
 MAX_SLOTS = 24  # attractors stored per cell (a cell with more keeps the largest basins and says so)
 FEW = 2
 MARGIN = 0.05
@@ -116,6 +118,9 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
         "label": (dims + ("ic",), full((n_ic,), NO_CLASS, np.int32),
                   {"long_name": "attractor class reached from each random initial condition",
                    "description": "index into the class coordinate"}),
+        "status": (dims + ("ic",), full((n_ic,), 0, np.int8),
+                   {"long_name": "how each random initial condition's integration ended",
+                    "description": STATUS_DOC}),
         "seed_label": (dims + ("seed",), full((n_seed,), NO_CLASS, np.int32),
                        {"long_name": "attractor class reached from each neighbour-seeded initial condition",
                         "description": "-1: no seed in this slot"}),
@@ -215,6 +220,7 @@ def _cell_record(cat, ids, n_ic, n_seed, dim):
         "n_unresolved": int(sum(hits[k] for k, a in enumerate(atts) if a.kind == "unresolved")),
         "n_diverged": int(sum(hits[k] for k, a in enumerate(atts) if a.kind == "diverged")),
         "label": random_labels,
+        "status": (np.zeros(n_ic, np.int8) if cat.statuses is None else cat.statuses[:n_ic]),
         "seed_label": np.concatenate([seed_labels, np.full(n_seed - len(seed_labels), NO_CLASS)]),
         "attractors_truncated": len(atts) > MAX_SLOTS,
         "attractor_class": np.full(MAX_SLOTS, NO_CLASS), "attractor_direction": np.zeros(MAX_SLOTS, np.int8),
