@@ -182,7 +182,8 @@ def test_a_refused_rerun_names_the_fields_and_output_settings_do_not_block(finis
         run_job(parse_job(other), finished.parent, log=lambda _: None)
     message = str(info.value)
     assert "initial_conditions.count: 2 -> 3" in message and "mapping.max_time: 40.0 -> 50.0" in message
-    same_data = dict(JOB, output={"figures": True, "netcdf": True, "directory": "elsewhere"})
+    same_data = dict(JOB, output={"figures": True, "netcdf": True, "directory": "elsewhere"},
+                     executor={"kind": "dask", "n_workers": 3, "processes": False})
     ds, summary = run_job(parse_job(same_data), finished.parent, log=lambda _: None)
     assert summary["tiles_computed_now"] == 0
     xr.testing.assert_identical(ds, reference[0])

@@ -23,7 +23,7 @@ chunk file is damage, never data: opening a store checks that every chunk of
 every tile marked done (of every variable, once complete) is present, and a
 damaged store is refused with a message naming what is missing, as is a store
 made by a different job config (naming the fields that differ; settings that
-change no data, ``output.*``, are not compared).
+change no data, ``output.*`` and the executor but its ``cells_per_tile``, are not compared).
 """
 
 from __future__ import annotations
@@ -45,8 +45,9 @@ from . import faults
 
 # zarr format 2: its fixed-length string type (class names) is specified; format 3's is not yet
 ZARR_FORMAT = 2
-# job settings that change no stored data: a resume may change them
-NO_DATA_FIELDS = ("output",)
+# job settings that change no stored data: a resume may change them (who computes the
+# tiles changes no array: tests/test_faults.py; cells_per_tile changes the tiles, and stays)
+NO_DATA_FIELDS = ("output", "executor.kind", "executor.address", "executor.n_workers", "executor.processes")
 
 
 def _attrs(path: Path) -> dict:
