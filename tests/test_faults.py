@@ -276,3 +276,32 @@ def test_a_finished_store_of_an_older_phasejax_still_opens(finished, reference):
     shutil.rmtree(finished / "basin_fraction")
     with pytest.raises(ConfigError, match="without basin_fraction"):
         open_dataset(finished)
+
+
+def test_a_full_disk_during_the_work_exits_1_with_one_line_and_resumes(reference, tmp_path, capsys, monkeypatch):
+    import errno
+
+    from phasejax.cli import main
+
+    job_file = tmp_path / "tiny.yaml"
+    job_file.write_text(yaml.safe_dump(JOB))
+    original = TileStore.write_tile
+
+    def full_disk(self, tile, *args, **kwargs):
+        if tile == 2:
+            raise OSError(errno.ENOSPC, "No space left on device", str(self.path / "label" / "2.0.0"))
+        return original(self, tile, *args, **kwargs)
+
+    monkeypatch.setattr(TileStore, "write_tile", full_disk)
+    with pytest.raises(SystemExit) as exit_info:
+        main(["run", str(job_file), "--out", str(tmp_path)])
+    err = capsys.readouterr().err.splitlines()
+    assert exit_info.value.code == 1
+    assert err[-1] == (f"phasejax: error: {tmp_path / 'tiny.zarr' / 'label' / '2.0.0'}: No space left on device "
+                       "(rerun the same command to resume once it is fixed)")
+    assert not any("Traceback" in line for line in err)
+    monkeypatch.setattr(TileStore, "write_tile", original)
+    with pytest.raises(SystemExit) as exit_info:
+        main(["run", str(job_file), "--out", str(tmp_path)])
+    assert exit_info.value.code == 0
+    xr.testing.assert_identical(open_dataset(tmp_path / "tiny.zarr"), reference[0])
