@@ -33,8 +33,14 @@ class ConfigError(ValueError):
     """A job file that cannot run: one message per mistake, each naming field, value and what is allowed."""
 
 
+# the most values one axis may have: a grid beyond this is a typo, not a job (and is
+# refused before numpy is asked for the array); the cost guard refuses far smaller ones
+MAX_AXIS = 10_000
+
+
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # NaN and inf are refused in every float field (a budget of inf s would never end)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 def _finite(value: float, what: str) -> float:
@@ -61,6 +67,8 @@ class Axis(_Strict):
         if given[0] == "values":
             if not spec:
                 raise ValueError("values must hold at least one number")
+            if len(spec) > MAX_AXIS:
+                raise ValueError(f"values must hold at most {MAX_AXIS} numbers (got {len(spec)})")
             for v in spec:
                 _finite(v, "every value")
             if any(b <= a for a, b in zip(spec, spec[1:])):
@@ -69,8 +77,8 @@ class Axis(_Strict):
             low, high, count = spec
             _finite(low, "low")
             _finite(high, "high")
-            if count < 1:
-                raise ValueError(f"count = {count} must be >= 1")
+            if not 1 <= count <= MAX_AXIS:
+                raise ValueError(f"count = {count} must be between 1 and {MAX_AXIS}")
             if count > 1 and not low < high:
                 raise ValueError(f"low = {low} must be < high = {high}")
             if given[0] == "logspace" and low <= 0:
@@ -90,7 +98,7 @@ class Axis(_Strict):
 class SolverConfig(_Strict):
     method: Literal["rk4", "tsit5", "dopri5", "dopri8"] = Field(
         "rk4", description="rk4: fixed step (production); the others adaptive (diffrax).")
-    dt: Annotated[float, Field(gt=0, le=0.05)] = Field(0.01, description="RK4 step (s).")
+    dt: Annotated[float, Field(ge=1e-5, le=0.05)] = Field(0.01, description="RK4 step (s).")
     rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
     atol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
 
@@ -100,8 +108,9 @@ class MappingConfig(_Strict):
 
     t_transient: Annotated[float, Field(gt=0)] = Field(300.0, description="Integration before each window (s).")
     window: Annotated[float, Field(gt=0)] = Field(100.0, description="Recorded window per round (s).")
-    save_dt: Annotated[float, Field(gt=0)] = Field(0.05, description="Sampling interval of the window (s).")
-    max_time: Annotated[float, Field(gt=0)] = Field(1600.0, description="Integration budget per trajectory (s).")
+    save_dt: Annotated[float, Field(ge=1e-4)] = Field(0.05, description="Sampling interval of the window (s).")
+    max_time: Annotated[float, Field(gt=0, le=1e7)] = Field(1600.0,
+                                                           description="Integration budget per trajectory (s).")
     settle_tol: Annotated[float, Field(gt=0, lt=1)] = Field(1e-3, description="Relative return tolerance.")
     solver: SolverConfig = SolverConfig()
 
@@ -110,6 +119,10 @@ class MappingConfig(_Strict):
         if self.t_transient + self.window > self.max_time:
             raise ValueError(f"max_time = {self.max_time} must be >= t_transient + window = "
                              f"{self.t_transient + self.window}")
+        steps = (self.t_transient + self.window) / self.solver.dt
+        if steps > 2**31 - 1:  # the RK4 kernel counts a round's steps in a 32-bit integer
+            raise ValueError(f"t_transient = {self.t_transient} must be <= {(2**31 - 1) * self.solver.dt:g} - window "
+                             f"at solver.dt = {self.solver.dt} (2^31 steps a round)")
         if self.window < 4 * self.save_dt:
             raise ValueError(f"window = {self.window} must be >= 4 save_dt = {4 * self.save_dt}")
         return self
@@ -138,8 +151,8 @@ class SliceAxis(_Strict):
         low, high, count = self.linspace
         _finite(low, "low")
         _finite(high, "high")
-        if count < 2 or not low < high:
-            raise ValueError(f"linspace = {list(self.linspace)} must have low < high and count >= 2")
+        if not 2 <= count <= MAX_AXIS or not low < high:
+            raise ValueError(f"linspace = {list(self.linspace)} must have low < high and 2 <= count <= {MAX_AXIS}")
         return self
 
     def array(self) -> np.ndarray:
@@ -258,7 +271,9 @@ _FIELD_MESSAGE = re.compile(r"^(?P<name>\w+) = (?P<value>\S+) (?P<allowed>must b
 
 
 def _path(loc) -> str:
-    parts = [str(p) for p in loc if p not in ("phase_diagram", "basins")]
+    # a key that is not a plain name is quoted: one with a newline would split the message
+    parts = [str(p) if re.fullmatch(r"[\w-]+", str(p)) else repr(p)
+             for p in loc if p not in ("phase_diagram", "basins")]
     return ".".join(parts) or "(top level)"
 
 

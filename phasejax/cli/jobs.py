@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from ..config import ConfigError, load_job
-from ._app import CliError, app
+from ._app import CliError, app, writable_dir, writable_file
 from ._progress import Bar, quiet_option
 
 
@@ -21,13 +21,18 @@ def _duration(seconds: float) -> str:
     return f"{minutes} min {secs:02d} s" if minutes else f"{secs} s"
 
 
+def _where(job_file: str, line: str) -> str:
+    """`line` of a job file's error, prefixed with the file once (read errors already name it)."""
+    return line if line.startswith(f"{Path(job_file)}:") else f"{job_file}: {line}"
+
+
 def _load(job_file: str):
     try:
         return load_job(job_file)
     except ConfigError as err:
         lines = str(err).splitlines()
         more = f" (and {len(lines) - 1} more: run phasejax validate)" if len(lines) > 1 else ""
-        raise CliError(f"{job_file}: {lines[0]}{more}") from None
+        raise CliError(f"{_where(job_file, lines[0])}{more}") from None
 
 
 @app.command()
@@ -39,12 +44,16 @@ def validate(job_file, json_output):
         job = load_job(job_file)
     except ConfigError as err:
         for line in str(err).splitlines():
-            print(f"phasejax: error: {job_file}: {line}", file=sys.stderr)
+            print(f"phasejax: error: {_where(job_file, line)}", file=sys.stderr)
         sys.exit(2)
     if json_output:
         print(json.dumps(job.model_dump(mode="json")))
     else:
-        print(f"{job_file}: valid {job.kind} job {job.name!r} ({job.model})")
+        from ..sweeps.cost import describe, estimate
+
+        cost = estimate(job)
+        print(f"{job_file}: valid {job.kind} job {job.name!r} ({job.model}); {cost['trajectories']:,} trajectories, "
+              f"up to {describe(cost['seconds'])} on a 2-core machine")
 
 
 @app.command()
@@ -54,14 +63,24 @@ def validate(job_file, json_output):
 @click.option("--netcdf", is_flag=True, help="Also export the dataset as NetCDF beside the zarr store.")
 @click.option("--no-figures", is_flag=True, help="Do not write the job's figures.")
 @click.option("--json", "json_output", is_flag=True, help="Print the run summary as one JSON object.")
+@click.option("--yes", is_flag=True, help="Run even a job estimated to take longer than 30 min.")
 @quiet_option
-def run(job_file, out_dir, netcdf, no_figures, json_output, quiet):
+def run(job_file, out_dir, netcdf, no_figures, json_output, yes, quiet):
     """Run (or resume) a YAML job: phase diagram or basin map, stored as zarr tile by tile."""
     job = _load(job_file)
     from ..plotting.sweeps import plot_dataset
     from ..sweeps import export_netcdf, run_job
+    from ..sweeps.cost import LIMIT_S, describe, estimate
 
+    cost = estimate(job)
+    if cost["seconds"] > LIMIT_S and not yes:
+        raise CliError(f"{job_file}: this job is estimated to take up to {describe(cost['seconds'])} on a 2-core "
+                       f"machine ({cost['trajectories']:,} trajectories x up to {job.mapping.max_time:g} s each; "
+                       f"more than {describe(LIMIT_S)}): rerun with --yes to run it anyway, or make the grid, "
+                       "initial_conditions.count or mapping.max_time smaller")
     directory = out_dir or Path(job.output.directory or Path("results") / job.name)
+    # before any work: a job must not fail after an hour because its folder cannot be written
+    writable_dir("--out" if out_dir else "output.directory", directory)
     unit = "cells" if job.kind == "phase_diagram" else "pixels"
     with Bar(f"{job.name}: {unit}", None, quiet=quiet) as bar:
         def progress(done, total, rate, eta):
@@ -154,11 +173,15 @@ def plot(dataset, out):
     from ..plotting.sweeps import plot_dataset
     from ..sweeps import open_dataset
 
+    if out is None:
+        out = figure_beside(dataset)
+    if out.suffix.lower() == ".png":
+        writable_file("--out", out)
+    else:
+        writable_dir("--out", out)
     try:
         ds = open_dataset(dataset)
     except _ConfigError as err:
         raise CliError(str(err)) from None
-    if out is None:
-        out = figure_beside(dataset)
     for path in plot_dataset(ds, out):
         print(f"wrote {path}", file=sys.stderr)

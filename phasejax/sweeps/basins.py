@@ -20,10 +20,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from ..interrupt import check as check_interrupt
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
 from .executors import executor_for
-from .phase_diagram import TRAJECTORIES_PER_TILE, certify_options, mapping_options
+from .phase_diagram import STATUS_DOC, TRAJECTORIES_PER_TILE, certify_options, mapping_options
 from .provenance import provenance
 from .store import TileStore
 
@@ -39,7 +40,9 @@ def _template(job, model, params) -> xr.Dataset:
     ds = xr.Dataset(
         {"label": ((ydim, xdim), np.full((len(ys), len(xs)), NO_CLASS, np.int32),
                    {"long_name": "attractor class reached from each initial condition",
-                    "description": "index into the class coordinate"})},
+                    "description": "index into the class coordinate"}),
+         "status": ((ydim, xdim), np.zeros((len(ys), len(xs)), np.int8),
+                    {"long_name": "how each initial condition's integration ended", "description": STATUS_DOC})},
         coords={dim: (dim, values, {"long_name": f"initial {_symbol(name)}", "units": _unit(name)})
                 for dim, values, name in ((ydim, ys, ic.y.coordinate), (xdim, xs, ic.x.coordinate))})
     ds.attrs.update(provenance(job), kind="basins", title=f"basins of {job.model}",
@@ -81,7 +84,7 @@ def run_basins(job, directory, *, log=print, progress=None) -> tuple[xr.Dataset,
     from ..config import resolved
 
     store = TileStore.open_or_create(path, lambda: _template(job, model, params), ydim, len(tiles), resolved(job),
-                                     ClassRegistry(fold_mirror=False).as_dict())
+                                     ClassRegistry(fold_mirror=False).as_dict(), tile_size=rows_per_tile)
     registry = ClassRegistry.from_dict(store.registry)
     done = store.tiles_done
     base_state = np.array([_fixed(job, model).get(n, 0.0) for n in model.state_names])
@@ -91,6 +94,7 @@ def run_basins(job, directory, *, log=print, progress=None) -> tuple[xr.Dataset,
         progress(sum(len(tiles[k]) for k in range(len(tiles)) if done[k]) * len(xs), total, math.nan, math.nan)
     with executor_for(job.executor, needed=not all(done)) as executor:
         for t, rows in enumerate(tiles):
+            check_interrupt()  # a Ctrl-C whose exception was lost (phasejax/interrupt.py)
             if done[t]:
                 continue
             # one catalogue per pixel row, all rows of the tile in one batch
@@ -103,7 +107,9 @@ def run_basins(job, directory, *, log=print, progress=None) -> tuple[xr.Dataset,
                                        certify=certify_options(job))
             labels = np.stack([np.asarray(registry.assign(cat.attractors), dtype=np.int32)[cat.labels]
                                for cat in cats])
-            store.write_tile(t, slice(rows[0], rows[-1] + 1), {"label": labels},
+            statuses = np.stack([np.zeros(len(xs), np.int8) if cat.statuses is None else cat.statuses
+                                 for cat in cats])
+            store.write_tile(t, slice(rows[0], rows[-1] + 1), {"label": labels, "status": statuses},
                              registry.as_dict())
             pixels += labels.size
             elapsed = time.perf_counter() - start

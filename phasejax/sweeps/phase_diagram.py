@@ -36,12 +36,15 @@ import xarray as xr
 from ..attractors import MappingOptions, default_box, sample_box
 from ..attractors.certify import CODES, NOT_CONVERGED, UNSTABLE, CertifyOptions
 from ..flow import Solver
+from ..interrupt import check as check_interrupt
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
 from .executors import executor_for
 from .provenance import provenance
 from .store import TileStore
 
+STATUS_DOC = ("0 ok (settled, or ran its whole budget), 1 max_steps (an adaptive solver ran out of steps), "
+              "2 non_finite (diverged), 3 off_rod (a ball left its rod), 4 solver_failed")
 MAX_SLOTS = 24  # attractors stored per cell (a cell with more keeps the largest basins and says so)
 FEW = 2
 MARGIN = 0.05
@@ -115,6 +118,9 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
         "label": (dims + ("ic",), full((n_ic,), NO_CLASS, np.int32),
                   {"long_name": "attractor class reached from each random initial condition",
                    "description": "index into the class coordinate"}),
+        "status": (dims + ("ic",), full((n_ic,), 0, np.int8),
+                   {"long_name": "how each random initial condition's integration ended",
+                    "description": STATUS_DOC}),
         "seed_label": (dims + ("seed",), full((n_seed,), NO_CLASS, np.int32),
                        {"long_name": "attractor class reached from each neighbour-seeded initial condition",
                         "description": "-1: no seed in this slot"}),
@@ -214,6 +220,7 @@ def _cell_record(cat, ids, n_ic, n_seed, dim):
         "n_unresolved": int(sum(hits[k] for k, a in enumerate(atts) if a.kind == "unresolved")),
         "n_diverged": int(sum(hits[k] for k, a in enumerate(atts) if a.kind == "diverged")),
         "label": random_labels,
+        "status": (np.zeros(n_ic, np.int8) if cat.statuses is None else cat.statuses[:n_ic]),
         "seed_label": np.concatenate([seed_labels, np.full(n_seed - len(seed_labels), NO_CLASS)]),
         "attractors_truncated": len(atts) > MAX_SLOTS,
         "attractor_class": np.full(MAX_SLOTS, NO_CLASS), "attractor_direction": np.zeros(MAX_SLOTS, np.int8),
@@ -368,7 +375,7 @@ def run_phase_diagram(job, directory, *, log=print, progress=None) -> tuple[xr.D
     path = Path(directory) / f"{job.name}.zarr"
     registry = ClassRegistry(fold_mirror=True)
     store = TileStore.open_or_create(path, lambda: _template(job, grid, model, _hopf_line(job, grid)), grid.names[0],
-                                     len(tiles), _config(job), registry.as_dict())
+                                     len(tiles), _config(job), registry.as_dict(), tile_size=rows_per_tile)
     registry = ClassRegistry.from_dict(store.registry)
     done = store.tiles_done
     base = model.default_params().replace(**job.params)
@@ -384,6 +391,7 @@ def run_phase_diagram(job, directory, *, log=print, progress=None) -> tuple[xr.D
                  math.nan, math.nan)
     with executor_for(job.executor, needed=not all(done)) as executor:
         for t, rows in enumerate(tiles):
+            check_interrupt()  # a Ctrl-C whose exception was lost (phasejax/interrupt.py)
             if done[t]:
                 prev = None
                 cells_done += len(rows) * grid.n_cols
