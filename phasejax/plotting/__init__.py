@@ -1,5 +1,7 @@
-"""Matplotlib figures from results. Nothing here runs a simulation."""
+"""Matplotlib figures from results. Nothing here runs a simulation, except
+`animate_barrel`, which integrates the trajectory it animates."""
 
+from .animation import animate_barrel, draw_barrel_animation
 from .timeseries import plot_window
 
-__all__ = ["plot_window"]
+__all__ = ["animate_barrel", "draw_barrel_animation", "plot_window"]
