@@ -213,7 +213,9 @@ def animate_barrel(model, params, y0, t1: float, path, *, fps: float = 20.0, fra
     drawn), then draw the next `t1` seconds as an animation at `path`.
 
     `frames` (default round(t1 · fps) + 1, so the clip plays in model time)
-    frames are evenly spaced over the clip and played at `fps` frames/s. The
+    frames are evenly spaced over the clip and played at `fps` frames/s (a
+    GIF stores each frame's delay in whole hundredths of a second: 20, 25 or
+    50 fps play exactly, 15 fps plays at 1/0.06 s ≈ 16.7). The
     solver is tsit5 with tolerances 1e-8, like `phasejax simulate`, unless
     `solver` is given. Raises AnimationError for a path that cannot be
     written, before any integration.
@@ -243,7 +245,7 @@ def animate_barrel(model, params, y0, t1: float, path, *, fps: float = 20.0, fra
     mean_v = float(model.mean_velocity(ys[0], ys[-1], t[-1] - t[0], params))
     if title is None:
         title = (f"{model.name}: a = {float(params.a):g}, ε = {float(params.eps):g}, "
-                 f"⟨v_b⟩ = {mean_v:+.3f} m/s over t ∈ [{t[0]:g}, {t[-1]:g}] s")
+                 f"⟨v_b⟩ = {mean_v:+.3f} m/s over t ∈ [{t[0]:.4g}, {t[-1]:.4g}] s")
     n = draw_barrel_animation(model, params, t, ys, path, fps=fps, title=title, **draw_options)
     return AnimationResult(path=path, frames=n, fps=float(fps), duration=n / fps, t_start=float(t[0]),
                            t_end=float(t[-1]), mean_velocity=mean_v, status=status)
