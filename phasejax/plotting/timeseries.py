@@ -47,3 +47,74 @@ def plot_window(model: AbstractModel, params, t, ys, *, title: str = "", path=No
         fig.savefig(path, dpi=120)
         plt.close(fig)
     return fig
+
+
+def _room_for_legend(ax, fraction=0.3):
+    """Raise the top of the y range so that a legend in the upper corner sits above the curves."""
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, hi + fraction * (hi - lo))
+
+
+def plot_modes(model, params, modes, *, title: str = "", path=None):
+    """One row per mode: ball position(s) x_k(t), the barrel velocity v_b(t)
+    with its mean ⟨v_b⟩, the (x_k, v_b) phase plane and, with two rods, the
+    (x_1, x_2) plane (the paper's mode figures).
+
+    `modes` is a list of dicts with ``t`` and ``ys`` (a window of shape
+    (n, dim) sampled at `t`), ``name`` (the row's title, e.g. "rolling 1:1,
+    T = 1.892 s") and optionally ``mean_velocity`` (drawn as a dashed line)
+    and ``params`` (the row's parameters if they differ from `params`).
+    Time is drawn from the window's start.
+    """
+    rods = [i for i, name in enumerate(model.state_names) if name.startswith("x") and not name.startswith("dx")]
+    two = len(rods) == 2
+    names = ["$x$"] if len(rods) == 1 else ["$x_{%d}$" % (k + 1) for k in range(len(rods))]
+    ncols = 4 if two else 3
+    fig, axes = plt.subplots(len(modes), ncols, figsize=(4.0 * ncols, 3.0 * len(modes)), squeeze=False,
+                             constrained_layout=True)
+    v_label = r"$v_b = R\,\dot\varphi$ (m/s)"
+    for row, mode in zip(axes, modes):
+        p = mode.get("params", params)
+        t = np.asarray(mode["t"]) - mode["t"][0]
+        ys = np.asarray(mode["ys"])
+        v = np.asarray(model.velocity(ys, p))
+        at_rest = float(np.max(np.abs(v))) < 1e-6  # the 0:1 cycle: v_b is 0 up to rounding
+        ax_x, ax_v, ax_p = row[:3]
+        for k, i in enumerate(rods):
+            ax_x.plot(t, ys[:, i], lw=1.0, color=f"C{k}", label=names[k])
+            if at_rest:  # (x, v_b) would be a line: draw the ball's own phase plane instead
+                ax_p.plot(ys[:, i], ys[:, i + 1], lw=0.8, color=f"C{k}", label=f"({names[k]}, d{names[k]}/dt)")
+            else:
+                ax_p.plot(ys[:, i], v, lw=0.8, color=f"C{k}", label=f"({names[k]}, $v_b$)")
+        ax_x.axhline(0.0, color="0.6", lw=0.6)
+        ax_x.set(xlabel="time t − t₀ (s)", ylabel="ball position on its rod (m)", xlim=(t[0], t[-1]))
+        ax_x.set_title(mode["name"], loc="left", fontsize=10)
+        ax_v.plot(t, v, lw=1.0, color="C3", label="$v_b(t)$")
+        if mode.get("mean_velocity") is not None:
+            ax_v.axhline(mode["mean_velocity"], color="k", lw=0.9, ls="--",
+                         label=r"$\langle v_b\rangle$ = %.3f m/s" % mode["mean_velocity"])
+        ax_v.axhline(0.0, color="0.6", lw=0.6)
+        ax_v.set(xlabel="time t − t₀ (s)", ylabel=v_label, xlim=(t[0], t[-1]))
+        if at_rest:
+            ax_v.set_ylim(-1.0, 1.0)
+            ax_p.set(xlabel="ball position on its rod (m)", ylabel="ball velocity along its rod (m/s)")
+            ax_p.set_title("barrel at rest: the ball's own phase plane", fontsize=9)
+        else:
+            ax_p.set(xlabel="ball position on its rod (m)", ylabel=v_label)
+        for ax in row[:3]:
+            _room_for_legend(ax)
+            ax.legend(loc="upper right", fontsize=8)
+        if two:
+            ax_q = row[3]
+            ax_q.plot(ys[:, rods[0]], ys[:, rods[1]], lw=0.8, color="C4", label="($x_1$, $x_2$)")
+            ax_q.plot([0], [0], "k+", ms=8, label="the axis")
+            reach = 1.05 * float(np.max(np.abs(ys[:, rods])))
+            ax_q.set(xlim=(-reach, reach), ylim=(-reach, 1.5 * reach), aspect="equal",  # room for the legend
+                     xlabel="ball 1 on rod 1, $x_1$ (m)", ylabel="ball 2 on rod 2, $x_2$ (m)")
+            ax_q.legend(loc="upper right", fontsize=8)
+    if title:
+        fig.suptitle(title)
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig
