@@ -16,7 +16,7 @@ a window of a few periods, which the figure draws:
 - modes.json: the numbers quoted in docs/modes.md.
 
 Run from the repository's root: ``python scripts/mode_figures.py`` (about
-two minutes on 2 cores). ``--only fig4`` (or fig6, fig9, gif) redoes one.
+45 s on 2 shared cores, the two-rod catalogue most of it). ``--only fig4`` (or fig6, fig9, gif) redoes one.
 """
 
 from __future__ import annotations

@@ -15,8 +15,8 @@ from ._states import parse_state
 OPTION_OF_FIELD.update({"fps": "--fps", "frames": "--frames", "settle": "--settle", "out": "--out"})
 
 #: Starts that settle onto a rolling mode at the default parameters (a = 1.9,
-#: ε = 0.25): for one rod the 1:1 mode (docs/model.md, "Modes"); for two rods
-#: the rolling mode it reaches (docs/modes.md).
+#: ε = 0.25), both onto a 1:1 mode: one rod's at ⟨v_b⟩ = 3.320 m/s (docs/model.md,
+#: "Modes"), two rods' at 3.549 m/s, period 1.770 s (docs/modes.md, "The animation").
 DEFAULT_START = {"barrel1": "0,4,0,0,0", "barrel2": "0,4,0,0,0,0,0,0"}
 DEFAULT_SETTLE = 200.0
 
