@@ -140,7 +140,7 @@ def draw_barrel_animation(model, params, t, ys, path, *, fps: float = 20.0, titl
     for k in range(K):
         ax.plot([], [], color=colors[k], lw=2.0, label=f"rod {k + 1}" if K > 1 else "rod")
         ax.plot([], [], "o", color=colors[k], mec="k", ms=7, label=f"ball {k + 1}" if K > 1 else "ball")
-    ax.legend(loc="upper right", fontsize=7, ncol=2 * K, framealpha=0.8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)  # beside the view
 
     marks = LineCollection([], colors="0.25", lw=1.0, animated=True)
     ax.add_collection(marks)
