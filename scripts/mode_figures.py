@@ -11,7 +11,8 @@ a window of a few periods, which the figure draws:
 - modes_fig6_a1.9_eps0.019-0.015.png: the slow modes at ε = 0.019 / 0.017 /
   0.015 (paper, Fig. 6);
 - modes_fig9_barrel2_a1.9_eps1.0.png: the two-rod barrel's rolling 1:1 and
-  1:3 at (1.9, 1.0), with the (x_1, x_2) plane (paper, Fig. 9);
+  1:3 at (1.9, 1.0) and its 1:3 at (1.9, 0.5), with the (x_1, x_2) plane
+  (paper, Fig. 9);
 - mode_1to1_a1.9_eps0.25.gif: an animation of the 1:1 mode at (1.9, 0.25);
 - modes.json: the numbers quoted in docs/modes.md.
 
@@ -41,7 +42,7 @@ TRANSIENT = 50.0  # s integrated from the catalogue's state before the window
 FIG4 = ("barrel1", 1.9, [(0.25, "rolling", "1:1", 1), (0.25, "rolling", "1:3", 1), (0.25, "cycle", "0:1", 0)])
 FIG6 = ("barrel1", 1.9, [(0.019, "rolling", "1:1", 1), (0.019, "backforth_stationary", None, 0),
                          (0.017, "backforth_stationary", None, 0), (0.015, "backforth_drifting", None, 1)])
-FIG9 = ("barrel2", 1.9, [(1.0, "rolling", "1:1", 1), (1.0, "rolling", "1:3", 1)])
+FIG9 = ("barrel2", 1.9, [(1.0, "rolling", "1:1", 1), (1.0, "rolling", "1:3", 1), (0.5, "rolling", "1:3", 1)])
 
 _catalogues: dict = {}
 
@@ -82,7 +83,7 @@ def _window(model, params, entry):
 def _name(entry, eps):
     kind = {"rolling": "rolling", "cycle": "cycle (at rest)", "backforth_stationary": "back-and-forth, stationary",
             "backforth_drifting": "back-and-forth, drifting"}.get(entry.kind, entry.kind)
-    text = f"ε = {eps:g}: {kind} {entry.label or ''}".rstrip()
+    text = f"ε = {eps}: {kind} {entry.label or ''}".rstrip()
     if entry.period:
         text += f", T = {entry.period:.3f} s"
     return text
@@ -136,7 +137,7 @@ def main(argv=None):
                                     "one-rod barrel, a = 1.9: the slow modes at ε = 0.019, 0.017 and 0.015",
                                     numbers),
         "fig9": lambda: mode_figure(FIG9, OUT / "modes_fig9_barrel2_a1.9_eps1.0.png",
-                                    "two-rod barrel, a = 1.9, ε = 1.0: rolling 1:1 and 1:3", numbers),
+                                    "two-rod barrel, a = 1.9: rolling 1:1 and 1:3 at ε = 1.0, 1:3 at ε = 0.5", numbers),
         "gif": lambda: mode_gif(OUT / "mode_1to1_a1.9_eps0.25.gif", numbers),
     }
     files = {"fig4": "modes_fig4_a1.9_eps0.25.png", "fig6": "modes_fig6_a1.9_eps0.019-0.015.png",
