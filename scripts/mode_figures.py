@@ -10,7 +10,7 @@ a window of a few periods, which the figure draws:
   at (1.9, 0.25): rolling 1:1, rolling 1:3 and the 0:1 cycle (paper, Fig. 4);
 - modes_fig6_a1.9_eps0.019-0.015.png: the slow modes at ε = 0.019 / 0.017 /
   0.015 (paper, Fig. 6);
-- modes_fig9_barrel2_a1.9_eps1.0.png: the two-rod barrel's rolling 1:1 and
+- modes_fig9_barrel2_a1.9.png: the two-rod barrel's rolling 1:1 and
   1:3 at (1.9, 1.0) and its 1:3 at (1.9, 0.5), with the (x_1, x_2) plane
   (paper, Fig. 9);
 - mode_1to1_a1.9_eps0.25.gif: an animation of the 1:1 mode at (1.9, 0.25);
@@ -136,12 +136,12 @@ def main(argv=None):
         "fig6": lambda: mode_figure(FIG6, OUT / "modes_fig6_a1.9_eps0.019-0.015.png",
                                     "one-rod barrel, a = 1.9: the slow modes at ε = 0.019, 0.017 and 0.015",
                                     numbers),
-        "fig9": lambda: mode_figure(FIG9, OUT / "modes_fig9_barrel2_a1.9_eps1.0.png",
+        "fig9": lambda: mode_figure(FIG9, OUT / "modes_fig9_barrel2_a1.9.png",
                                     "two-rod barrel, a = 1.9: rolling 1:1 and 1:3 at ε = 1.0, 1:3 at ε = 0.5", numbers),
         "gif": lambda: mode_gif(OUT / "mode_1to1_a1.9_eps0.25.gif", numbers),
     }
     files = {"fig4": "modes_fig4_a1.9_eps0.25.png", "fig6": "modes_fig6_a1.9_eps0.019-0.015.png",
-             "fig9": "modes_fig9_barrel2_a1.9_eps1.0.png", "gif": "mode_1to1_a1.9_eps0.25.gif"}
+             "fig9": "modes_fig9_barrel2_a1.9.png", "gif": "mode_1to1_a1.9_eps0.25.gif"}
     for job in ["fig4", "fig6", "fig9", "gif"]:
         if job in only:
             jobs[job]()
