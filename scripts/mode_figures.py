@@ -147,7 +147,9 @@ def main(argv=None):
             jobs[job]()
     redone = {files[j] for j in only}
     kept = [row for row in old if row["figure"] not in redone]
-    numbers_path.write_text(json.dumps(kept + numbers, indent=1) + "\n")
+    order = list(files.values())  # the figures' order, whichever were redone
+    rows = sorted(kept + numbers, key=lambda row: order.index(row["figure"]))
+    numbers_path.write_text(json.dumps(rows, indent=1) + "\n")
     print(f"wrote {numbers_path}")
 
 
