@@ -185,8 +185,9 @@ def plot_basin_fractions(ds, path: str | Path, *, max_panels: int = 9) -> Path:
     shown = (f"all {reached} classes reached" if not left_out else
              f"the {len(order)} most widespread of {reached} classes reached; {left_out} not shown")
     never = len(names) - reached
-    fig.suptitle("basin fraction of each attractor class (random initial conditions): " + shown
-                 + (f" ({never} more classes of the registry never reached by a random start)" if never else ""))
+    # two lines: one is wider than a three-panel figure
+    fig.suptitle("basin fraction of each attractor class (random initial conditions)\n" + shown
+                 + (f" ({never} more of the registry never reached by a random start)" if never else ""))
     path = Path(path)
     fig.savefig(path, dpi=110)
     plt.close(fig)

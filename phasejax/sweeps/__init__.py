@@ -1,11 +1,21 @@
 """Sweeps: phase diagrams over parameter grids and basin maps over slices of
-initial conditions, computed tile by tile into resumable zarr stores."""
+initial conditions, computed tile by tile into resumable zarr stores.
 
-from .basins import run_basins
-from .phase_diagram import run_phase_diagram
-from .store import export_netcdf, open_dataset
+The names load on first use, so that importing a light submodule (``sweeps.cost``
+for ``phasejax validate``) does not start JAX."""
+
+import importlib
+
+_NAMES = {"run_basins": ".basins", "run_phase_diagram": ".phase_diagram", "export_netcdf": ".store",
+          "open_dataset": ".store"}
 
 __all__ = ["export_netcdf", "open_dataset", "run_basins", "run_job", "run_phase_diagram"]
+
+
+def __getattr__(name):
+    if name in _NAMES:
+        return getattr(importlib.import_module(_NAMES[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def run_job(job, directory, *, log=print, progress=None):
@@ -13,5 +23,8 @@ def run_job(job, directory, *, log=print, progress=None):
 
     `progress(done, total, trajectories_per_s, eta_s)`, if given, is called after every tile
     (cells of a phase diagram, pixels of a basin map) instead of logging a line per tile."""
+    from .basins import run_basins
+    from .phase_diagram import run_phase_diagram
+
     runner = run_phase_diagram if job.kind == "phase_diagram" else run_basins
     return runner(job, directory, log=log, progress=progress)
