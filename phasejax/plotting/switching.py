@@ -9,6 +9,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .timeseries import finish_figure  # noqa: E402
+
 
 def plot_switch_traces(result, *, title: str = "", path=None):
     """v_b of every run against the time since the end of the settling, a
@@ -26,12 +28,7 @@ def plot_switch_traces(result, *, title: str = "", path=None):
     ax.set(xlabel="time since the end of the settling t (s)",
            ylabel=r"barrel velocity $v_b = R\,\dot\varphi$ (m/s)", xlim=(result.trace_t[0], result.trace_t[-1]))
     ax.legend(loc="upper left", fontsize=8)
-    if title:
-        ax.set_title(title)
-    if path is not None:
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-    return fig
+    return finish_figure(fig, path, title, ax=ax)
 
 
 def plot_switch_phase_map(result, *, title: str = "", path=None):
@@ -54,9 +51,4 @@ def plot_switch_phase_map(result, *, title: str = "", path=None):
     ax_t.set(xlabel="switch time after the settling t_switch (s)", ylabel="direction of the final motion",
              ylim=(-1.5, 1.5), yticks=[-1, 0, 1])
     ax_p.legend(loc="center right", fontsize=8)
-    if title:
-        fig.suptitle(title)
-    if path is not None:
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-    return fig
+    return finish_figure(fig, path, title)

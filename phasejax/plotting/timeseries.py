@@ -12,6 +12,17 @@ import numpy as np  # noqa: E402
 from ..models import AbstractModel  # noqa: E402
 
 
+
+def finish_figure(fig, path, title: str = "", *, dpi: int = 120, ax=None):
+    """The end every figure function shares: the title (the axes' own, when `ax` is given,
+    else the figure's), then, when `path` is given, the PNG written and the figure closed."""
+    if title:
+        (ax.set_title if ax is not None else fig.suptitle)(title)
+    if path is not None:
+        fig.savefig(path, dpi=dpi)
+        plt.close(fig)
+    return fig
+
 def plot_window(model: AbstractModel, params, t, ys, *, title: str = "", path=None):
     """Three panels from a window `ys` of shape (n, dim) sampled at times `t`:
     ball position(s) against time, the velocity against time, and the phase
@@ -41,12 +52,7 @@ def plot_window(model: AbstractModel, params, t, ys, *, title: str = "", path=No
     if len(rods) > 1:
         ax_x.legend(title="rod", loc="upper right")
         ax_phase.legend(title="rod", loc="upper right")
-    if title:
-        fig.suptitle(title)
-    if path is not None:
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-    return fig
+    return finish_figure(fig, path, title)
 
 
 def _room_for_legend(ax, fraction=0.3):
@@ -112,9 +118,4 @@ def plot_modes(model, params, modes, *, title: str = "", path=None):
             ax_q.set(xlim=(-reach, reach), ylim=(-reach, 1.5 * reach), aspect="equal",  # room for the legend
                      xlabel="ball 1 on rod 1, $x_1$ (m)", ylabel="ball 2 on rod 2, $x_2$ (m)")
             ax_q.legend(loc="upper right", fontsize=8)
-    if title:
-        fig.suptitle(title)
-    if path is not None:
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-    return fig
+    return finish_figure(fig, path, title, dpi=110)
