@@ -1,6 +1,7 @@
 """Borders of the n_r regions: the row-by-row prediction on curves with a known
 region, and a small phase-diagram job that computes, stores and draws them."""
 
+import dataclasses
 import types
 
 import numpy as np
@@ -8,7 +9,13 @@ import pytest
 
 from phasejax.config import parse_job
 from phasejax.sweeps import run_job
-from phasejax.sweeps.borders import StableSegment, predict_n_r, reversing_side, segment_intervals
+from phasejax.sweeps.borders import (
+    StableSegment,
+    _stability_passed_on,
+    predict_n_r,
+    reversing_side,
+    segment_intervals,
+)
 
 
 def _curve(eps, a):
@@ -52,6 +59,24 @@ def test_a_curve_that_stops_ends_the_region_there():
     # with no curve at either end (branch points, range bounds) nothing is followed: its own row only
     alone = StableSegment("1:1", 1.0, (0.2, 0.4), (None, None))
     assert predict_n_r([alone], [], "eps", "a", np.array([0.3]), rows, logscale=True)[:, 0].tolist() == [0, 1, 0, 0]
+
+
+def test_a_branch_point_between_two_stable_runs_bounds_nothing():
+    """Two stable runs of one branch one unstable point apart, meeting at a branch point (the
+    symmetric cycle's pitchfork: stability passes to the branch not continued) are known at
+    their own row only; the same runs meeting at a fold keep their curves, and so does a run
+    whose branch point is followed by a long unstable stretch."""
+    bp, fold, far = (types.SimpleNamespace(type="branch_point"), types.SimpleNamespace(type="fold"),
+                     types.SimpleNamespace(type="fold"))
+    curves = [bp, fold, far]
+    one = StableSegment("1:3", 2.0, (0.15, 0.26), (1, 0), (14, 279))
+    two = StableSegment("1:3", 2.0, (0.26, 1.5), (0, None), (281, 300))
+    out = _stability_passed_on([(one, 1, 0), (two, 0, None)], curves, 0)
+    assert [s.ends for s in out] == [(None, None), (None, None)]
+    kept = _stability_passed_on([(one, 1, 2), (two, 2, None)], curves, 0)
+    assert [s.ends for s in kept] == [one.ends, two.ends]
+    apart = dataclasses.replace(two, points=(290, 300))
+    assert [s.ends for s in _stability_passed_on([(one, 1, 0), (apart, 0, None)], curves, 0)] == [one.ends, two.ends]
 
 
 def _reversal(eps, a, origin, rolling_side, label="1:1"):
