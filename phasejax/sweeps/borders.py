@@ -302,7 +302,14 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
         margin = rolling_margin(model, params, branch, shooting)[0]
         new = [seg for seg in _stable_segments(branch, [], 0, label, at, first_range, margin)]
         types = None
-        if all(_duplicate(seg, segments, curves, first, second, levels, logscale, first_range) for seg in new):
+        here = float(ds[first].values[j])
+
+        def known(seg, found=()):  # the segment through an unexplained rolling start is new by construction
+            holds_start = rolls and seg.label == label and seg.interval[0] <= here <= seg.interval[1]
+            return not holds_start and _duplicate(seg, segments, curves + list(found), first, second, levels,
+                                                  logscale, first_range)
+
+        if all(known(seg) for seg in new):
             if rolls:
                 log(f"[{job.name}] borders: {where}: its branch's stable parts are known already")
                 continue
@@ -313,8 +320,7 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
         new = [_label_from_map(seg, branch, ds, first, i, k)
                for k, seg in enumerate(_stable_segments(branch, found, len(curves), label, at, first_range,
                                                         margin))]
-        new = [seg for seg in new
-               if not _duplicate(seg, segments, curves + found, first, second, levels, logscale, first_range)]
+        new = [seg for seg in new if not known(seg, found)]
         log(f"[{job.name}] borders: {where}: branch of {len(branch.points)} points ({branch.stop_reason}), "
             f"{len(found)} curves, {len(new)} new stable segments")
         segments += new
