@@ -56,9 +56,6 @@ def test_a_curve_that_stops_ends_the_region_there():
     rows = np.array([0.9, 1.0, 1.1, 1.3])
     predicted = predict_n_r([seg], [lower, upper], "eps", "a", np.array([0.3]), rows, logscale=True)
     assert predicted[:, 0].tolist() == [0, 1, 1, 0]
-    # a segment the map could not label (a /k suffix) is not counted
-    unknown = StableSegment("1:1/0", 1.0, (0.2, 0.4), (0, 1))
-    assert predict_n_r([unknown], [lower, upper], "eps", "a", np.array([0.3]), rows, logscale=True).sum() == 0
     # with no curve at either end (branch points, range bounds) nothing is followed: its own row only
     alone = StableSegment("1:1", 1.0, (0.2, 0.4), (None, None))
     assert predict_n_r([alone], [], "eps", "a", np.array([0.3]), rows, logscale=True)[:, 0].tolist() == [0, 1, 0, 0]

@@ -134,14 +134,10 @@ def predict_n_r(segments: list[StableSegment], curves: list, first: str, second:
                 logscale: bool) -> np.ndarray:
     """Predicted n_r over the grid (second_axis rows × first_axis columns): the number of mode
     labels whose predicted region (`predicted_regions`) holds the cell; two stable cycles of one
-    label at one point are counted once. Segments the certified map could not label (a ``/k``
-    suffix: no stable rolling entry with their period at their own row, `_label_from_map`) are
-    not counted: their mode is not identified, so what they would predict cannot be compared."""
+    label at one point are counted once."""
     out = np.zeros((len(second_axis), len(first_axis)), dtype=np.int16)
-    regions = predicted_regions(segments, curves, first, second, first_axis, second_axis, logscale)
-    for label, inside in regions.items():
-        if "/" not in label:
-            out += inside.astype(np.int16)
+    for inside in predicted_regions(segments, curves, first, second, first_axis, second_axis, logscale).values():
+        out += inside.astype(np.int16)
     return out
 
 
@@ -388,8 +384,7 @@ def _label_from_map(seg: StableSegment, branch, ds: xr.Dataset, first: str, row:
     stable rolling entry of the cell nearest the segment's middle whose period is the branch's
     there (to 2 %). One branch can hold several modes (on the barrel the 1:1 and 1:3 lie on
     one branch): the start's label is right only for the segment it started in. Without a
-    match the segment keeps the start's label with a ``/k`` suffix: stored and drawn, but not
-    counted in the predicted n_r (`predict_n_r`)."""
+    match the segment keeps the start's label with a ``/k`` suffix (a family of its own)."""
     axis = ds[first].values
     lo, hi = seg.interval
     inside = np.nonzero((axis >= lo) & (axis <= hi))[0]
