@@ -305,6 +305,31 @@ def _diffrax_chunk(model: AbstractModel, solver: Solver, n_window: int, params, 
 MAX_WINDOW_SAMPLES = 10_000_000  # samples per trajectory's window: beyond it, no memory holds a batch
 
 
+def check_run(model: AbstractModel, y0, t0: float, t1: float, window: float | None, save_dt: float):
+    """The initial states as an array (..., dim) and the number of window samples (0 without a
+    window), after checking them, the time span and the window; a `ParameterError` names the
+    first bad one. `integrate` and `protocols.integrate_schedule` check their arguments here."""
+    y0 = np.asarray(y0, dtype=float)
+    if y0.ndim < 1 or y0.shape[-1] != model.dim:
+        raise ParameterError(
+            "y0", f"shape {y0.shape}", f"shape (..., {model.dim}) with state ({', '.join(model.state_names)})"
+        )
+    if not np.all(np.isfinite(y0)):
+        raise ParameterError("y0", y0[~np.isfinite(y0)].flat[0].item(), "finite numbers")
+    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
+        raise ParameterError("t1", t1, f"finite and > t0 = {t0}")
+    n_window = 0
+    if window is not None:
+        if not (math.isfinite(window) and 0 < window <= t1 - t0):
+            raise ParameterError("window", window, f"> 0 and <= t1 - t0 = {t1 - t0}")
+        _check_finite_positive("save_dt", save_dt)
+        if not window / save_dt <= MAX_WINDOW_SAMPLES:  # a save_dt of 1e-300 overflowed int() here
+            raise ParameterError("save_dt", save_dt, f">= window / {MAX_WINDOW_SAMPLES:.0e} = "
+                                                     f"{window / MAX_WINDOW_SAMPLES:g} (at most that many samples)")
+        n_window = int(round(window / save_dt)) + 1
+    return y0, n_window
+
+
 def integrate(
     model: AbstractModel,
     params: AbstractParams,
@@ -328,24 +353,7 @@ def integrate(
     computation.
     """
     params = params.validate()
-    y0 = np.asarray(y0, dtype=float)
-    if y0.ndim < 1 or y0.shape[-1] != model.dim:
-        raise ParameterError(
-            "y0", f"shape {y0.shape}", f"shape (..., {model.dim}) with state ({', '.join(model.state_names)})"
-        )
-    if not np.all(np.isfinite(y0)):
-        raise ParameterError("y0", y0[~np.isfinite(y0)].flat[0].item(), "finite numbers")
-    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
-        raise ParameterError("t1", t1, f"finite and > t0 = {t0}")
-    n_window = 0
-    if window is not None:
-        if not (math.isfinite(window) and 0 < window <= t1 - t0):
-            raise ParameterError("window", window, f"> 0 and <= t1 - t0 = {t1 - t0}")
-        _check_finite_positive("save_dt", save_dt)
-        if not window / save_dt <= MAX_WINDOW_SAMPLES:  # a save_dt of 1e-300 overflowed int() here
-            raise ParameterError("save_dt", save_dt, f">= window / {MAX_WINDOW_SAMPLES:.0e} = "
-                                                     f"{window / MAX_WINDOW_SAMPLES:g} (at most that many samples)")
-        n_window = int(round(window / save_dt)) + 1
+    y0, n_window = check_run(model, y0, t0, t1, window, save_dt)
     if chunk_size < 1:
         raise ParameterError("chunk_size", chunk_size, "an integer >= 1")
 

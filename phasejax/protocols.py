@@ -30,7 +30,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .flow import FlowResult, Solver, Status, integrate
+from .flow import FlowResult, Solver, Status, check_run, integrate
 from .models import AbstractModel, AbstractParams, ParameterError
 
 
@@ -116,11 +116,7 @@ def integrate_schedule(
     for s in scheds:  # names and values checked once, before any work
         for t_k, _ in s.steps:
             s.params_at(params, t_k).validate()
-    y0 = np.asarray(y0, dtype=float)
-    if y0.ndim < 1 or y0.shape[-1] != model.dim:
-        raise ParameterError("y0", f"shape {y0.shape}", f"shape (..., {model.dim})")
-    if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
-        raise ParameterError("t1", t1, f"finite and > t0 = {t0}")
+    y0, n_samples = check_run(model, y0, t0, t1, window, save_dt)
 
     def snap(t):
         return t if solver.adaptive else t0 + solver.dt * round((t - t0) / solver.dt)
@@ -130,11 +126,6 @@ def integrate_schedule(
     cuts = sorted({t for s in scheds for t in s.times if t0 < t < t1})
     sample_t = None
     if window is not None:
-        if not (math.isfinite(window) and 0 < window <= t1 - t0):
-            raise ParameterError("window", window, f"> 0 and <= t1 - t0 = {t1 - t0}")
-        if not (math.isfinite(save_dt) and save_dt > 0):
-            raise ParameterError("save_dt", save_dt, "finite and > 0")
-        n_samples = int(round(window / save_dt)) + 1
         sample_t = t1 - save_dt * np.arange(n_samples - 1, -1, -1)
         # every piece that holds samples ends on one, so that `integrate`'s window
         # (the last stretch of a call, ending at its t1) lands on the sample grid
