@@ -604,15 +604,16 @@ def _bisect_reversal(model, params, branch: Branch, a, b, g_a: float, shooting: 
 
 
 def reversal_points(model: AbstractModel, params, branch: Branch, shooting: ShootingOptions = CURVE_SHOOTING,
-                    n: int = 256) -> list[SpecialPoint]:
+                    n: int = 256, margin=None) -> list[SpecialPoint]:
     """The places between consecutive branch points where the rolling margin (`rolling_margin`)
     changes sign, as `reversal` special points: bracketed by bisection on the branch (a few
     corrections; the chord's interpolation where they fail), the time τ of the minimum from
     the sample nearest zero. `continue_special_point` corrects them onto v = v̇ = 0;
     stable_before / stable_after say whether the two points are stable *and* rolling (a
     reversal between them bounds the region of a rolling mode), rolling_side in which
-    direction of the parameter the orbit rolls."""
-    margin, times = rolling_margin(model, params, branch, shooting, n)
+    direction of the parameter the orbit rolls. `margin`: `rolling_margin`'s result for this
+    branch, shooting and n, where the caller has it already."""
+    margin, times = margin if margin is not None else rolling_margin(model, params, branch, shooting, n)
     out = []
     for k in range(len(branch.points) - 1):
         g0, g1 = margin[k], margin[k + 1]
@@ -637,10 +638,11 @@ def reversal_points(model: AbstractModel, params, branch: Branch, shooting: Shoo
 
 def special_point_curves(model: AbstractModel, params, branch: Branch, second: str, bounds2, bounds1=None, *,
                          types=CURVE_TYPES, options: CurveOptions = DEFAULT_CURVE_OPTIONS,
-                         progress=None) -> list[SpecialCurve]:
+                         progress=None, margin=None) -> list[SpecialCurve]:
     """One `SpecialCurve` per special point of `branch` of the given types (and per
     period_blowup end); a failure gives a curve whose stop_reason says why.
-    `progress(curve)` is called after each curve."""
+    `progress(curve)` is called after each curve; `margin` (the branch's `rolling_margin`
+    at options.shooting, if the caller has it) saves sampling the orbits again."""
     params = params.validate()
     if second not in params.field_names() or second == branch.param:
         raise ParameterError("second", second, f"a parameter field other than {branch.param}")
@@ -648,7 +650,7 @@ def special_point_curves(model: AbstractModel, params, branch: Branch, second: s
     if "period_blowup" in types:
         points += blowup_points(branch)
     if "reversal" in types:
-        points += reversal_points(model, params, branch, options.shooting)
+        points += reversal_points(model, params, branch, options.shooting, margin=margin)
     curves = []
     value2 = float(getattr(params, second))
     for sp in points:

@@ -299,8 +299,8 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
                                 options=ContinuationOptions(shooting=shooting, max_period=cfg.max_period,
                                                             max_steps=cfg.max_steps))
         at = params_value(params, second)
-        margin = rolling_margin(model, params, branch, shooting)[0]
-        new = [seg for seg in _stable_segments(branch, [], 0, label, at, first_range, margin)]
+        margin = rolling_margin(model, params, branch, shooting)  # curve_options.shooting is `shooting`
+        new = [seg for seg in _stable_segments(branch, [], 0, label, at, first_range, margin[0])]
         types = None
         here = float(ds[first].values[j])
 
@@ -315,11 +315,11 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
                 continue
             types = ("reversal",)  # a back-and-forth start: what it adds is where the cycle stops rolling
         found = special_point_curves(model, params, branch, second, second_range, first_range,
-                                     options=curve_options, **({"types": types} if types else {}))
+                                     options=curve_options, margin=margin, **({"types": types} if types else {}))
         found = [_reversal_labelled(c, ds, first, second, i) for c in found]
         new = [_label_from_map(seg, branch, ds, first, i, k)
                for k, seg in enumerate(_stable_segments(branch, found, len(curves), label, at, first_range,
-                                                        margin))]
+                                                        margin[0]))]
         new = [seg for seg in new if not known(seg, found)]
         log(f"[{job.name}] borders: {where}: branch of {len(branch.points)} points ({branch.stop_reason}), "
             f"{len(found)} curves, {len(new)} new stable segments")
@@ -338,14 +338,20 @@ def _reversal_labelled(curve, ds: xr.Dataset, first: str, second: str, row: int)
     axis = ds[first].values
     j = int(np.searchsorted(axis, curve.origin.value))
     j = min(j, axis.size - 1) if curve.origin.rolling_side > 0 else max(j - 1, 0)
+    label = _map_label(ds, row, j, curve.origin.period)
+    return curve if label is None else dataclasses.replace(curve, stable_label=label)
+
+
+def _map_label(ds: xr.Dataset, row: int, col: int, period: float, tol: float = 0.02) -> str | None:
+    """The p:q of the cell's certified stable rolling entry whose period is `period` (to `tol`
+    relative), or None."""
     names = [str(n) for n in ds["class"].values]
-    for s_, c in enumerate(ds["attractor_class"].values[row, j]):
+    for s_, c in enumerate(ds["attractor_class"].values[row, col]):
         name = names[c] if c >= 0 else ""
-        period = float(ds["attractor_period"].values[row, j, s_])
-        if name.startswith("rolling ") and ds["attractor_certified"].values[row, j, s_] == CODES[STABLE] \
-                and abs(period - curve.origin.period) <= 0.02 * curve.origin.period:
-            return dataclasses.replace(curve, stable_label=name.split(" ")[1])
-    return curve
+        if name.startswith("rolling ") and ds["attractor_certified"].values[row, col, s_] == CODES[STABLE] \
+                and abs(float(ds["attractor_period"].values[row, col, s_]) - period) <= tol * period:
+            return name.split(" ")[1]
+    return None
 
 
 def reversing_side(curve, first_axis, second_axis, logscale: bool) -> np.ndarray:
@@ -388,19 +394,15 @@ def _label_from_map(seg: StableSegment, branch, ds: xr.Dataset, first: str, row:
     axis = ds[first].values
     lo, hi = seg.interval
     inside = np.nonzero((axis >= lo) & (axis <= hi))[0]
-    names = [str(n) for n in ds["class"].values]
     if inside.size:
         j = int(inside[len(inside) // 2])
         # the segment's own points: another stable run of the branch can overlap it in ε
         stable_points = branch.points[seg.points[0]:seg.points[1] + 1]
         if stable_points:
             point = min(stable_points, key=lambda p: abs(p.value - axis[j]))
-            for s_, c in enumerate(ds["attractor_class"].values[row, j]):
-                name = names[c] if c >= 0 else ""
-                period = float(ds["attractor_period"].values[row, j, s_])
-                if name.startswith("rolling ") and ds["attractor_certified"].values[row, j, s_] == CODES[STABLE] \
-                        and abs(period - point.period) <= 0.02 * point.period:
-                    return dataclasses.replace(seg, label=name.split(" ")[1])
+            label = _map_label(ds, row, j, point.period)
+            if label is not None:
+                return dataclasses.replace(seg, label=label)
     return dataclasses.replace(seg, label=f"{seg.label}/{k}")
 
 
