@@ -579,8 +579,6 @@ def _bisect_reversal(model, params, branch: Branch, a, b, g_a: float, shooting: 
                      steps: int = 6):
     """(X, margin, τ) nearest the sign change of the rolling margin between branch points a and
     b: bisection along the chord, each point corrected onto the branch (pseudo-arclength)."""
-    from .continuation import ContinuationOptions, _Stepper
-
     seg = np.asarray(a.X[:-2]).reshape(-1, model.dim)
     orbit = PeriodicOrbit(seg[0], float(a.X[-2]), branch.winding, seg, True, 0.0, 0, None)
     stepper = _Stepper(model, params.replace(**{branch.param: float(a.value)}), orbit, branch.param,
