@@ -11,6 +11,7 @@ from phasejax.config import parse_job
 from phasejax.sweeps import run_job
 from phasejax.sweeps.borders import (
     StableSegment,
+    _label_from_map,
     _stability_passed_on,
     predict_n_r,
     reversing_side,
@@ -109,6 +110,39 @@ def test_a_reversal_curve_cuts_the_region_where_the_cycle_stops_rolling():
                                   (~above).astype(int))
     other = _reversal(cut.values["eps"], cut.values["a"], (0.3, 1.3), -1, label="1:3")
     assert predict_n_r([seg], [lower, upper, other], "eps", "a", eps, rows, False).min() == 1
+
+
+def _map(eps, entries):
+    """A one-row certified map: `entries` {column: (class name, period)}, each a stable entry."""
+    import xarray as xr
+
+    names = sorted({name for name, _ in entries.values()})
+    cls = np.full((1, eps.size, 1), -1, dtype=np.int32)
+    period = np.full((1, eps.size, 1), np.nan)
+    for j, (name, T) in entries.items():
+        cls[0, j, 0], period[0, j, 0] = names.index(name), T
+    return xr.Dataset({"attractor_class": (("a", "eps", "slot"), cls),
+                       "attractor_period": (("a", "eps", "slot"), period),
+                       "attractor_certified": (("a", "eps", "slot"), np.ones_like(cls, dtype=np.int8))},
+                      coords={"a": [1.9], "eps": eps, "class": names})
+
+
+def test_a_segment_takes_the_label_of_the_map_cycle_with_its_interpolated_period():
+    """The branch's period at a cell is interpolated between its points: with points at ε = 0.1
+    and 0.3 of periods 2 and 4, the cell at ε = 0.2 holds period 3 (either point's period is
+    33 % off); a cell whose entry has another period is passed over, and with no match the
+    segment keeps the start's label with a suffix."""
+    eps = np.array([0.1, 0.15, 0.2, 0.25, 0.3])
+    branch = types.SimpleNamespace(points=[types.SimpleNamespace(value=v, period=T)
+                                           for v, T in ((0.05, 1.5), (0.1, 2.0), (0.3, 4.0), (0.35, 4.5))])
+    seg = StableSegment("1:1", 1.9, (0.1, 0.3), (None, None), (1, 2))
+    ds = _map(eps, {2: ("rolling 1:3", 3.0)})
+    assert _label_from_map(seg, branch, ds, "eps", 0, 0).label == "1:3"
+    # the middle cell holds another cycle; the next cell out (ε = 0.25, period 3.5) is the branch's
+    ds = _map(eps, {2: ("rolling 1:1", 9.0), 3: ("rolling 1:3", 3.5)})
+    assert _label_from_map(seg, branch, ds, "eps", 0, 0).label == "1:3"
+    ds = _map(eps, {2: ("rolling 1:3", 2.0)})  # the nearest point's period, not the branch's here
+    assert _label_from_map(seg, branch, ds, "eps", 0, 4).label == "1:1/4"
 
 
 @pytest.fixture(scope="module")

@@ -387,20 +387,26 @@ def reversing_side(curve, first_axis, second_axis, logscale: bool) -> np.ndarray
 
 def _label_from_map(seg: StableSegment, branch, ds: xr.Dataset, first: str, row: int, k: int) -> StableSegment:
     """`seg` with the p:q label the certified map gives its cycle: at the segment's row, the
-    stable rolling entry of the cell nearest the segment's middle whose period is the branch's
-    there (to 2 %). One branch can hold several modes (on the barrel the 1:1 and 1:3 lie on
-    one branch): the start's label is right only for the segment it started in. Without a
-    match the segment keeps the start's label with a ``/k`` suffix (a family of its own)."""
+    stable rolling entry of a cell inside the segment whose period is the branch's there (to
+    2 %), the branch's period interpolated linearly between its points at the cell's value
+    (the branch's steps are coarser than the grid where the period changes fast). Cells are
+    tried from the segment's middle outwards. One branch can hold several modes (on the barrel
+    the 1:1 and 1:3 lie on one branch): the start's label is right only for the segment it
+    started in. Without a match the segment keeps the start's label with a ``/k`` suffix (a
+    family of its own)."""
     axis = ds[first].values
     lo, hi = seg.interval
     inside = np.nonzero((axis >= lo) & (axis <= hi))[0]
-    if inside.size:
-        j = int(inside[len(inside) // 2])
-        # the segment's own points: another stable run of the branch can overlap it in ε
-        stable_points = branch.points[seg.points[0]:seg.points[1] + 1]
-        if stable_points:
-            point = min(stable_points, key=lambda p: abs(p.value - axis[j]))
-            label = _map_label(ds, row, j, point.period)
+    # the segment's own points: another stable run of the branch can overlap it in ε
+    run = branch.points[seg.points[0]:seg.points[1] + 1]
+    if inside.size and run:
+        values = np.array([p.value for p in run], dtype=float)
+        periods = np.array([p.period for p in run], dtype=float)
+        order = np.argsort(values, kind="stable")
+        middle = len(inside) // 2
+        for j in sorted(inside, key=lambda col: abs(int(col) - int(inside[middle]))):
+            period = float(np.interp(axis[j], values[order], periods[order]))
+            label = _map_label(ds, row, int(j), period)
             if label is not None:
                 return dataclasses.replace(seg, label=label)
     return dataclasses.replace(seg, label=f"{seg.label}/{k}")
