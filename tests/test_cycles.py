@@ -8,7 +8,7 @@ import math
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from toy_models import DrivenPendulum, FlipCycle, StuartLandau, SubcriticalHopf, TorusCycle
+from toy_models import DrivenPendulum, FlipCycle, IsolaOscillator, StuartLandau, SubcriticalHopf, TorusCycle
 
 import phasejax
 from phasejax.attractors import catalogue
@@ -280,3 +280,26 @@ def test_on_mode_branch_of_the_fixed_rod_ends_at_the_hopf_point(fixed_rod):
     end = branch.points[0]
     assert end.amplitude < 0.03 and 0 < end.value - hopf.value < 1e-3
     assert end.period == pytest.approx(hopf.period, rel=1e-3)
+
+
+def test_an_isola_is_followed_once_round():
+    """The cycles of `IsolaOscillator` lie on an ellipse of the (μ, r²) plane: continued from
+    μ = 0.2 the branch comes back to its start (`closed_loop`), once round, through exactly
+    its two folds at μ = ±0.5, every point on the ellipse with the closed-form period."""
+    model = IsolaOscillator()
+    p = model.default_params().replace(mu=0.2)
+    r2 = 1 + 0.5 * math.sqrt(1 - (0.2 / 0.5) ** 2)
+    orbit = shoot(model, p, [math.sqrt(r2), 0.0], 2 * math.pi / (1 + r2 / 2), options=ContinuationOptions().shooting)
+    branch = continue_orbit(model, p, orbit, "mu", (-1.0, 1.0))
+    assert branch.stop_reasons == {"down": "closed_loop", "up": "closed_loop"}
+    folds = sorted(s.value for s in branch.special_points if s.type == "fold")
+    assert folds == pytest.approx([-0.5, 0.5], abs=1e-7) and len(branch.special_points) == 2
+    angle = []
+    for pt in branch.points:
+        r2 = pt.state[0] ** 2 + pt.state[1] ** 2
+        assert (pt.value / 0.5) ** 2 + ((r2 - 1) / 0.5) ** 2 == pytest.approx(1.0, abs=1e-7)
+        assert pt.period == pytest.approx(2 * math.pi / (1 + r2 / 2), rel=1e-8)
+        angle.append(math.atan2(r2 - 1, pt.value))
+    # once round: the angle on the ellipse advances by 2π in all (to within one step)
+    turned = np.sum(np.abs(np.diff(np.unwrap(angle))))
+    assert 2 * math.pi - 0.5 < turned < 2 * math.pi + 0.5

@@ -357,3 +357,32 @@ class SurgingRoller(AbstractModel):
 
     def mean_velocity(self, y_start, y_end, duration, p):
         return p.R * (y_end[..., 2] - y_start[..., 2]) / duration
+
+
+class IsolaParams(AbstractParams):
+    mu: float = 0.0
+    omega: float = 1.0
+
+
+class IsolaOscillator(AbstractModel):
+    """ż = g z + iω(1 + |z|²/2) z with g = 0.1 (1 − (μ/0.5)² − ((|z|² − 1)/0.5)²): its cycles
+    are the circles |z|² = r² on the ellipse (μ/0.5)² + ((r² − 1)/0.5)² = 1 of the
+    (μ, r²) plane, a closed branch (an isola) with folds at μ = ±0.5 (r² = 1), stable
+    where r² > 1 (dg/dr² < 0), of period 2π / (ω (1 + r²/2)). The factor 0.1 keeps the
+    unstable half's multipliers moderate, so single shooting stays well conditioned."""
+
+    name: ClassVar[str] = "isola"
+
+    @property
+    def state_names(self):
+        return ("x", "y")
+
+    def default_params(self):
+        return IsolaParams()
+
+    def vector_field(self, t, s, p):
+        x, y = s[0], s[1]
+        r2 = x * x + y * y
+        g = 0.1 * (1.0 - (p.mu / 0.5) ** 2 - ((r2 - 1.0) / 0.5) ** 2)
+        w = p.omega * (1.0 + 0.5 * r2)
+        return jnp.stack([g * x - w * y, g * y + w * x])

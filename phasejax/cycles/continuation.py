@@ -185,6 +185,27 @@ class _Stepper:
         return bp
 
 
+def _invariants(point: BranchPoint) -> np.ndarray:
+    """(λ, T, amplitude): what does not change when the same orbit is met again with its
+    phase shifted. The state in X does (the phase condition only ties each point to the one
+    before), so X itself cannot tell that a branch came back to its start."""
+    return np.array([point.value, point.period, point.amplitude], dtype=float)
+
+
+def _passes_start(start: BranchPoint, after: BranchPoint, current: BranchPoint, new: BranchPoint,
+                  tol: float = 0.25) -> bool:
+    """Whether the step current → new goes through the start again, in the same direction
+    as the branch left it (start → after): the start lies within `tol` of the step's length
+    of the chord, in (λ, T, amplitude)."""
+    P0, P1, Pc, Pn = (_invariants(p) for p in (start, after, current, new))
+    d = Pn - Pc
+    length2 = float(d @ d)
+    if not (np.all(np.isfinite(d)) and np.all(np.isfinite(P0)) and length2 > 0):
+        return False
+    w = min(1.0, max(0.0, float((P0 - Pc) @ d) / length2))
+    return bool(np.linalg.norm(Pc + w * d - P0) <= tol * math.sqrt(length2) and (P1 - P0) @ d > 0)
+
+
 def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opts: ContinuationOptions, max_period,
                    progress=None):
     """Step from `start` along sign · tangent until a stop condition; returns
@@ -195,7 +216,6 @@ def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opt
     points, specials = [start], []
     t = start.tangent
     ds = opts.ds
-    X0 = start.X
     while True:
         if len(points) > opts.max_steps:
             return points, specials, "step_limit"
@@ -240,8 +260,7 @@ def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opt
             return points, specials, "amplitude_vanished"
         if max_period is not None and new.period > max_period:
             return points, specials, "period_blowup"
-        if (len(points) > 10 and abs(X[-1] - X0[-1]) < 0.5 * ds and abs(X[-2] - X0[-2]) < 0.5 * ds
-                and np.dot(t_new, start.tangent) > 0.9):
+        if len(points) > 10 and _passes_start(points[0], points[1], current, new):
             return points, specials, "closed_loop"
         t = t_new
         ds = min(opts.ds_max, ds * 1.5) if steps <= 3 else ds
@@ -278,8 +297,12 @@ def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: st
     start = stepper.point(X, stepper.tangent(X, e_lambda))
     runs = {}
     for name, sign in (("down", -1), ("up", 1)):
-        if directions in (name, "both"):
-            runs[name] = _one_direction(stepper, start, sign, (lo, hi), options, max_period, progress)
+        if directions not in (name, "both"):
+            continue
+        if runs.get("down", (None, None, ""))[2] == "closed_loop":  # the other way round is the same loop
+            runs[name] = ([start], [], "closed_loop")
+            continue
+        runs[name] = _one_direction(stepper, start, sign, (lo, hi), options, max_period, progress)
     points, specials = [], []
     if "down" in runs:
         points += runs["down"][0][::-1]
