@@ -25,5 +25,5 @@ mapping:
 # borders of the n_r regions by continuation (docs/jobs.md, "Borders"), compared with the map cell by cell
 borders:
   modes: auto
-  max_branches: 8
+  max_branches: 12
   curve_steps: 60
