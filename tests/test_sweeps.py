@@ -16,7 +16,6 @@ import zarr
 from phasejax.config import ConfigError, parse_job
 from phasejax.plotting.sweeps import plot_dataset
 from phasejax.sweeps import export_netcdf, open_dataset, run_job
-from phasejax.sweeps.classes import kind_of
 
 MAPPING = {"t_transient": 60, "window": 30, "max_time": 180}
 PHASE = {"kind": "phase_diagram", "name": "small", "model": "barrel1",
@@ -48,7 +47,7 @@ def test_phase_diagram_dataset_is_labelled_and_consistent(phase):
     np.testing.assert_allclose(ds["basin_fraction"].sum("class"), 1.0)
     assert np.isfinite(ds["basin_fraction"]).all()
     # n_r is the number of distinct rolling classes present: two independent bookkeepings
-    rolling = np.array([kind_of(n) == "rolling" for n in names])
+    rolling = np.array([n.split(" ")[0] == "rolling" for n in names])
     np.testing.assert_array_equal(ds["n_r"].values, (ds["found"].values & rolling).sum(axis=-1))
     # the per-slot table and the per-IC labels tell the same basin fractions
     for i in range(ds.sizes["a"]):
@@ -146,7 +145,7 @@ def test_basin_map(tmp_path):
     assert ds["label"].values.min() >= 0 and ds["label"].values.max() < len(names)
     # directions are kept apart in basin maps: a rolling class is signed, and its velocity has that sign
     for name, v in zip(names, ds["class_mean_velocity"].values):
-        if kind_of(name) == "rolling":
+        if name.split(" ")[0] == "rolling":
             assert name.split()[2] in "+-" and np.sign(v) == (1 if name.split()[2] == "+" else -1)
     [figure] = plot_dataset(ds, tmp_path)
     assert figure.name == "slice.png" and figure.stat().st_size > 10_000

@@ -6,10 +6,10 @@ together (`catalogue`)."""
 
 from .catalogue import Attractor, Catalogue, catalogue, catalogue_cells, catalogue_grid
 from .certify import Certificate, CertifyOptions, certify_cells
-from .classify import KINDS
-from .mapping import MappingOptions
+from .kinds import Kind
+from .mapping import GroupingOptions, MappingOptions
 from .sampling import default_box, sample_box
 
 __all__ = ["Attractor", "Catalogue", "Certificate", "CertifyOptions", "certify_cells", "catalogue", "catalogue_cells",
-           "catalogue_grid", "KINDS", "MappingOptions",
+           "catalogue_grid", "Kind", "GroupingOptions", "MappingOptions",
            "default_box", "sample_box"]

@@ -14,7 +14,8 @@ from .._display import html_table, text_table, value_text
 from ..models import AbstractModel, ParameterError
 from .classify import Outcome
 from .group import group_outcomes, same_motion_group, symmetry_classes
-from .mapping import MappingOptions, map_initial_conditions
+from .kinds import Kind
+from .mapping import GroupingOptions, MappingOptions, map_initial_conditions
 from .sampling import default_box, sample_box
 
 
@@ -23,7 +24,7 @@ class Attractor:
     """One attractor (or, for kinds ``unresolved``/``diverged``, one bin of
     initial conditions that reached none)."""
 
-    kind: str
+    kind: Kind
     label: str | None
     p: int | None
     q: int | None
@@ -43,6 +44,9 @@ class Attractor:
     leading_eigenvalue: float | None = None  # largest Re(lambda) of a refined fixpoint (1/s)
     note: str | None = None
 
+    def __post_init__(self):
+        self.kind = Kind(self.kind)  # a kind given by name (JSON, tests) becomes the enum member
+
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
 
@@ -60,24 +64,25 @@ class Catalogue:
     n_r_sampled: int | None = None  # n_r before certification (None: not certified, then n_r)
     statuses: np.ndarray | None = None  # how each initial condition's integration ended (flow.Status codes)
 
-    def _classes(self, kinds) -> int:
-        """Symmetry classes of these kinds; once certified, of certified stable entries only."""
+    def _classes(self, counted) -> int:
+        """Symmetry classes of the kinds `counted(kind)` holds for; once certified, of certified stable
+        entries only."""
         return len({a.symmetry_class for a in self.attractors
-                    if a.kind in kinds and (not self.certified or a.certified == "stable")})
+                    if counted(a.kind) and (not self.certified or a.certified == "stable")})
 
     @property
     def n_r(self) -> int:
         """Distinct stable rolling limit cycles, a mode and its mirror image once
         (certified stable ones, if the catalogue is certified)."""
-        return self._classes(("rolling",))
+        return self._classes(lambda kind: kind is Kind.ROLLING)
 
     @property
     def n_backforth(self) -> int:
-        return self._classes(("backforth_stationary", "backforth_drifting"))
+        return self._classes(lambda kind: kind.is_backforth)
 
     @property
     def n_nonrolling(self) -> int:
-        return self._classes(("fixpoint", "cycle"))
+        return self._classes(lambda kind: kind.is_nonrolling)
 
     def _count(self, kind) -> int:
         return sum(a.count for a in self.attractors if a.kind == kind)
@@ -97,8 +102,8 @@ class Catalogue:
         return (f"{self.model} at {where}: {self.n_ic} initial conditions, seed {self.seed}"
                 + (", certified" if self.certified else "")
                 + f"; n_r = {self.n_r}{sampled}, n_backforth = {self.n_backforth}, "
-                  f"n_nonrolling = {self.n_nonrolling}, unresolved = {self._count('unresolved')}, "
-                  f"diverged = {self._count('diverged')}")
+                  f"n_nonrolling = {self.n_nonrolling}, unresolved = {self._count(Kind.UNRESOLVED)}, "
+                  f"diverged = {self._count(Kind.DIVERGED)}")
 
     def __repr__(self) -> str:
         return f"Catalogue({self._title()})\n" + text_table(self._COLUMNS, self._rows())
@@ -111,7 +116,7 @@ class Catalogue:
             "model": self.model, "params": self.params, "n_ic": self.n_ic, "seed": self.seed,
             "n_r": self.n_r, "n_r_sampled": self.n_r if self.n_r_sampled is None else self.n_r_sampled,
             "certified": self.certified, "n_backforth": self.n_backforth, "n_nonrolling": self.n_nonrolling,
-            "n_unresolved": self._count("unresolved"), "n_diverged": self._count("diverged"),
+            "n_unresolved": self._count(Kind.UNRESOLVED), "n_diverged": self._count(Kind.DIVERGED),
             "attractors": [a.as_dict() for a in self.attractors], "stats": self.stats,
         }
 
@@ -129,7 +134,7 @@ def _wrap_state(model: AbstractModel, state) -> list[float]:
 def _attractor(model, rep: Outcome, count: int, n: int, symmetry_class: int) -> Attractor:
     f = rep.features
     settled = rep.p is not None
-    irregular = rep.kind in ("quasiperiodic", "chaotic")
+    irregular = rep.kind.is_irregular
     fraction = count / n
     return Attractor(
         kind=rep.kind, label=rep.label, p=None if rep.p is None else abs(rep.p), q=rep.q,
@@ -142,12 +147,13 @@ def _attractor(model, rep: Outcome, count: int, n: int, symmetry_class: int) -> 
     )
 
 
-def _assemble(model: AbstractModel, params_dict: dict, outcomes: list[Outcome], seed, stats: dict) -> Catalogue:
+def _assemble(model: AbstractModel, params_dict: dict, outcomes: list[Outcome], seed, stats: dict,
+              grouping: GroupingOptions) -> Catalogue:
     """Group one parameter point's outcomes into a catalogue."""
-    clusters, reps = group_outcomes(model, outcomes)
-    classes = symmetry_classes(model, reps)
+    clusters, reps = group_outcomes(model, outcomes, grouping)
+    classes = symmetry_classes(model, reps, grouping)
     class_size = {k: sum(len(clusters[c]) for c in range(len(reps)) if classes[c] == k) for k in set(classes)}
-    order = sorted(range(len(reps)), key=lambda c: (reps[c].kind in ("unresolved", "diverged"),
+    order = sorted(range(len(reps)), key=lambda c: (not reps[c].kind.is_attractor,
                                                      -class_size[classes[c]], classes[c], -reps[c].direction))
     n = len(outcomes)
     attractors, labels = [], np.empty(n, dtype=int)
@@ -262,7 +268,7 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
     mapped = map_initial_conditions(model, params, y0, options,
                                     None if progress is None else lambda done, n: progress("integrating", done, n))
     stats = _stats(mapped, 0.0)
-    cat = _assemble(model, params.as_dict(), mapped.outcomes, seed, stats)
+    cat = _assemble(model, params.as_dict(), mapped.outcomes, seed, stats, options.grouping)
     if len(y0) > n_sampled:
         cat = _sampled_basins(cat, n_sampled)
     if certify:
@@ -312,7 +318,7 @@ def catalogue_cells(model: AbstractModel, cell_params: list, cell_y0: list[np.nd
     mapped = map_initial_conditions(model, trajectory_params, np.concatenate(cell_y0), options)
     stats = _stats(mapped, 0.0)
     bounds = np.concatenate([[0], np.cumsum(counts)])
-    out = [_assemble(model, p.as_dict(), mapped.outcomes[bounds[c]:bounds[c + 1]], seed, stats)
+    out = [_assemble(model, p.as_dict(), mapped.outcomes[bounds[c]:bounds[c + 1]], seed, stats, options.grouping)
            for c, p in enumerate(cell_params)]
     stats["wall_s"] = round(time.perf_counter() - start, 3)
     if certify:

@@ -65,12 +65,11 @@ from ..cycles.shooting import PeriodicOrbit, ShootingOptions, angle_shift, jax_p
 from ..flow import flow_map
 from ..models import AbstractModel, ParameterError
 from .detect import embed
+from .kinds import Kind
 
 STABLE, UNSTABLE, NOT_CONVERGED = "stable", "unstable", "not_converged"
 #: certified int8 codes of the phase-diagram datasets
 CODES = {STABLE: 1, UNSTABLE: 0, NOT_CONVERGED: -1, None: -2}
-CYCLE_KINDS = ("cycle", "rolling", "backforth_stationary", "backforth_drifting")
-IRREGULAR_KINDS = ("quasiperiodic", "chaotic")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -309,9 +308,9 @@ def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
     for c, cat in enumerate(catalogues):
         first_of: dict[tuple, int] = {}
         for k, a in enumerate(cat.attractors):
-            if a.kind == "fixpoint" and a.state:
+            if a.kind is Kind.FIXPOINT and a.state:
                 fix_jobs.append(_Job(c, k, np.asarray(a.state)))
-            elif a.kind in CYCLE_KINDS and a.period and a.state:
+            elif a.kind.is_periodic and a.period and a.state:
                 winding = (a.p or 0) * (a.direction if a.direction else 1)
                 job = _Job(c, k, np.asarray(a.state), a.period, winding, a.q or 0)
                 key = (a.symmetry_class, a.kind, a.label)
@@ -322,7 +321,7 @@ def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
                     continue
                 first_of.setdefault(key, k)
                 cycle_jobs.append(job)
-            elif a.kind in IRREGULAR_KINDS and model.rolls and a.state and a.mean_velocity and a.direction:
+            elif a.kind.is_irregular and model.rolls and a.state and a.mean_velocity and a.direction:
                 state = np.asarray(a.state)
                 turn = np.array(state)
                 turn[list(model.angle_indices)] += 2 * math.pi

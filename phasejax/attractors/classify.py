@@ -1,13 +1,4 @@
-"""From features to a kind: the vocabulary of docs/model.md, "Modes".
-
-Kinds: ``fixpoint``; ``cycle`` (p = 0, v_b ≡ 0, e.g. the 0:1 on mode);
-``rolling`` (p ≠ 0, v_b never changes sign); ``backforth_stationary`` (p = 0,
-v_b changes sign); ``backforth_drifting`` (p ≠ 0, v_b changes sign);
-``quasiperiodic`` and ``chaotic`` (bounded, not periodic within the budget:
-told apart by the largest Lyapunov exponent); ``unresolved`` (did not settle,
-or the solver ran out of steps); ``diverged`` (non-finite, or a ball left
-its rod).
-"""
+"""From features to a kind (`kinds.Kind`: the vocabulary of docs/model.md, "Modes")."""
 
 from __future__ import annotations
 
@@ -18,22 +9,22 @@ import numpy as np
 
 from ..flow import Status
 from .detect import VELOCITY_TOL, Features
-
-KINDS = ("fixpoint", "cycle", "rolling", "backforth_stationary", "backforth_drifting",
-         "quasiperiodic", "chaotic", "unresolved", "diverged")
-PERIODIC_KINDS = ("fixpoint", "cycle", "rolling", "backforth_stationary", "backforth_drifting")
+from .kinds import Kind
 
 
 @dataclasses.dataclass
 class Outcome:
     """Where one initial condition went."""
 
-    kind: str
+    kind: Kind
     features: Features
     p: int | None = None
     q: int | None = None
     direction: int = 0
     status: int = 0  # how its integration ended (flow.Status: 0 ok, 1 max_steps, 2 non_finite, 3 off_rod, ...)
+
+    def __post_init__(self):
+        self.kind = Kind(self.kind)
 
     @property
     def label(self) -> str | None:
@@ -41,19 +32,19 @@ class Outcome:
 
 
 def from_status(status: int, features: Features) -> Outcome:
-    kind = "diverged" if status in (Status.NON_FINITE, Status.OFF_ROD) else "unresolved"
+    kind = Kind.DIVERGED if status in (Status.NON_FINITE, Status.OFF_ROD) else Kind.UNRESOLVED
     return Outcome(kind, features, status=int(status))
 
 
 def classify_settled(f: Features) -> Outcome:
     """Kind, p, q, direction of a trajectory whose window was a fixpoint or periodic."""
     if f.kind == "fixpoint":
-        return Outcome("fixpoint", f, p=0, q=0)
+        return Outcome(Kind.FIXPOINT, f, p=0, q=0)
     direction = int(np.sign(f.p))
     if f.p == 0:
-        kind = "backforth_stationary" if f.v_changes_sign else "cycle"
+        kind = Kind.BACKFORTH_STATIONARY if f.v_changes_sign else Kind.CYCLE
     else:
-        kind = "backforth_drifting" if f.v_changes_sign else "rolling"
+        kind = Kind.BACKFORTH_DRIFTING if f.v_changes_sign else Kind.ROLLING
     return Outcome(kind, f, p=f.p, q=f.q, direction=direction)
 
 
@@ -66,9 +57,9 @@ def classify_unsettled(f: Features, lyapunov: float, lyapunov_tol: float) -> Out
     later half: a torus, not a slow approach to a cycle); else unresolved."""
     direction = int(np.sign(f.mean_velocity)) if abs(f.mean_velocity) > VELOCITY_TOL else 0
     if not math.isfinite(lyapunov):
-        return Outcome("unresolved", f)
+        return Outcome(Kind.UNRESOLVED, f)
     if lyapunov > lyapunov_tol:
-        return Outcome("chaotic", f, direction=direction)
+        return Outcome(Kind.CHAOTIC, f, direction=direction)
     if math.isfinite(f.return_error) and f.return_error_early < 2.0 * f.return_error:
-        return Outcome("quasiperiodic", f, direction=direction)
-    return Outcome("unresolved", f)
+        return Outcome(Kind.QUASIPERIODIC, f, direction=direction)
+    return Outcome(Kind.UNRESOLVED, f)

@@ -1,14 +1,16 @@
 """Group outcomes into distinct attractors, and attractors into symmetry classes.
 
 Two outcomes are the same attractor when they share kind, p:q and direction,
-their period, ⟨v_b⟩ and amplitude agree to 2 %, and their orbits coincide on
-the cylinder *modulo the same-motion symmetries* (rod flip, rod relabelling):
-the Hausdorff distance between one period of samples of each, after the best
-symmetry, is below `ORBIT_TOL` plus the sampling spacing (rolling orbits
-whose features agree to `FAST_MATCH` skip that test). Two attractors are in
-one symmetry class when a mirror map sends one onto the other by the same test.
-Quasi-periodic and chaotic outcomes are grouped by kind, direction, ⟨v_b⟩ and
-amplitude alone (5 %).
+their period, ⟨v_b⟩ and amplitude agree to `feature_tol` (2 %), and their
+orbits coincide on the cylinder *modulo the same-motion symmetries* (rod flip,
+rod relabelling): the Hausdorff distance between one period of samples of
+each, after the best symmetry, is below `orbit_tol` plus the sampling spacing
+(rolling orbits whose features agree to `fast_match` skip that test). Two
+attractors are in one symmetry class when a mirror map sends one onto the
+other by the same test. Quasi-periodic and chaotic outcomes are grouped by
+kind, direction, ⟨v_b⟩ and amplitude alone (`irregular_tol`, 5 %). The
+tolerances are `mapping.GroupingOptions` (docs/attractors.md, "Grouping and
+symmetries").
 """
 
 from __future__ import annotations
@@ -24,13 +26,7 @@ import numpy as np
 from ..models import AbstractModel
 from .classify import Outcome
 from .detect import embed
-
-ORBIT_TOL = 0.05
-# Rolling orbits (direction ≠ 0: a mirror image rolls the other way) whose period,
-# ⟨v_b⟩ and amplitude agree this closely are one attractor without the orbit test;
-# settled trajectories on one cycle agree to ~1e-5.
-FAST_MATCH = 1e-3
-
+from .mapping import GroupingOptions
 
 MAX_ORBIT_POINTS = 128
 
@@ -112,25 +108,28 @@ def _features_match(a: Outcome, b: Outcome, rel: float) -> bool:
             and _close(fa.amplitude, fb.amplitude, rel, 1.0))
 
 
-def _same_attractor(model, maps, rep: Outcome, rep_images, outcome: Outcome) -> bool:
+def _same_attractor(model, maps, opts: GroupingOptions, rep: Outcome, rep_images, outcome: Outcome) -> bool:
     if (rep.kind, rep.label, rep.direction) != (outcome.kind, outcome.label, outcome.direction):
         return False
-    if outcome.kind in ("unresolved", "diverged"):
+    if not outcome.kind.is_attractor:
         return True
-    if outcome.kind in ("quasiperiodic", "chaotic"):
-        return _features_match(rep, outcome, 0.05)
-    if not _features_match(rep, outcome, 0.02):
+    if outcome.kind.is_irregular:
+        return _features_match(rep, outcome, opts.irregular_tol)
+    if not _features_match(rep, outcome, opts.feature_tol):
         return False
-    if outcome.direction != 0 and _features_match(rep, outcome, FAST_MATCH):
+    # a rolling orbit's mirror image rolls the other way (another direction), so
+    # close features alone identify it
+    if outcome.direction != 0 and _features_match(rep, outcome, opts.fast_match):
         return True
     # min over g of H(g(rep), outcome) equals min over g of H(rep, g⁻¹(outcome)):
     # the group holds the inverses, so the representative's images serve all
     images = rep_images()
     z = embed(model, _thin(outcome.features.orbit))
-    return min(_hausdorff(za, z) for za in images.images) <= ORBIT_TOL + images.spacing
+    return min(_hausdorff(za, z) for za in images.images) <= opts.orbit_tol + images.spacing
 
 
-def group_outcomes(model: AbstractModel, outcomes: list[Outcome]) -> tuple[list[list[int]], list[Outcome]]:
+def group_outcomes(model: AbstractModel, outcomes: list[Outcome],
+                   options: GroupingOptions = GroupingOptions()) -> tuple[list[list[int]], list[Outcome]]:
     """Clusters of outcome indices, and a representative (the first member) per cluster."""
     maps = same_motion_group(model)
     clusters: list[list[int]] = []
@@ -146,7 +145,7 @@ def group_outcomes(model: AbstractModel, outcomes: list[Outcome]) -> tuple[list[
 
     for i, outcome in enumerate(outcomes):
         match = next((c for c, rep in enumerate(reps)
-                      if _same_attractor(model, maps, rep, images_of(c), outcome)), None)
+                      if _same_attractor(model, maps, options, rep, images_of(c), outcome)), None)
         if match is None:
             clusters.append([i])
             reps.append(outcome)
@@ -155,7 +154,8 @@ def group_outcomes(model: AbstractModel, outcomes: list[Outcome]) -> tuple[list[
     return clusters, reps
 
 
-def symmetry_classes(model: AbstractModel, reps: list[Outcome]) -> list[int]:
+def symmetry_classes(model: AbstractModel, reps: list[Outcome],
+                     options: GroupingOptions = GroupingOptions()) -> list[int]:
     """A class id per representative: mirror images share one."""
     maps = same_motion_group(model)
     classes = list(range(len(reps)))
@@ -165,11 +165,11 @@ def symmetry_classes(model: AbstractModel, reps: list[Outcome]) -> list[int]:
                 b = reps[j]
                 if (a.kind, a.label) != (b.kind, b.label) or a.features.orbit is None or b.features.orbit is None:
                     continue
-                if a.kind in ("unresolved", "diverged", "quasiperiodic", "chaotic"):
+                if not a.kind.is_attractor or a.kind.is_irregular:
                     continue
                 # thin before mapping: `_apply` is compiled for orbits of at most MAX_ORBIT_POINTS
                 image, orbit = _apply(mirror, _thin(a.features.orbit)), b.features.orbit
-                if orbit_distance(model, image, orbit, maps) <= ORBIT_TOL + _spacing(model, orbit):
+                if orbit_distance(model, image, orbit, maps) <= options.orbit_tol + _spacing(model, orbit):
                     classes[j] = classes[i]
     # renumber 0, 1, 2, ... in order of first appearance
     seen: dict[int, int] = {}

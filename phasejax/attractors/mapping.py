@@ -26,11 +26,39 @@ from ..flow import Solver, Status, integrate
 from ..models import AbstractModel, ParameterError
 from .classify import Outcome, classify_settled, classify_unsettled, from_status
 from .detect import Features, describe_windows
+from .kinds import Kind
+
+
+@dataclasses.dataclass(frozen=True)
+class GroupingOptions:
+    """When two outcomes are one attractor, and two attractors mirror images
+    (`group.py`; docs/attractors.md, "Grouping and symmetries").
+
+    `feature_tol`: relative agreement of period, ⟨v_b⟩ and amplitude before
+    two settled outcomes are compared as orbits; `orbit_tol`: the largest
+    Hausdorff distance on the cylinder (plus the sampling spacing) between
+    one attractor's orbit and the other's after the best symmetry;
+    `fast_match`: rolling outcomes whose features agree this closely are one
+    attractor without the orbit test (settled trajectories on one cycle agree
+    to ~1e-5); `irregular_tol`: the agreement of ⟨v_b⟩ and amplitude that
+    makes two quasi-periodic or chaotic outcomes one."""
+
+    feature_tol: float = 0.02
+    orbit_tol: float = 0.05
+    fast_match: float = 1e-3
+    irregular_tol: float = 0.05
+
+    def __post_init__(self):
+        for name in ("feature_tol", "orbit_tol", "fast_match", "irregular_tol"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ParameterError(name, value, "a finite number > 0")
 
 
 @dataclasses.dataclass(frozen=True)
 class MappingOptions:
-    """Time budgets (s) and tolerances of the attractor search."""
+    """Time budgets (s) and tolerances of the attractor search; `grouping`:
+    how its outcomes are grouped into attractors (`GroupingOptions`)."""
 
     t_transient: float = 300.0
     window: float = 100.0
@@ -46,6 +74,7 @@ class MappingOptions:
     refine_window: float = 30.0
     solver: Solver = Solver()
     chunk_size: int = 4096
+    grouping: GroupingOptions = GroupingOptions()
 
     def __post_init__(self):
         for name in ("t_transient", "window", "save_dt", "max_time", "settle_tol", "hysteresis",
@@ -133,7 +162,7 @@ def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: M
             if feature.kind != "unsettled":
                 outcomes[i] = classify_settled(feature)
             elif last_round:
-                outcomes[i] = Outcome("unresolved", feature)  # refined below
+                outcomes[i] = Outcome(Kind.UNRESOLVED, feature)  # refined below
                 unsettled.append(i)
             else:
                 still.append(i)

@@ -142,22 +142,20 @@ def group_classes(names, *, max_labels: int = 4) -> str:
     no labels is its name alone if it has one class, else counted:
     ``rolling: 1:1, 1:3; chaotic: 12 classes; fixpoint; diverged``.
     """
-    from ..attractors.certify import IRREGULAR_KINDS
-    from ..sweeps.classes import kind_of
+    from ..sweeps.classes import AttractorClass
 
-    groups: dict[str, list[str]] = {}
-    for name in map(str, names):
-        kind = kind_of(name)
-        groups.setdefault(kind, []).append(name[len(kind):].strip())
+    groups: dict[str, list[AttractorClass]] = {}
+    for name in names:
+        cls = AttractorClass.parse(str(name))
+        groups.setdefault(cls.kind, []).append(cls)
     parts = []
-    for kind, rests in groups.items():
-        labelled = any(r[:1].isdigit() for r in rests)
-        if kind in IRREGULAR_KINDS or not labelled:
-            parts.append(kind if len(rests) == 1 and kind not in IRREGULAR_KINDS
-                         else f"{kind}: {_n_classes(len(rests))}")
+    for kind, members in groups.items():
+        if kind.is_irregular or not any(c.label for c in members):
+            parts.append(kind if len(members) == 1 and not kind.is_irregular
+                         else f"{kind}: {_n_classes(len(members))}")
             continue
-        shown = ", ".join(r or "(no label)" for r in rests[:max_labels])
-        more = f" (+{len(rests) - max_labels} more)" if len(rests) > max_labels else ""
+        shown = ", ".join(c.detail or "(no label)" for c in members[:max_labels])
+        more = f" (+{len(members) - max_labels} more)" if len(members) > max_labels else ""
         parts.append(f"{kind}: {shown}{more}")
     return "; ".join(parts) or "none"
 

@@ -7,15 +7,13 @@ from __future__ import annotations
 from ..models import AbstractModel, ParameterError
 from .shooting import DEFAULT_SHOOTING, PeriodicOrbit, ShootingOptions, shoot
 
-PERIODIC_KINDS = ("rolling", "cycle", "backforth_stationary", "backforth_drifting")
-
 
 def find_entry(cat, mode: str, direction: int = 1):
     """The catalogue entry labelled `mode`, preferring `direction`; a
     `ParameterError` naming the modes found if there is none."""
-    matches = [a for a in cat.attractors if a.label == mode and a.kind in PERIODIC_KINDS and a.period]
+    matches = [a for a in cat.attractors if a.label == mode and a.kind.is_periodic and a.period]
     if not matches:
-        found = sorted({a.label for a in cat.attractors if a.label and a.kind in PERIODIC_KINDS})
+        found = sorted({a.label for a in cat.attractors if a.label and a.kind.is_periodic})
         allowed = f"one of the periodic modes found here: {', '.join(found)}" if found else \
             "a periodic mode, but the catalogue found none here"
         raise ParameterError("mode", mode, allowed)
@@ -46,12 +44,11 @@ def orbit_from_state(model: AbstractModel, params, y0, *, mapping=None,
     `y0` if it settles on no periodic orbit."""
     import numpy as np
 
-    from ..attractors.classify import PERIODIC_KINDS as SETTLED
     from ..attractors.mapping import MappingOptions, map_initial_conditions
 
     y0 = np.asarray(y0, dtype=float).reshape(1, model.dim)
     outcome = map_initial_conditions(model, params, y0, mapping or MappingOptions()).outcomes[0]
-    if outcome.kind not in SETTLED or outcome.kind == "fixpoint" or not outcome.features.period:
+    if not outcome.kind.is_periodic or not outcome.features.period:
         raise ParameterError("y0", [float(v) for v in y0[0]],
                              f"a state that settles on a periodic orbit (it went to: {outcome.kind})")
     f = outcome.features

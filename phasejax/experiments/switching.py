@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 
+from ..attractors.kinds import Kind
 from ..attractors.mapping import MappingOptions, map_initial_conditions
 from ..flow import Solver, Status, integrate
 from ..models import AbstractModel, AbstractParams, ParameterError
@@ -36,7 +37,7 @@ from ..protocols import integrate_schedule
 @dataclasses.dataclass
 class SwitchRun:
     t_switch: float
-    kind: str
+    kind: Kind
     label: str | None
     direction: int
     mean_velocity: float | None
@@ -50,7 +51,7 @@ class SwitchRun:
 class StartingMode:
     """Where the settling went: the attractor the runs start on."""
 
-    kind: str
+    kind: Kind
     label: str | None
     period: float | None
     mean_velocity: float | None
@@ -118,10 +119,10 @@ def switching_experiment(model: AbstractModel, params: AbstractParams, y0, befor
     runs = []
     for t, outcome, st in zip(t_switch, mapped.outcomes, status):
         if st != Status.OK:
-            runs.append(SwitchRun(float(t), "diverged", None, 0, None))
+            runs.append(SwitchRun(float(t), Kind.DIVERGED, None, 0, None))
             continue
         f = outcome.features
-        v = float(f.mean_velocity) if outcome.kind not in ("unresolved", "diverged") and model.rolls else None
+        v = float(f.mean_velocity) if outcome.kind.is_attractor and model.rolls else None
         phase = None
         if with_phase and start.period:
             phase = float(np.mod((settle + t - start.t_ref) / start.period, 1.0))
@@ -135,7 +136,7 @@ def _starting_mode(model, p_before, settled, settle, with_phase, options) -> Sta
     outcome = map_initial_conditions(model, p_before, settled[None], options).outcomes[0]
     f = outcome.features
     period = float(f.period) if outcome.p is not None and f.period > 0 else None
-    v = float(f.mean_velocity) if model.rolls and outcome.kind not in ("unresolved", "diverged") else None
+    v = float(f.mean_velocity) if model.rolls and outcome.kind.is_attractor else None
     if with_phase and period is None:
         raise ParameterError("y0", settled.tolist(),
                              f"a start that settles on a periodic orbit at the parameters before the switch "

@@ -4,7 +4,9 @@ A catalogue names attractors per parameter point; a sweep needs names that
 mean the same in every cell or tile. Attractors are matched by *mode family*:
 kind and p:q label (``rolling 1:1``, ``cycle 0:1``, ``fixpoint``, ...), the
 only identity that persists across a phase diagram, where ⟨v_b⟩, period and
-orbit all move with the parameters.
+orbit all move with the parameters. A class is an `AttractorClass` record
+(kind, p, q, direction, rank); its name is derived from it, and only a
+stored dataset's or registry's names are ever parsed back (`AttractorClass.parse`).
 
 - Phase diagrams fold mirror images together (`fold_mirror=True`: the left
   and right 1:1 modes are one class, as n_r counts them); two genuinely
@@ -25,18 +27,82 @@ from __future__ import annotations
 
 import dataclasses
 
-from ..attractors import Attractor
+from ..attractors import Attractor, Kind
 
 NO_CLASS = -1
 FEATURE_TOL = 0.02
 
 
-def family(att: Attractor, *, fold_mirror: bool) -> str:
-    """``kind`` or ``kind p:q``, with the direction sign unless mirror images are folded."""
-    name = att.kind if att.label is None or att.kind == "fixpoint" else f"{att.kind} {att.label}"
-    if not fold_mirror and att.direction != 0:
-        name += " +" if att.direction > 0 else " -"
-    return name
+@dataclasses.dataclass(frozen=True)
+class AttractorClass:
+    """The identity of one class of a sweep, as data: its `kind`, its p:q (`p`,
+    `q`; None for a fixpoint and for kinds without one), its `direction` (+1,
+    −1; 0 where mirror images are folded or the motion has none) and its
+    `rank` within the family (1 for the first class of a family, k for the
+    k-th). `name` is how datasets store it (``rolling 1:1``, ``rolling 1:1 #2``,
+    ``rolling 1:3 +``, ``fixpoint``); `parse` reads a stored name back."""
+
+    kind: Kind
+    p: int | None = None
+    q: int | None = None
+    direction: int = 0
+    rank: int = 1
+
+    def __post_init__(self):
+        object.__setattr__(self, "kind", Kind(self.kind))
+
+    @classmethod
+    def family_of(cls, att: Attractor, *, fold_mirror: bool) -> AttractorClass:
+        """The first class (rank 1) of the family `att` belongs to: kind and p:q, with
+        the direction unless mirror images are folded."""
+        labelled = att.label is not None and att.kind is not Kind.FIXPOINT
+        return cls(att.kind, att.p if labelled else None, att.q if labelled else None,
+                   0 if fold_mirror else int(att.direction))
+
+    @property
+    def family(self) -> AttractorClass:
+        """This class's family, as its rank-1 class."""
+        return dataclasses.replace(self, rank=1)
+
+    def ranked(self, rank: int) -> AttractorClass:
+        return dataclasses.replace(self, rank=rank)
+
+    @property
+    def label(self) -> str | None:
+        return None if self.p is None else f"{self.p}:{self.q}"
+
+    @property
+    def detail(self) -> str:
+        """The name after the kind: ``1:1``, ``1:1 #2``, ``1:3 +``, or empty."""
+        parts = [] if self.label is None else [self.label]
+        if self.direction:
+            parts.append("+" if self.direction > 0 else "-")
+        if self.rank > 1:
+            parts.append(f"#{self.rank}")
+        return " ".join(parts)
+
+    @property
+    def name(self) -> str:
+        return f"{self.kind} {self.detail}" if self.detail else str(self.kind)
+
+    @classmethod
+    def parse(cls, name: str) -> AttractorClass:
+        """The class a stored name (`name`) stands for; a `ValueError` if it is not one."""
+        kind, *rest = str(name).split(" ")
+        p = q = None
+        direction, rank = 0, 1
+        if rest and ":" in rest[0]:
+            p, q = (int(v) for v in rest.pop(0).split(":"))
+        if rest and rest[0] in ("+", "-"):
+            direction = 1 if rest.pop(0) == "+" else -1
+        if rest and rest[0].startswith("#"):
+            rank = int(rest.pop(0)[1:])
+        if rest:
+            raise ValueError(f"{name!r} is not an attractor class name")
+        parsed = cls(Kind(kind), p, q, direction, rank)
+        if parsed.name != name:
+            raise ValueError(f"{name!r} is not an attractor class name (it reads as {parsed.name!r})")
+        return parsed
 
 
 def _speed_key(att: Attractor):
@@ -51,24 +117,29 @@ def _close(x, y) -> bool:
 
 @dataclasses.dataclass
 class ClassRegistry:
-    """Class names (index = class id) and, for feature matching, one representative each."""
+    """The classes found so far (index = class id) and, for feature matching, one representative each."""
 
     fold_mirror: bool
-    names: list[str] = dataclasses.field(default_factory=list)
+    classes: list[AttractorClass] = dataclasses.field(default_factory=list)
     features: list[list] = dataclasses.field(default_factory=list)  # [mean_velocity, period, amplitude]
 
-    def _id(self, name: str, features) -> int:
-        if name not in self.names:
-            self.names.append(name)
+    @property
+    def names(self) -> list[str]:
+        """The classes' names, as datasets store them (the class coordinate)."""
+        return [c.name for c in self.classes]
+
+    def _id(self, cls: AttractorClass, features) -> int:
+        if cls not in self.classes:
+            self.classes.append(cls)
             self.features.append(features)
-        return self.names.index(name)
+        return self.classes.index(cls)
 
     def assign(self, attractors: list[Attractor]) -> list[int]:
         """The class id of each attractor of one cell (mirror twins share one if folded)."""
         ids = [NO_CLASS] * len(attractors)
-        by_family: dict[str, list[int]] = {}
+        by_family: dict[AttractorClass, list[int]] = {}
         for i, att in enumerate(attractors):
-            by_family.setdefault(family(att, fold_mirror=self.fold_mirror), []).append(i)
+            by_family.setdefault(AttractorClass.family_of(att, fold_mirror=self.fold_mirror), []).append(i)
         for fam, members in by_family.items():
             if self.fold_mirror:
                 # one rank per symmetry class (a mode and its mirror image share one)
@@ -76,10 +147,9 @@ class ClassRegistry:
                 for i in members:
                     reps.setdefault(attractors[i].symmetry_class, i)
                 ranked = sorted(reps, key=lambda k: (_speed_key(attractors[reps[k]]), k))
-                for rank, sym in enumerate(ranked):
-                    name = fam if rank == 0 else f"{fam} #{rank + 1}"
+                for rank, sym in enumerate(ranked, start=1):
                     rep = attractors[reps[sym]]
-                    cid = self._id(name, [rep.mean_velocity, rep.period, rep.amplitude])
+                    cid = self._id(fam.ranked(rank), [rep.mean_velocity, rep.period, rep.amplitude])
                     for i in members:
                         if attractors[i].symmetry_class == sym:
                             ids[i] = cid
@@ -88,23 +158,19 @@ class ClassRegistry:
                     ids[i] = self._match(fam, attractors[i], taken={ids[j] for j in members})
         return ids
 
-    def _match(self, fam: str, att: Attractor, taken: set[int]) -> int:
+    def _match(self, fam: AttractorClass, att: Attractor, taken: set[int]) -> int:
         feats = [att.mean_velocity, att.period, att.amplitude]
-        candidates = [k for k, n in enumerate(self.names) if (n == fam or n.startswith(fam + " #")) and k not in taken]
-        for k in candidates:
-            if all(_close(x, y) for x, y in zip(self.features[k], feats)):
+        in_family = [k for k, c in enumerate(self.classes) if c.family == fam]
+        for k in in_family:
+            if k not in taken and all(_close(x, y) for x, y in zip(self.features[k], feats)):
                 return k
-        count = sum(1 for n in self.names if n == fam or n.startswith(fam + " #"))
-        return self._id(fam if count == 0 else f"{fam} #{count + 1}", feats)
+        return self._id(fam.ranked(len(in_family) + 1), feats)
 
     def as_dict(self) -> dict:
-        return {"fold_mirror": self.fold_mirror, "names": list(self.names), "features": self.features}
+        """What the store keeps (as it always has: the names, not the records)."""
+        return {"fold_mirror": self.fold_mirror, "names": self.names, "features": self.features}
 
     @classmethod
     def from_dict(cls, data: dict) -> ClassRegistry:
-        return cls(data["fold_mirror"], list(data["names"]), [list(f) for f in data["features"]])
-
-
-def kind_of(name: str) -> str:
-    """The attractor kind a class name starts with."""
-    return name.split(" ")[0]
+        return cls(data["fold_mirror"], [AttractorClass.parse(n) for n in data["names"]],
+                   [list(f) for f in data["features"]])

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..attractors import MappingOptions, default_box, sample_box
+from ..attractors import Kind, MappingOptions, default_box, sample_box
 from ..attractors.certify import CODES, NOT_CONVERGED, UNSTABLE, CertifyOptions
 from ..flow import Solver
 from ..interrupt import check as check_interrupt
@@ -217,8 +217,8 @@ def _cell_record(cat, ids, n_ic, n_seed, dim):
     rec = {
         "n_r": cat.n_r, "n_r_sampled": cat.n_r if cat.n_r_sampled is None else cat.n_r_sampled,
         "n_backforth": cat.n_backforth, "n_nonrolling": cat.n_nonrolling,
-        "n_unresolved": int(sum(hits[k] for k, a in enumerate(atts) if a.kind == "unresolved")),
-        "n_diverged": int(sum(hits[k] for k, a in enumerate(atts) if a.kind == "diverged")),
+        "n_unresolved": int(sum(hits[k] for k, a in enumerate(atts) if a.kind is Kind.UNRESOLVED)),
+        "n_diverged": int(sum(hits[k] for k, a in enumerate(atts) if a.kind is Kind.DIVERGED)),
         "label": random_labels,
         "status": (np.zeros(n_ic, np.int8) if cat.statuses is None else cat.statuses[:n_ic]),
         "seed_label": np.concatenate([seed_labels, np.full(n_seed - len(seed_labels), NO_CLASS)]),
@@ -229,7 +229,7 @@ def _cell_record(cat, ids, n_ic, n_seed, dim):
         "attractor_certified": np.full(MAX_SLOTS, CODES[None], np.int8),
         "attractor_max_multiplier": np.full(MAX_SLOTS, np.nan), "attractor_trivial_error": np.full(MAX_SLOTS, np.nan),
     }
-    real = [k for k, a in enumerate(atts) if a.kind not in ("unresolved", "diverged")]
+    real = [k for k, a in enumerate(atts) if a.kind.is_attractor]
     class_hits: dict[int, int] = {}
     for k in real:
         class_hits[ids[k]] = class_hits.get(ids[k], 0) + int(hits[k])
