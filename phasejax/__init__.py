@@ -45,7 +45,8 @@ if "jax" in _sys.modules:  # jax came first: configure it now, before it compute
 else:
     _os.environ.setdefault("JAX_ENABLE_X64", "1")
 
-_LAZY = {"integrate": ".flow", "FlowResult": ".flow", "Solver": ".flow", "Status": ".flow"}
+_LAZY = {"integrate": ".flow", "FlowResult": ".flow", "Solver": ".flow", "Status": ".flow",
+         "RungeKutta": ".flow", "Diffrax": ".flow", "ButcherTableau": ".flow"}
 
 
 def __getattr__(name: str):
@@ -60,4 +61,5 @@ def __dir__():
     return sorted(set(globals()) | set(_LAZY) | {"models"})
 
 
-__all__ = ["models", "integrate", "FlowResult", "Solver", "Status", "__version__"]
+__all__ = ["models", "integrate", "FlowResult", "Solver", "RungeKutta", "Diffrax", "ButcherTableau", "Status",
+           "__version__"]

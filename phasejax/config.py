@@ -95,12 +95,26 @@ class Axis(_Strict):
         return np.geomspace(low, high, count)
 
 
+# the engines' method names (phasejax.flow.TABLEAUS, DIFFRAX_SOLVERS), spelt out here so that validating
+# a job does not start JAX; tests/test_flow.py checks that the two lists agree
+FIXED_STEP_METHODS = ("rk4", "rk3", "heun", "midpoint", "ralston")
+ADAPTIVE_METHODS = ("tsit5", "dopri5", "dopri8")
+
+
 class SolverConfig(_Strict):
-    method: Literal["rk4", "tsit5", "dopri5", "dopri8"] = Field(
-        "rk4", description="rk4: fixed step (production); the others adaptive (diffrax).")
-    dt: Annotated[float, Field(ge=1e-5, le=0.05)] = Field(0.01, description="RK4 step (s).")
+    """The engine of the attractor search (`phasejax.flow.Solver(method, dt=..., rtol=..., atol=...)`)."""
+
+    method: Literal["rk4", "rk3", "heun", "midpoint", "ralston", "tsit5", "dopri5", "dopri8"] = Field(
+        "rk4", description="rk4 (production), rk3, heun, midpoint, ralston: fixed-step Runge-Kutta; tsit5, dopri5, "
+                           "dopri8: adaptive (diffrax, rtol and atol).")
+    dt: Annotated[float, Field(ge=1e-5, le=0.05)] = Field(
+        0.01, description="Step of the fixed-step methods, first step of the adaptive ones (s).")
     rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
     atol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
+
+    @property
+    def fixed_step(self) -> bool:
+        return self.method in FIXED_STEP_METHODS
 
 
 class MappingConfig(_Strict):

@@ -8,18 +8,28 @@ set × N states, or an (a, ε) grid × M states, is one call::
     params = model.default_params().replace(a=a_grid[:, None, None], eps=eps_grid[None, :, None])
     result = integrate(model, params, y0_samples[None, None], t1=600.0)   # batch (n_a, n_eps, M)
 
-Two engines share this interface:
+How to integrate is an engine, immutable data in the manner of diffrax (a
+solver is data), with two implementations behind `AbstractEngine`:
 
-- ``Solver(method="rk4", dt=0.01)`` (the default, the production path): the
-  classical fixed-step RK4 written as one `lax.fori_loop` over a
-  structure-of-arrays batch (a tuple of one (n,) array per coordinate,
-  `model.integration_rates`), in the model's integration
+- `RungeKutta(tableau=RK4, dt=0.01)` (the default, the production path): a
+  fixed-step explicit Runge–Kutta method given by its Butcher tableau
+  (`ButcherTableau`: classical RK4, or `RK3`, `HEUN`, `MIDPOINT`, `RALSTON`),
+  its stages unrolled over the tableau's static coefficients in one
+  `lax.fori_loop` over a structure-of-arrays batch (a tuple of one (n,) array
+  per coordinate, `model.integration_rates`), in the model's integration
   coordinates (`model.to_integration`: the barrel carries cos φ, sin φ, which
   removes all trigonometry from the vector field; they are renormalised every
   `renorm_every` steps), split over one XLA host device per core with
   `shard_map`. See docs/performance.md for what each choice bought.
-- ``Solver(method="tsit5" | "dopri5" | "dopri8", rtol=…, atol=…)``: adaptive
-  diffrax solvers, vmapped `diffrax.diffeqsolve` with a terminating event.
+- `Diffrax(solver=diffrax.Tsit5(), controller=diffrax.PIDController(...))`:
+  any diffrax solver and step-size controller, a vmapped
+  `diffrax.diffeqsolve` with a terminating event.
+
+`Solver(method="rk4" | "rk3" | "heun" | "midpoint" | "ralston" | "tsit5" |
+"dopri5" | "dopri8", dt=…, rtol=…, atol=…)` builds the engine a method name
+stands for (the vocabulary of a job file's `mapping.solver`). `flow_map`, the
+differentiable flow map of shooting and Floquet multipliers, takes the same
+engines.
 
 The batch is cut into chunks of `chunk_size` trajectories (the last chunk is
 padded, so every chunk reuses the same compiled function); memory is bounded
@@ -30,7 +40,7 @@ Every trajectory ends with a `Status`:
 - ``ok``: reached t1;
 - ``max_steps``: ran out of solver steps before t1 (adaptive solvers only);
 - ``non_finite``: the state became non-finite, or a non-angle coordinate
-  exceeded `Solver.divergence_bound` (the trajectory is stopped there);
+  exceeded the engine's `divergence_bound` (the trajectory is stopped there);
 - ``off_rod``: a ball left its rod (|x_k| > R, `model.outside_domain`). The
   trajectory is stopped at the end of the step on which it happened: outside
   the barrel the model is not physics, and an end stop would invent dynamics
@@ -43,11 +53,12 @@ Trajectories stopped early have `t_final < t1`; their window samples after
 
 from __future__ import annotations
 
+import abc
 import dataclasses
 import enum
 import functools
 import math
-from typing import Literal
+from typing import ClassVar
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import diffrax
@@ -72,45 +83,339 @@ class Status(enum.IntEnum):
         return self.name.lower()
 
 
-_ADAPTIVE = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8}
-_METHODS = ("rk4",) + tuple(_ADAPTIVE)
-
-
 def _check_finite_positive(name, value):
     if not (math.isfinite(value) and value > 0):
         raise ParameterError(name, value, "finite and > 0")
 
 
+# -- Butcher tableaus: a fixed-step explicit Runge–Kutta method as data ---------
+
+
 @dataclasses.dataclass(frozen=True)
-class Solver:
-    """How to integrate.
+class ButcherTableau:
+    """An explicit Runge–Kutta method: stage i evaluates f at y + h Σ_{j<i} a[i][j] k_j,
+    the step is y + h Σ_i b[i] k_i. `a` holds the strictly lower rows (row i has i
+    entries, row 0 none), `c` the nodes (c_i = Σ_j a_ij, checked; the models are
+    autonomous, docs/model.md, so the nodes enter nowhere else), `order` the
+    convergence order (what tests/test_flow.py measures).
 
-    ``rk4`` (default): fixed steps of `dt`; `rtol`, `atol`, `max_steps` unused.
-    Its accuracy at dt = 0.01 s on the barrel is measured in
-    docs/performance.md. ``tsit5``, ``dopri5``, ``dopri8``: adaptive, error per
-    step below ``atol + rtol·|y|``, first step `dt`, at most `max_steps`.
-    """
+    The kernels unroll the stages in Python over these static numbers, so XLA
+    compiles exactly the arithmetic the coefficients ask for (a zero
+    coefficient costs nothing, a coefficient of one no multiplication), and
+    the step's sum is written as `_weighted_sum` groups it: for RK4 the same
+    expression, bit for bit, as the hand-written kernel it replaced
+    (docs/performance.md, "Engines")."""
 
-    method: Literal["rk4", "tsit5", "dopri5", "dopri8"] = "rk4"
-    dt: float = 0.01
-    rtol: float = 1e-8
-    atol: float = 1e-8
-    max_steps: int = 200_000
-    divergence_bound: float = 1e8
-    renorm_every: int = 1000
+    name: str
+    a: tuple[tuple[float, ...], ...]
+    b: tuple[float, ...]
+    c: tuple[float, ...]
+    order: int
 
     def __post_init__(self):
-        if self.method not in _METHODS:
-            raise ParameterError("method", self.method, f"one of {', '.join(_METHODS)}")
-        for name in ("rtol", "atol", "dt", "divergence_bound"):
-            _check_finite_positive(name, getattr(self, name))
-        for name in ("max_steps", "renorm_every"):
-            if getattr(self, name) < 1:
-                raise ParameterError(name, getattr(self, name), "an integer >= 1")
+        s = len(self.b)
+        if not (len(self.a) == len(self.c) == s >= 1) or any(len(row) != i for i, row in enumerate(self.a)):
+            raise ParameterError("tableau", self.name, "rows a[i] of i entries, and as many b and c as stages")
+        if not math.isclose(sum(self.b), 1.0, rel_tol=0, abs_tol=1e-12):
+            raise ParameterError("tableau", self.name, "weights b summing to 1 (a consistent method)")
+        if any(not math.isclose(sum(row), ci, rel_tol=0, abs_tol=1e-12) for row, ci in zip(self.a, self.c)):
+            raise ParameterError("tableau", self.name, "nodes c_i equal to the row sums of a")
 
     @property
-    def adaptive(self) -> bool:
-        return self.method in _ADAPTIVE
+    def stages(self) -> int:
+        return len(self.b)
+
+
+def _weighted_sum(weights, terms):
+    """Σ w_i t_i with the arithmetic a person writes for a tableau's weights: the
+    smallest nonzero |w| taken out as a scale (returned apart, to multiply the
+    step), each run of consecutive equal weights summed before it is scaled
+    (RK4's (1, 2, 2, 1)/6 becomes k1 + 2 (k2 + k3) + k4, with scale 1/6),
+    runs added left to right, zero weights skipped, weights of one not
+    multiplied. Returns (scale, the sum); a consistent tableau (weights summing
+    to 1) has a nonzero weight."""
+    nonzero = [w for w in weights if w != 0]
+    scale = min(abs(w) for w in nonzero)
+    total, run, run_weight = None, None, None
+
+    def flush(total, run, run_weight):
+        if run is None:
+            return total
+        scaled = run if run_weight == 1.0 else run_weight * run
+        return scaled if total is None else total + scaled
+
+    for w, term in zip(weights, terms):
+        if w == 0:
+            continue
+        relative = w / scale
+        rounded = round(relative)
+        relative = float(rounded) if abs(relative - rounded) < 1e-12 else relative
+        if run is not None and relative == run_weight:
+            run = run + term
+        else:
+            total = flush(total, run, run_weight)
+            run, run_weight = term, relative
+    return scale, flush(total, run, run_weight)
+
+
+def _scaled_step(h, scale):
+    """h · scale, as h / n where scale is 1/n for a whole n (RK4's dt / 6)."""
+    inverse = 1.0 / scale
+    if scale == 1.0:
+        return h
+    if abs(inverse - round(inverse)) < 1e-12:
+        return h / float(round(inverse))
+    return scale * h
+
+
+def _rk_step(f, y, h, tableau: ButcherTableau, rows: bool):
+    """One explicit Runge–Kutta step of `tableau` from y, unrolled over its static
+    coefficients; `f` gives the rates at a state. `rows`: the state is a tuple
+    of (n,) rows (the batched kernel's structure of arrays), else one array."""
+    def axpy(y, c, k):  # y + c·k on the state's layout
+        return tuple(yi + c * ki for yi, ki in zip(y, k)) if rows else y + c * k
+
+    ks = []
+    for row in tableau.a:
+        point = y
+        for a_ij, k in zip(row, ks):
+            if a_ij != 0:
+                point = axpy(point, h if a_ij == 1.0 else a_ij * h, k)
+        ks.append(f(point))
+    if not rows:
+        scale, total = _weighted_sum(tableau.b, ks)
+        return y + _scaled_step(h, scale) * total
+    out = []
+    for r, yr in enumerate(y):
+        scale, total = _weighted_sum(tableau.b, [k[r] for k in ks])
+        out.append(yr + _scaled_step(h, scale) * total)
+    return tuple(out)
+
+
+RK4 = ButcherTableau("rk4", a=((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)), b=(1 / 6, 1 / 3, 1 / 3, 1 / 6),
+                     c=(0.0, 0.5, 0.5, 1.0), order=4)
+RK3 = ButcherTableau("rk3", a=((), (0.5,), (-1.0, 2.0)), b=(1 / 6, 2 / 3, 1 / 6), c=(0.0, 0.5, 1.0), order=3)
+HEUN = ButcherTableau("heun", a=((), (1.0,)), b=(0.5, 0.5), c=(0.0, 1.0), order=2)
+MIDPOINT = ButcherTableau("midpoint", a=((), (0.5,)), b=(0.0, 1.0), c=(0.0, 0.5), order=2)
+RALSTON = ButcherTableau("ralston", a=((), (2 / 3,)), b=(0.25, 0.75), c=(0.0, 2 / 3), order=2)
+#: the fixed-step methods by name (`Solver(method=...)`, a job's `mapping.solver.method`)
+TABLEAUS = {t.name: t for t in (RK4, RK3, HEUN, MIDPOINT, RALSTON)}
+#: the adaptive diffrax solvers by name
+DIFFRAX_SOLVERS = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8}
+METHODS = tuple(TABLEAUS) + tuple(DIFFRAX_SOLVERS)
+
+
+# -- engines: how to integrate, as data -------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class AbstractEngine(abc.ABC):
+    """How `integrate` and `flow_map` integrate. An engine is immutable, hashable
+    data (it keys compiled functions); two implementations: `RungeKutta` (fixed
+    steps, a Butcher tableau) and `Diffrax` (any diffrax solver and step-size
+    controller).
+
+    `dt`: the step (fixed-step engines) or the first step (adaptive);
+    `max_steps`: at most this many steps per trajectory (adaptive), or per
+    stretch of a fixed-step flow map; `divergence_bound`: a trajectory whose
+    non-angle coordinates exceed it is stopped as ``non_finite``."""
+
+    dt: float = 0.01
+    max_steps: int = 200_000
+    divergence_bound: float = 1e8
+
+    adaptive: ClassVar[bool]
+
+    def __post_init__(self):
+        for name in ("dt", "divergence_bound"):
+            _check_finite_positive(name, getattr(self, name))
+        if self.max_steps < 1:
+            raise ParameterError("max_steps", self.max_steps, "an integer >= 1")
+
+    @property
+    @abc.abstractmethod
+    def method(self) -> str:
+        """The method's name (``rk4``, ``tsit5``, ...): what provenance and messages show."""
+
+    @abc.abstractmethod
+    def _prepare(self, t0: float, t1: float, window: float | None, save_dt: float, n_window: int, dtype):
+        """(window sample times or None, what `_solve_chunk` needs of the time grid)."""
+
+    @abc.abstractmethod
+    def _solve_chunk(self, model, n_window: int, grid, params, y0):
+        """One padded chunk: numpy (final (n, dim), t_final (n,), status (n,), steps (n,), window or None)."""
+
+    @abc.abstractmethod
+    def flow_map(self, model, params, y0, T, fractions=None):
+        """Φ_T(y0) (or the states at `fractions` · T), traceable and forward-differentiable;
+        NaN where the solve failed (see `phasejax.flow.flow_map`)."""
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class RungeKutta(AbstractEngine):
+    """A fixed-step explicit Runge–Kutta method (`tableau`, classical RK4 by
+    default), the production path: one `lax.fori_loop` over a
+    structure-of-arrays batch in the model's integration coordinates,
+    renormalised every `renorm_every` steps, split over the host devices
+    (module docstring; docs/performance.md). Its accuracy at dt = 0.01 s on
+    the barrel is measured in docs/performance.md."""
+
+    tableau: ButcherTableau = RK4
+    renorm_every: int = 1000
+
+    adaptive: ClassVar[bool] = False
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.renorm_every < 1:
+            raise ParameterError("renorm_every", self.renorm_every, "an integer >= 1")
+
+    @property
+    def method(self) -> str:
+        return self.tableau.name
+
+    def _prepare(self, t0, t1, window, save_dt, n_window, dtype):
+        # t1 − t0 in a whole number of steps, the window sampled every `save_every`
+        # of them (save_dt rounded to a multiple of the step)
+        total = max(1, int(round((t1 - t0) / self.dt)))
+        dt = (t1 - t0) / total
+        save_every = max(1, int(round(save_dt / dt))) if n_window else 1
+        n_pre = total - (n_window - 1) * save_every if n_window else total
+        if n_pre < 0:
+            raise ParameterError("window", window, f"<= t1 - t0 = {t1 - t0} at save_dt = {save_every * dt}")
+        window_t = t1 - dt * save_every * np.arange(n_window - 1, -1, -1) if n_window else None
+        return window_t, (t0, dt, jnp.asarray(dt, dtype=dtype), n_pre, save_every, window_t)
+
+    def compiled(self, model, n_window: int, n_devices: int):
+        """The jitted kernel over `n_devices` host devices (cached): run(params, y0 (dim, n), dt,
+        n_pre, save_every) → final (n, dim), status (n,), steps (n,), window (n, n_window, dim) or None,
+        after n_pre steps and then n_window − 1 samples `save_every` steps apart (benchmarks and tests
+        call it directly)."""
+        return _rk_compiled(model, self.tableau, n_window, self.divergence_bound, self.renorm_every, n_devices)
+
+    def _solve_chunk(self, model, n_window, grid, params, y0):
+        t0, dt, dt_traced, n_pre, save_every, window_t = grid
+        n_devices = min(len(host_devices()), y0.shape[0])
+        while y0.shape[0] % n_devices:
+            n_devices -= 1
+        run = self.compiled(model, n_window, n_devices)
+        final, status, steps, window = jax.device_get(
+            run(params, jnp.asarray(y0.T), dt_traced, jnp.int32(n_pre), jnp.int32(save_every)))
+        t_final = (t0 + steps * dt).astype(final.dtype)
+        if n_window:  # samples after a trajectory was stopped are not states
+            window = np.array(window)
+            window[window_t[None, :] > t_final[:, None] + 0.5 * dt] = np.nan
+        return final, t_final, status, steps, window
+
+    def flow_map(self, model, params, y0, T, fractions=None):
+        """Between consecutive output times (0 → T, or the `fractions` f_j · T)
+        it takes n_j = ⌈(f_j − f_{j−1}) T / dt⌉ steps of (f_j − f_{j−1}) T / n_j:
+        the step counts are traced (a `fori_loop` with a traced bound, which
+        forward mode and vmap go through), so the compiled function does not
+        depend on T, and the result is a smooth function of T at fixed n_j. Its
+        derivative is the exact derivative of the discrete map; the error
+        against the flow is O(dt^order) (docs/attractors.md, "Certification").
+        A stretch that would need more than `max_steps` steps (a Newton iterate
+        whose T ran away) is not integrated: the result is NaN."""
+        y0 = jnp.asarray(y0)
+        T = jnp.asarray(T, dtype=y0.dtype)
+        tableau, dt, max_steps = self.tableau, self.dt, self.max_steps
+
+        def f(y):
+            return model.vector_field(0.0, y, params)
+
+        def advance(y, duration):
+            wanted = jnp.ceil(jnp.abs(jax.lax.stop_gradient(duration)) / dt)
+            too_long = ~(wanted <= max_steps)  # also NaN
+            n = jnp.where(too_long, 1, jnp.maximum(1, wanted)).astype(jnp.int32)
+            h = duration / n
+            stepped = jax.lax.fori_loop(0, n, lambda _, y: _rk_step(f, y, h, tableau, rows=False), y)
+            return jnp.where(too_long, jnp.nan, stepped)
+
+        def finite(y):
+            return jnp.where(jnp.all(jnp.isfinite(y)), y, jnp.nan)
+
+        if fractions is None:
+            return finite(advance(y0, T))
+        times = jnp.asarray(fractions, dtype=y0.dtype) * T
+        gaps = jnp.diff(jnp.concatenate([jnp.zeros(1, dtype=y0.dtype), times]))
+
+        def sample(y, gap):
+            y = advance(y, gap)
+            return y, y
+
+        _, ys = jax.lax.scan(sample, y0, gaps)
+        return jax.vmap(finite)(ys)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Diffrax(AbstractEngine):
+    """Any diffrax solver (`solver`, Tsit5 by default) with any step-size
+    controller (`controller`, a PID controller at rtol = atol = 1e-8 by
+    default): a vmapped `diffrax.diffeqsolve` with a terminating event; `dt` is
+    the first step, `max_steps` the most steps per trajectory."""
+
+    solver: diffrax.AbstractSolver = diffrax.Tsit5()
+    controller: diffrax.AbstractStepSizeController = diffrax.PIDController(rtol=1e-8, atol=1e-8)
+
+    adaptive: ClassVar[bool] = True
+
+    @property
+    def method(self) -> str:
+        return type(self.solver).__name__.lower()
+
+    def _prepare(self, t0, t1, window, save_dt, n_window, dtype):
+        times = tuple(jnp.asarray(t, dtype=dtype) for t in (t0, t1, t1 - (window or 0.0)))
+        window_t = np.linspace(t1 - (window or 0.0), t1, n_window) if n_window else None
+        return window_t, times
+
+    def _solve_chunk(self, model, n_window, grid, params, y0):
+        return jax.device_get(_diffrax_solve(model, self, n_window, params, y0, *grid))
+
+    def flow_map(self, model, params, y0, T, fractions=None):
+        """Time is rescaled to s = t/T ∈ [0, 1], dy/ds = T f(y), so that T is an
+        ordinary input rather than an integration bound (diffrax's adjoints do
+        not differentiate a traced t1 in forward mode); `diffrax.ForwardMode`
+        makes the jvp go through the adaptive loop. The first step is 1 % of the
+        period (`dt` is in the model's time, and s is not). The Jacobian is the
+        derivative of the discrete solution, which at tight tolerances equals
+        the variational equation's to about the tolerance."""
+        y0 = jnp.asarray(y0)
+
+        def rescaled(s, y, args):
+            p, period = args
+            return period * model.vector_field(s, y, p)
+
+        saveat = diffrax.SaveAt(t1=True) if fractions is None else diffrax.SaveAt(ts=jnp.asarray(fractions))
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(rescaled), self.solver, 0.0, 1.0, 1e-2, y0, args=(params, T),
+            saveat=saveat, stepsize_controller=self.controller,
+            max_steps=self.max_steps, adjoint=diffrax.ForwardMode(), throw=False,
+        )
+        ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(sol.ys))
+        ys = jnp.where(ok, sol.ys, jnp.nan)
+        return ys[-1] if fractions is None else ys
+
+
+def Solver(method: str = "rk4", *, dt: float = 0.01, rtol: float = 1e-8, atol: float = 1e-8,  # noqa: N802
+           max_steps: int = 200_000, divergence_bound: float = 1e8, renorm_every: int = 1000) -> AbstractEngine:
+    """The engine a method name stands for (the vocabulary of a job's
+    `mapping.solver`, docs/jobs.md): a tableau name (``rk4``, the default;
+    ``rk3``, ``heun``, ``midpoint``, ``ralston``) gives `RungeKutta` at step
+    `dt` (`rtol`, `atol` unused; `max_steps` bounds a flow map's stretch); a
+    diffrax name (``tsit5``, ``dopri5``, ``dopri8``) gives `Diffrax` with a PID
+    controller at `rtol`, `atol`, first step `dt`, at most `max_steps` steps
+    (`renorm_every` unused). For another diffrax solver or controller build
+    `Diffrax(solver=..., controller=...)` directly."""
+    for name, value in (("rtol", rtol), ("atol", atol)):  # checked for every method, as a job file's are
+        _check_finite_positive(name, value)
+    if method in TABLEAUS:
+        return RungeKutta(tableau=TABLEAUS[method], dt=dt, max_steps=max_steps, divergence_bound=divergence_bound,
+                          renorm_every=renorm_every)
+    if method not in DIFFRAX_SOLVERS:
+        raise ParameterError("method", method, f"one of {', '.join(METHODS)}")
+    return Diffrax(solver=DIFFRAX_SOLVERS[method](), controller=diffrax.PIDController(rtol=rtol, atol=atol), dt=dt,
+                   max_steps=max_steps, divergence_bound=divergence_bound)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -166,10 +471,10 @@ def host_devices() -> list:
     return jax.devices("cpu")
 
 
-def _rk4_kernel(model: AbstractModel, n_window: int, bound: float, renorm_every: int,
-                params, y0, dt, n_pre, save_every):
-    """RK4 on one device's share: y0 (dim, n), params leaves (n,). Returns the
-    final state (dim, n), status (n,), accepted steps (n,), window (n_window, dim, n).
+def _rk_kernel(model: AbstractModel, tableau: ButcherTableau, n_window: int, bound: float, renorm_every: int,
+               params, y0, dt, n_pre, save_every):
+    """`tableau`'s steps on one device's share: y0 (dim, n), params leaves (n,). Returns
+    the final state (dim, n), status (n,), accepted steps (n,), window (n_window, dim, n).
 
     The state is carried as a tuple of rows, one (n,) array per coordinate
     (structure of arrays), which XLA fuses far better than a stacked array."""
@@ -182,11 +487,7 @@ def _rk4_kernel(model: AbstractModel, n_window: int, bound: float, renorm_every:
 
     def step(_, carry):
         u, status, steps = carry
-        k1 = f(u)
-        k2 = f(tree_map(lambda y, k: y + (0.5 * dt) * k, u, k1))
-        k3 = f(tree_map(lambda y, k: y + (0.5 * dt) * k, u, k2))
-        k4 = f(tree_map(lambda y, k: y + dt * k, u, k3))
-        new = tree_map(lambda y, a, b, c, d: y + (dt / 6.0) * (a + 2.0 * (b + c) + d), u, k1, k2, k3, k4)
+        new = _rk_step(f, u, dt, tableau, rows=True)
         alive = status == Status.OK
         off = model.outside_domain_rows(new, params)
         largest = functools.reduce(jnp.maximum, [jnp.abs(new[i]) for i in unbounded])
@@ -228,8 +529,9 @@ def _rk4_kernel(model: AbstractModel, n_window: int, bound: float, renorm_every:
 
 
 @functools.lru_cache(maxsize=32)
-def _rk4_compiled(model: AbstractModel, n_window: int, bound: float, renorm_every: int, n_devices: int):
-    kernel = functools.partial(_rk4_kernel, model, n_window, bound, renorm_every)
+def _rk_compiled(model: AbstractModel, tableau: ButcherTableau, n_window: int, bound: float, renorm_every: int,
+                 n_devices: int):
+    kernel = functools.partial(_rk_kernel, model, tableau, n_window, bound, renorm_every)
     if n_devices > 1:
         kernel = _sharded(kernel, n_window, n_devices)
 
@@ -250,35 +552,25 @@ def _sharded(kernel, n_window: int, n_devices: int):
                          out_specs=out_specs, check_vma=False)
 
 
-def _rk4_chunk(model, solver, n_window, params, y0, dt, n_pre, save_every):
-    n_devices = min(len(host_devices()), y0.shape[0])
-    while y0.shape[0] % n_devices:
-        n_devices -= 1
-    run = _rk4_compiled(model, n_window, solver.divergence_bound, solver.renorm_every, n_devices)
-    out = run(params, jnp.asarray(y0.T), dt, jnp.int32(n_pre), jnp.int32(save_every))
-    return jax.device_get(out)
-
-
 @eqx.filter_jit
-def _diffrax_chunk(model: AbstractModel, solver: Solver, n_window: int, params, y0, t0, t1, window_start):
+def _diffrax_solve(model: AbstractModel, engine: Diffrax, n_window: int, params, y0, t0, t1, window_start):
     non_angles = np.array([i for i in range(model.dim) if i not in model.angle_indices])
 
     def outside(t, y, args, **kwargs):
         return model.outside_domain(y, args)
 
     def diverged(t, y, args, **kwargs):
-        return ~jnp.all(jnp.isfinite(y)) | (jnp.max(jnp.abs(y[non_angles])) > solver.divergence_bound)
+        return ~jnp.all(jnp.isfinite(y)) | (jnp.max(jnp.abs(y[non_angles])) > engine.divergence_bound)
 
     if n_window:
         saveat = diffrax.SaveAt(ts=window_start + (t1 - window_start) * jnp.linspace(0.0, 1.0, n_window), t1=True)
     else:
         saveat = diffrax.SaveAt(t1=True)
-    controller = diffrax.PIDController(rtol=solver.rtol, atol=solver.atol)
 
     def one(p, y):
         sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(model.vector_field), _ADAPTIVE[solver.method](), t0, t1, solver.dt, y, args=p,
-            saveat=saveat, stepsize_controller=controller, max_steps=solver.max_steps,
+            diffrax.ODETerm(model.vector_field), engine.solver, t0, t1, engine.dt, y, args=p,
+            saveat=saveat, stepsize_controller=engine.controller, max_steps=engine.max_steps,
             event=diffrax.Event((outside, diverged)), throw=False,
         )
         # On an early stop diffrax writes the t1 entry right after the last saved
@@ -339,7 +631,7 @@ def integrate(
     t0: float = 0.0,
     window: float | None = None,
     save_dt: float = 0.05,
-    solver: Solver = Solver(),
+    solver: AbstractEngine = RungeKutta(),
     chunk_size: int = 4096,
     dtype=jnp.float64,
 ) -> FlowResult:
@@ -347,8 +639,10 @@ def integrate(
 
     `y0` has shape (..., model.dim); each parameter field is a scalar or an
     array; all leading shapes broadcast to the batch shape. With `window`, the
-    states on [t1 − window, t1] are saved every `save_dt` (for RK4: rounded to
-    a whole number of steps; `FlowResult.window_t` has the sample times).
+    states on [t1 − window, t1] are saved every `save_dt` (for a fixed-step
+    engine: rounded to a whole number of steps; `FlowResult.window_t` has the
+    sample times). `solver` is the engine (`RungeKutta`, the default: RK4 at
+    dt = 0.01; `Diffrax`; or `Solver(method=...)` by name).
     `dtype` (float64 by default, or float32) is the precision of the whole
     computation.
     """
@@ -368,21 +662,7 @@ def integrate(
     n_steps = np.empty(n, dtype=np.int64)
     saved = np.empty((n, n_window, model.dim), dtype=dtype) if n_window else None
 
-    if solver.adaptive:
-        times = [jnp.asarray(t, dtype=dtype) for t in (t0, t1, t1 - (window or 0.0))]
-        window_t = np.linspace(t1 - (window or 0.0), t1, n_window) if n_window else None
-    else:
-        # fixed steps: t1 − t0 in a whole number of steps, the window sampled every
-        # `save_every` of them (save_dt rounded to a multiple of the step)
-        total = max(1, int(round((t1 - t0) / solver.dt)))
-        dt = (t1 - t0) / total
-        save_every = max(1, int(round(save_dt / dt))) if n_window else 1
-        n_pre = total - (n_window - 1) * save_every if n_window else total
-        if n_pre < 0:
-            raise ParameterError("window", window, f"<= t1 - t0 = {t1 - t0} at save_dt = {save_every * dt}")
-        window_t = t1 - dt * save_every * np.arange(n_window - 1, -1, -1) if n_window else None
-        fixed_args = (jnp.asarray(dt, dtype=dtype), n_pre, save_every)
-
+    window_t, grid = solver._prepare(t0, t1, window, save_dt, n_window, dtype)
     # Batches smaller than a chunk are padded to a power of two (at least 64), so
     # that repeated calls on shrinking batches (the attractor search's later
     # rounds) reuse a few compiled shapes instead of compiling one per size.
@@ -392,22 +672,11 @@ def integrate(
         take = np.minimum(np.arange(start, start + size), n - 1)  # pad by repeating the last one
         chunk_params = jax.tree_util.tree_map(lambda leaf: leaf[take], flat_params)  # noqa: B023
         m = stop - start
-        if solver.adaptive:
-            out = jax.device_get(_diffrax_chunk(model, solver, n_window, chunk_params, flat_y0[take], *times))
-            final[start:stop], t_final[start:stop], status[start:stop], n_steps[start:stop] = (o[:m] for o in out[:4])
-            chunk_window = out[4]
-        else:
-            chunk_final, chunk_status, chunk_steps, chunk_window = _rk4_chunk(
-                model, solver, n_window, chunk_params, flat_y0[take], *fixed_args)
-            final[start:stop], status[start:stop] = chunk_final[:m], chunk_status[:m]
-            n_steps[start:stop] = chunk_steps[:m]
-            t_final[start:stop] = t0 + chunk_steps[:m] * dt
+        out = solver._solve_chunk(model, n_window, grid, chunk_params, flat_y0[take])
+        final[start:stop], t_final[start:stop], status[start:stop], n_steps[start:stop] = (o[:m] for o in out[:4])
         if n_window:
-            saved[start:stop] = chunk_window[:m]
-
+            saved[start:stop] = out[4][:m]
     if n_window:
-        if not solver.adaptive:  # samples after a trajectory was stopped are not states
-            saved[window_t[None, :] > t_final[:, None] + 0.5 * dt] = np.nan
         saved = saved.reshape(batch_shape + (n_window, model.dim))
     return FlowResult(
         final_state=final.reshape(batch_shape + (model.dim,)),
@@ -422,95 +691,24 @@ def integrate(
 # -- a differentiable flow map, for shooting and Floquet multipliers ----------
 
 
-def flow_map(model: AbstractModel, params, y0, T, *, fractions=None, method: str = "dopri8",
-             rtol: float = 1e-11, atol: float = 1e-11, max_steps: int = 100_000, dt: float = 0.01):
-    """Φ_T(y0), the state at time T of the solution from y0 (shape (dim,)).
+#: the flow map's default engine: Dopri8 at rtol = atol = 1e-11, at most 1e5 steps
+FLOW_MAP_ENGINE = Diffrax(solver=diffrax.Dopri8(), controller=diffrax.PIDController(rtol=1e-11, atol=1e-11),
+                          max_steps=100_000)
+
+
+def flow_map(model: AbstractModel, params, y0, T, *, fractions=None, engine: AbstractEngine = FLOW_MAP_ENGINE):
+    """Φ_T(y0), the state at time T of the solution from y0 (shape (dim,)), by `engine`.
 
     Traceable and differentiable in forward mode (`jax.jvp`, `jax.jacfwd`) in
     y0, T and the parameters: `phasejax.cycles` gets monodromy matrices
-    ∂Φ_T/∂y0 and the period derivative ∂Φ_T/∂T = f(Φ_T) from it. Time is
-    rescaled to s = t/T ∈ [0, 1], dy/ds = T f(y), so that T is an ordinary
-    input rather than an integration bound (diffrax's adjoints do not
-    differentiate a traced t1 in forward mode); `diffrax.ForwardMode` makes
-    the jvp go through the adaptive loop. The Jacobian is the derivative of the
-    discrete solution, which at these tolerances equals the variational
-    equation's to about the tolerance.
-
-    ``method="rk4"`` is the fixed-step alternative (`rtol`, `atol`,
-    `max_steps` unused): classical RK4 with n = ⌈T/dt⌉ equal steps of T/n, n
-    traced, so one compiled function serves every period and a vmapped batch
-    of orbits of different periods (`rk4_flow_map`).
+    ∂Φ_T/∂y0 and the period derivative ∂Φ_T/∂T = f(Φ_T) from it. How each
+    engine makes T an ordinary input: `Diffrax.flow_map` (rescaled time, the
+    default, Dopri8 at 1e-11) and `RungeKutta.flow_map` (⌈T/dt⌉ equal steps,
+    their count traced, so one compiled function serves every period and a
+    vmapped batch of orbits of different periods).
 
     With `fractions` (a sorted 1-D array in [0, 1]) it returns the states at
-    times `fractions * T`, shape (n, dim). A failed solve (out of `max_steps`,
-    or non-finite) returns NaN, so that Newton iterations see it.
+    times `fractions * T`, shape (n, dim). A failed solve (out of steps, or
+    non-finite) returns NaN, so that Newton iterations see it.
     """
-    if method == "rk4":
-        return rk4_flow_map(model, params, y0, T, dt=dt, fractions=fractions, max_steps=max_steps)
-    if method not in _ADAPTIVE:
-        raise ParameterError("method", method, f"one of rk4, {', '.join(_ADAPTIVE)}")
-    y0 = jnp.asarray(y0)
-
-    def rescaled(s, y, args):
-        p, period = args
-        return period * model.vector_field(s, y, p)
-
-    saveat = diffrax.SaveAt(t1=True) if fractions is None else diffrax.SaveAt(ts=jnp.asarray(fractions))
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(rescaled), _ADAPTIVE[method](), 0.0, 1.0, 1e-2, y0, args=(params, T),
-        saveat=saveat, stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
-        max_steps=max_steps, adjoint=diffrax.ForwardMode(), throw=False,
-    )
-    ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(sol.ys))
-    ys = jnp.where(ok, sol.ys, jnp.nan)
-    return ys[-1] if fractions is None else ys
-
-
-def rk4_flow_map(model: AbstractModel, params, y0, T, *, dt: float = 0.01, fractions=None,
-                 max_steps: int = 100_000):
-    """Φ_T(y0) by classical RK4 in equal steps, differentiable in y0, T and the parameters.
-
-    Between consecutive output times (0 → T, or the `fractions` f_j · T) it
-    takes n_j = ⌈(f_j − f_{j−1}) T / dt⌉ steps of (f_j − f_{j−1}) T / n_j:
-    the step counts are traced (a `while_loop`, which forward mode and vmap
-    go through), so the compiled function does not depend on T, and the
-    result is a smooth function of T at fixed n_j. Its derivative is the
-    exact derivative of the discrete map; the error against the flow is
-    O(dt⁴) (docs/attractors.md, "Certification"). A stretch that would
-    need more than `max_steps` steps (a Newton iterate whose T ran away) is
-    not integrated: the result is NaN."""
-    y0 = jnp.asarray(y0)
-    T = jnp.asarray(T, dtype=y0.dtype)
-
-    def f(y):
-        return model.vector_field(0.0, y, params)
-
-    def advance(y, duration):
-        wanted = jnp.ceil(jnp.abs(jax.lax.stop_gradient(duration)) / dt)
-        too_long = ~(wanted <= max_steps)  # also NaN
-        n = jnp.where(too_long, 1, jnp.maximum(1, wanted)).astype(jnp.int32)
-        h = duration / n
-
-        def step(_, y):
-            k1 = f(y)
-            k2 = f(y + 0.5 * h * k1)
-            k3 = f(y + 0.5 * h * k2)
-            k4 = f(y + h * k3)
-            return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-        return jnp.where(too_long, jnp.nan, jax.lax.fori_loop(0, n, step, y))
-
-    def finite(y):
-        return jnp.where(jnp.all(jnp.isfinite(y)), y, jnp.nan)
-
-    if fractions is None:
-        return finite(advance(y0, T))
-    times = jnp.asarray(fractions, dtype=y0.dtype) * T
-    gaps = jnp.diff(jnp.concatenate([jnp.zeros(1, dtype=y0.dtype), times]))
-
-    def sample(y, gap):
-        y = advance(y, gap)
-        return y, y
-
-    _, ys = jax.lax.scan(sample, y0, gaps)
-    return jax.vmap(finite)(ys)
+    return engine.flow_map(model, params, y0, T, fractions)

@@ -30,7 +30,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .flow import FlowResult, Solver, Status, check_run, integrate
+from .flow import AbstractEngine, FlowResult, RungeKutta, Status, check_run, integrate
 from .models import AbstractModel, AbstractParams, ParameterError
 
 
@@ -89,7 +89,7 @@ def integrate_schedule(
     t0: float = 0.0,
     window: float | None = None,
     save_dt: float = 0.05,
-    solver: Solver = Solver(),
+    solver: AbstractEngine = RungeKutta(),
     chunk_size: int = 4096,
 ) -> FlowResult:
     """Integrate every (schedule, initial state) pair from t0 to t1.

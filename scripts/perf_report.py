@@ -45,7 +45,7 @@ def engine(n, t1, repeat, dtype):
     args = (params, jnp.asarray(y0.T, dtype=dtype), jnp.asarray(0.01, dtype=dtype), jnp.int32(steps), jnp.int32(1))
     out = {}
     for devices in sorted({1, len(flow.host_devices())}):
-        run = flow._rk4_compiled(MODEL, 0, 1e8, 1000, devices)
+        run = flow.RungeKutta().compiled(MODEL, 0, devices)
         jax.block_until_ready(run(*args[:3], jnp.int32(1), jnp.int32(1)))
         wall = median_time(lambda: jax.block_until_ready(run(*args)), repeat)  # noqa: B023
         out[f"{devices}_devices"] = round(n * steps / wall / 1e6, 2)

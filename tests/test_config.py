@@ -45,7 +45,7 @@ MISTAKES = [
     ("budget too small", lambda d: d["mapping"].update(max_time=100), "mapping.max_time = 100.0",
      ">= t_transient + window"),
     ("solver", lambda d: d["mapping"].update(solver={"method": "euler"}), "mapping.solver.method = 'euler'",
-     "'rk4', 'tsit5', 'dopri5' or 'dopri8'"),
+     "'rk4', 'rk3', 'heun', 'midpoint', 'ralston', 'tsit5', 'dopri5' or 'dopri8'"),
     ("step not a number", lambda d: d["mapping"].update(solver={"dt": "fast"}), "mapping.solver.dt = 'fast'",
      "valid number"),
     ("name with a slash", lambda d: d.update(name="a/b"), "name = 'a/b'", "pattern"),

@@ -223,8 +223,8 @@ def test_rk4_split_over_devices_equals_one_device(barrel1):
     y0 = random_states(barrel1, 8, seed=10)
     params = barrel1.default_params().replace(a=np.linspace(1.6, 2.2, 8)).broadcast((8,))
     args = (params, jnp.asarray(y0.T), jnp.asarray(0.01), jnp.int32(300), jnp.int32(1))
-    split = flow._rk4_compiled(barrel1, 0, 1e8, 1000, 2)(*args)
-    single = flow._rk4_compiled(barrel1, 0, 1e8, 1000, 1)(*args)
+    split = flow.RungeKutta().compiled(barrel1, 0, 2)(*args)
+    single = flow.RungeKutta().compiled(barrel1, 0, 1)(*args)
     np.testing.assert_array_equal(np.asarray(split[0]), np.asarray(single[0]))
     np.testing.assert_array_equal(np.asarray(split[1]), np.asarray(single[1]))
 
@@ -240,3 +240,136 @@ def test_cos_sin_formulation_matches_natural_state(barrel2):
     np.testing.assert_allclose(du[-2:], jnp.stack([-jnp.sin(y[0]) * y[1], jnp.cos(y[0]) * y[1]]), atol=1e-14)
     stretched = u.at[-2:].multiply(1.01)
     np.testing.assert_allclose(barrel2.renormalise(stretched), u, atol=1e-14)
+
+
+# -- engines: Butcher tableaus and user-chosen diffrax solvers ------------------------
+
+class _RotationParams(AbstractParams):
+    decay: float = 0.3
+    omega: float = 2.0
+
+
+class _DampedRotation(AbstractModel):
+    """x' = −d x − ω y, y' = ω x − d y: (x, y)(t) = e^{−dt} R(ωt) (x0, y0), a linear
+    ODE with a closed form to measure convergence orders against."""
+
+    name: ClassVar[str] = "damped_rotation"
+
+    @property
+    def state_names(self):
+        return ("x", "y")
+
+    def default_params(self):
+        return _RotationParams()
+
+    def vector_field(self, t, s, p):
+        return jnp.stack([-p.decay * s[0] - p.omega * s[1], p.omega * s[0] - p.decay * s[1]])
+
+
+def _rotation_exact(y0, t, p=_RotationParams()):
+    c, s = math.cos(p.omega * t), math.sin(p.omega * t)
+    return math.exp(-p.decay * t) * np.array([c * y0[0] - s * y0[1], s * y0[0] + c * y0[1]])
+
+
+ROTATION_Y0 = np.array([1.0, 0.5])
+
+
+@pytest.mark.parametrize("name", ["rk4", "rk3", "heun", "midpoint", "ralston"])
+def test_tableau_engines_converge_at_their_order(name):
+    """Halving dt divides the error at t = 2 by 2^order, in `integrate` and in the flow map."""
+    from phasejax.flow import TABLEAUS, RungeKutta, flow_map
+
+    tableau = TABLEAUS[name]
+    model, p = _DampedRotation(), _RotationParams()
+    exact = _rotation_exact(ROTATION_Y0, 2.0)
+    errors, map_errors = [], []
+    for dt in (0.1, 0.05, 0.025):
+        engine = RungeKutta(tableau=tableau, dt=dt)
+        result = integrate(model, p, ROTATION_Y0, t1=2.0, solver=engine)
+        assert result.n_steps == round(2.0 / dt)
+        errors.append(np.max(np.abs(result.final_state - exact)))
+        map_errors.append(np.max(np.abs(np.asarray(flow_map(model, p, jnp.asarray(ROTATION_Y0), 2.0,
+                                                            engine=engine)) - exact)))
+    for errs in (errors, map_errors):
+        orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+        np.testing.assert_allclose(orders, tableau.order, atol=0.15)
+
+
+def test_rk4_tableau_engine_is_the_hand_written_rk4_step(barrel1):
+    """The default engine reproduces the classical RK4 formula as the kernel wrote it before
+    tableaus (k1 + 2 (k2 + k3) + k4, a step of dt/6, in the model's integration rows)."""
+    from phasejax.flow import RK4, RungeKutta
+
+    assert RungeKutta().tableau == RK4 and integrate.__kwdefaults__["solver"] == RungeKutta()
+    y0 = random_states(barrel1, 8, seed=12)
+    params = barrel1.default_params().replace(a=np.linspace(1.6, 2.2, 8))
+    rows_params = params.broadcast((8,))
+    dt, n = 0.01, 300  # fewer steps than `renorm_every`: one renormalisation, at the end
+
+    @jax.jit
+    def reference(u):
+        def f(u):
+            return barrel1.integration_rates(u, rows_params)
+
+        def step(_, u):
+            k1 = f(u)
+            k2 = f(tuple(y + (0.5 * dt) * k for y, k in zip(u, k1)))
+            k3 = f(tuple(y + (0.5 * dt) * k for y, k in zip(u, k2)))
+            k4 = f(tuple(y + dt * k for y, k in zip(u, k3)))
+            return tuple(y + (dt / 6.0) * (a + 2.0 * (b + c) + d) for y, a, b, c, d in zip(u, k1, k2, k3, k4))
+
+        u = jax.lax.fori_loop(0, n, step, u)
+        return barrel1.from_integration(barrel1.renormalise(jnp.stack(u)))
+
+    expected = np.asarray(reference(tuple(barrel1.to_integration(jnp.asarray(y0.T))))).T
+    result = integrate(barrel1, params, y0, t1=n * dt)
+    assert np.all(result.status == Status.OK) and np.all(result.n_steps == n)
+    np.testing.assert_allclose(result.final_state, expected, rtol=0, atol=1e-12)
+
+
+def test_diffrax_engine_takes_any_solver_and_controller():
+    """diffrax's Heun at a constant step is the Heun tableau at that step (two implementations
+    of one method); Bosh3 under a PID controller meets its tolerance against the closed form."""
+    import diffrax
+
+    from phasejax.flow import HEUN, Diffrax, RungeKutta, flow_map
+
+    model, p = _DampedRotation(), _RotationParams()
+    constant = Diffrax(solver=diffrax.Heun(), controller=diffrax.ConstantStepSize(), dt=0.05)
+    assert constant.adaptive and constant.method == "heun"
+    by_diffrax = integrate(model, p, ROTATION_Y0, t1=2.0, solver=constant)
+    by_tableau = integrate(model, p, ROTATION_Y0, t1=2.0, solver=RungeKutta(tableau=HEUN, dt=0.05))
+    assert by_diffrax.n_steps == by_tableau.n_steps == 40
+    np.testing.assert_allclose(by_diffrax.final_state, by_tableau.final_state, rtol=0, atol=1e-13)
+    assert np.max(np.abs(by_tableau.final_state - _rotation_exact(ROTATION_Y0, 2.0))) > 1e-4  # not exact
+
+    adaptive = Diffrax(solver=diffrax.Bosh3(), controller=diffrax.PIDController(rtol=1e-9, atol=1e-9))
+    result = integrate(model, p, ROTATION_Y0, t1=2.0, solver=adaptive)
+    assert result.status == Status.OK
+    np.testing.assert_allclose(result.final_state, _rotation_exact(ROTATION_Y0, 2.0), rtol=0, atol=1e-7)
+    mapped = flow_map(model, p, jnp.asarray(ROTATION_Y0), 2.0, engine=adaptive)
+    np.testing.assert_allclose(np.asarray(mapped), _rotation_exact(ROTATION_Y0, 2.0), rtol=0, atol=1e-7)
+
+
+def test_method_names_map_onto_engines_as_job_files_name_them():
+    import diffrax
+
+    from phasejax.config import ADAPTIVE_METHODS, FIXED_STEP_METHODS, parse_job
+    from phasejax.flow import DIFFRAX_SOLVERS, RK3, TABLEAUS, ButcherTableau, Diffrax, RungeKutta
+    from phasejax.sweeps.phase_diagram import mapping_options
+
+    assert FIXED_STEP_METHODS == tuple(TABLEAUS) and ADAPTIVE_METHODS == tuple(DIFFRAX_SOLVERS)
+
+    def engine(solver):
+        job = {"kind": "phase_diagram", "name": "j", "model": "barrel1", "grid": {"a": {"values": [1.9]}},
+               "mapping": {"solver": solver}}
+        return mapping_options(parse_job(job)).solver
+
+    assert engine({"dt": 0.02}) == RungeKutta(dt=0.02) == Solver(dt=0.02)
+    assert engine({"method": "rk3"}) == RungeKutta(tableau=RK3, dt=0.01)
+    assert engine({"method": "dopri8", "rtol": 1e-9, "atol": 1e-7}) == Diffrax(
+        solver=diffrax.Dopri8(), controller=diffrax.PIDController(rtol=1e-9, atol=1e-7), dt=0.01)
+    with pytest.raises(ParameterError, match="tableau"):
+        ButcherTableau("bad", a=((), (0.5,)), b=(0.5, 0.4), c=(0.0, 0.5), order=2)
+    with pytest.raises(ParameterError, match="tableau"):
+        ButcherTableau("bad", a=((), (0.5,)), b=(0.5, 0.5), c=(0.0, 1.0), order=2)

@@ -14,7 +14,7 @@ state and decides its stability from the linearisation:
   orbits of a batch in one vmapped Newton solve (`cycles.shoot_batch`), then
   the monodromy matrix and its multipliers (`cycles.floquet_batch`); stable
   if every nontrivial |μ| < 1. The flow map is fixed-step RK4 with
-  ⌈T/dt⌉ steps (`flow.rk4_flow_map`; dt = 0.01 s by default): on the
+  ⌈T/dt⌉ steps (`flow.RungeKutta.flow_map`; dt = 0.01 s by default): on the
   barrel its periods and multipliers differ from Dopri8 at 1e-11 by about
   6e-7 (4e-8 at dt = 0.005), and one compiled function serves every orbit.
 

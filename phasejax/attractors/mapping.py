@@ -22,7 +22,7 @@ import equinox as eqx
 import jax
 import numpy as np
 
-from ..flow import Solver, Status, integrate
+from ..flow import AbstractEngine, RungeKutta, Status, integrate
 from ..models import AbstractModel, ParameterError
 from .classify import Outcome, classify_settled, classify_unsettled, from_status
 from .detect import Features, describe_windows
@@ -72,7 +72,7 @@ class MappingOptions:
     lyapunov_tol: float = 0.02
     refine_factor: float = 20.0
     refine_window: float = 30.0
-    solver: Solver = Solver()
+    solver: AbstractEngine = RungeKutta()
     chunk_size: int = 4096
     grouping: GroupingOptions = GroupingOptions()
 

@@ -39,15 +39,16 @@ import numpy as np
 import optimistix as optx
 
 from .._display import html_table, value_text
-from ..flow import flow_map
+from ..flow import Solver, flow_map
 from ..models import AbstractModel, ParameterError
 
 
 @dataclasses.dataclass(frozen=True)
 class ShootingOptions:
-    """Accuracy of the flow map (`method`; `rtol`, `atol` for the adaptive
-    methods, `dt` for ``rk4``) and of the Newton solve (`newton_tol`: max-norm
-    of the residual and of the last Newton step, `max_newton` iterations)."""
+    """Accuracy of the flow map (`method`, a name of `phasejax.flow.Solver`;
+    `rtol`, `atol` for the adaptive methods, `dt` for the fixed-step ones) and
+    of the Newton solve (`newton_tol`: max-norm of the residual and of the
+    last Newton step, `max_newton` iterations)."""
 
     n_segments: int = 1
     method: str = "dopri8"
@@ -68,9 +69,8 @@ class ShootingOptions:
 
     @property
     def flow(self) -> dict:
-        """Keyword arguments of `phasejax.flow.flow_map`."""
-        return {"method": self.method, "rtol": self.rtol, "atol": self.atol, "dt": self.dt,
-                "max_steps": self.max_steps}
+        """Keyword arguments of `phasejax.flow.flow_map`: the engine these options name."""
+        return {"engine": Solver(self.method, dt=self.dt, rtol=self.rtol, atol=self.atol, max_steps=self.max_steps)}
 
 
 DEFAULT_SHOOTING = ShootingOptions()

@@ -35,9 +35,9 @@ def estimate(job) -> dict:
         cells = 1
         trajectories = ic.x.linspace[2] * ic.y.linspace[2]
     solver = mapping.solver
-    dt = solver.dt if solver.method == "rk4" else ADAPTIVE_DT
+    dt = solver.dt if solver.fixed_step else ADAPTIVE_DT
     rate = RK4_RATE.get(job.model, min(RK4_RATE.values()))
-    if solver.method != "rk4":
+    if not solver.fixed_step:
         rate /= ADAPTIVE_SLOWDOWN
     steps = trajectories * mapping.max_time / dt
     parts = {"integration": steps / rate}

@@ -59,11 +59,11 @@ def mapping_options(job) -> MappingOptions:
 
 
 def certify_options(job):
-    """False, or the certification of a job: its RK4 step when the job integrates with RK4."""
+    """False, or the certification of a job: the job's step when it integrates with fixed steps."""
     if not job.certify:
         return False
     solver = job.mapping.solver
-    return CertifyOptions(dt=solver.dt) if solver.method == "rk4" else CertifyOptions()
+    return CertifyOptions(dt=solver.dt) if solver.fixed_step else CertifyOptions()
 
 
 class _Grid:
