@@ -1,5 +1,7 @@
 """Basin maps: the attractor reached from every pixel of a 2-D slice of initial conditions.
 
+A thin `tiles.TiledSweep` over the tile loop phase diagrams run too (`tiles.run_tiles`).
+
 Two state coordinates vary on a grid (`y` indexes rows, `x` columns; the
 dimensions are named ``<coordinate>_0``: initial values), the others are
 fixed, at one parameter point. Rows are computed in tiles of about
@@ -14,19 +16,15 @@ from __future__ import annotations
 
 import json
 import math
-import time
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from ..interrupt import check as check_interrupt
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
-from .executors import executor_for
 from .phase_diagram import STATUS_DOC, TRAJECTORIES_PER_TILE, certify_options, mapping_options
 from .provenance import provenance
-from .store import TileStore
+from .tiles import TiledSweep, run_tiles
 
 
 def _axes(job):
@@ -67,65 +65,63 @@ def _fixed(job, model) -> dict:
     return {n: float(ic.fixed.get(n, 0.0)) for n in model.state_names if n not in (ic.x.coordinate, ic.y.coordinate)}
 
 
+class BasinSweep(TiledSweep):
+    """A basin map as `tiles.run_tiles` runs it: tiles of whole pixel rows, one
+    catalogue per pixel row, all rows of a tile in one batch."""
+
+    fold_mirror = False
+
+    def __init__(self, job):
+        self.job = job
+        self.model = get_model(job.model)
+        self.params = self.model.default_params().replace(**job.params).validate()
+        self.options = mapping_options(job)
+        ic = job.initial_conditions
+        (self.tiled_dim, self.ys), (_, self.xs) = _axes(job)
+        rows_per_tile = job.executor.cells_per_tile // len(self.xs) if job.executor.cells_per_tile else \
+            round(TRAJECTORIES_PER_TILE / len(self.xs))
+        rows_per_tile = max(1, rows_per_tile)
+        self.tiles = [range(r, min(r + rows_per_tile, len(self.ys))) for r in range(0, len(self.ys), rows_per_tile)]
+        self.row_size = len(self.xs)
+        names = self.model.state_names
+        self.base_state = np.array([_fixed(job, self.model).get(n, 0.0) for n in names])
+        self.iy, self.ix = names.index(ic.y.coordinate), names.index(ic.x.coordinate)
+
+    def template(self) -> xr.Dataset:
+        return _template(self.job, self.model, self.params)
+
+    def compute(self, rows, executor, registry, store):
+        row_y0 = []
+        for i in rows:
+            y0 = np.tile(self.base_state, (len(self.xs), 1))
+            y0[:, self.iy], y0[:, self.ix] = self.ys[i], self.xs
+            row_y0.append(y0)
+        cats = executor.catalogues(self.model, [self.params] * len(rows), row_y0, seed=None, options=self.options,
+                                   certify=certify_options(self.job))
+        labels = np.stack([np.asarray(registry.assign(cat.attractors), dtype=np.int32)[cat.labels] for cat in cats])
+        statuses = np.stack([np.zeros(len(self.xs), np.int8) if cat.statuses is None else cat.statuses
+                             for cat in cats])
+        return {"label": labels, "status": statuses}, labels.size
+
+    def finish(self, stored, registry, log):
+        return _derived(stored, registry)
+
+    def tile_line(self, tile, cells_done, total, computed_now, rate, eta):
+        return (f"[{self.job.name}] tile {tile + 1}/{len(self.tiles)}: {computed_now} pixels now, {rate:,.0f} "
+                f"trajectories/s, ETA {eta:.0f} s")
+
+
 def run_basins(job, directory, *, log=print, progress=None) -> tuple[xr.Dataset, dict]:
     """Compute (or resume) the basin map into `directory`/<name>.zarr; return it and a run summary.
 
     `log` and `progress` as for `run_phase_diagram` (pixels instead of cells)."""
-    model = get_model(job.model)
-    params = model.default_params().replace(**job.params).validate()
-    options = mapping_options(job)
-    ic = job.initial_conditions
-    (ydim, ys), (xdim, xs) = _axes(job)
-    rows_per_tile = job.executor.cells_per_tile // len(xs) if job.executor.cells_per_tile else \
-        round(TRAJECTORIES_PER_TILE / len(xs))
-    rows_per_tile = max(1, rows_per_tile)
-    tiles = [range(r, min(r + rows_per_tile, len(ys))) for r in range(0, len(ys), rows_per_tile)]
-    path = Path(directory) / f"{job.name}.zarr"
-    from ..config import resolved
-
-    store = TileStore.open_or_create(path, lambda: _template(job, model, params), ydim, len(tiles), resolved(job),
-                                     ClassRegistry(fold_mirror=False).as_dict(), tile_size=rows_per_tile)
-    registry = ClassRegistry.from_dict(store.registry)
-    done = store.tiles_done
-    base_state = np.array([_fixed(job, model).get(n, 0.0) for n in model.state_names])
-    iy, ix = model.state_names.index(ic.y.coordinate), model.state_names.index(ic.x.coordinate)
-    start, pixels, total = time.perf_counter(), 0, len(ys) * len(xs)
-    if progress is not None:
-        progress(sum(len(tiles[k]) for k in range(len(tiles)) if done[k]) * len(xs), total, math.nan, math.nan)
-    with executor_for(job.executor, needed=not all(done)) as executor:
-        for t, rows in enumerate(tiles):
-            check_interrupt()  # a Ctrl-C whose exception was lost (phasejax/interrupt.py)
-            if done[t]:
-                continue
-            # one catalogue per pixel row, all rows of the tile in one batch
-            row_y0 = []
-            for i in rows:
-                y0 = np.tile(base_state, (len(xs), 1))
-                y0[:, iy], y0[:, ix] = ys[i], xs
-                row_y0.append(y0)
-            cats = executor.catalogues(model, [params] * len(rows), row_y0, seed=None, options=options,
-                                       certify=certify_options(job))
-            labels = np.stack([np.asarray(registry.assign(cat.attractors), dtype=np.int32)[cat.labels]
-                               for cat in cats])
-            statuses = np.stack([np.zeros(len(xs), np.int8) if cat.statuses is None else cat.statuses
-                                 for cat in cats])
-            store.write_tile(t, slice(rows[0], rows[-1] + 1), {"label": labels, "status": statuses},
-                             registry.as_dict())
-            pixels += labels.size
-            elapsed = time.perf_counter() - start
-            left = sum(len(tiles[k]) for k in range(t + 1, len(tiles)) if not done[k]) * len(xs)
-            if progress is not None:
-                progress(total - left, total, pixels / elapsed, elapsed / pixels * left)
-            else:
-                log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {pixels} pixels now, {pixels / elapsed:,.0f} "
-                    f"trajectories/s, ETA {elapsed / pixels * left:.0f} s")
-    wall = time.perf_counter() - start
-    ds = store.result(lambda stored: _derived(stored, registry))
-    summary = {"job": job.name, "dataset": str(path), "pixels": total, "tiles": len(tiles),
-               "tiles_computed_now": sum(1 for d in done if not d), "wall_s": round(wall, 2),
-               "trajectories_per_s": round(pixels / wall, 1) if pixels else None,
-               "classes": {str(n): round(float(f), 4) for n, f in zip(ds["class"].values, ds["basin_fraction"].values)}}
-    return ds, summary
+    sweep = BasinSweep(job)
+    ds, run = run_tiles(sweep, directory, log=log, progress=progress)
+    return ds, {"job": job.name, "dataset": str(run.path), "pixels": len(sweep.ys) * len(sweep.xs),
+                "tiles": len(sweep.tiles), "tiles_computed_now": run.tiles_computed_now, "wall_s": round(run.wall, 2),
+                "trajectories_per_s": round(run.trajectories / run.wall, 1) if run.trajectories else None,
+                "classes": {str(n): round(float(f), 4)
+                            for n, f in zip(ds["class"].values, ds["basin_fraction"].values)}}
 
 
 def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:

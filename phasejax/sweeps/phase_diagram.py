@@ -26,9 +26,7 @@ was reached by at most `FEW` random initial conditions (or only by seeds).
 
 from __future__ import annotations
 
-import math
 import time
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -36,12 +34,11 @@ import xarray as xr
 from ..attractors import Kind, MappingOptions, default_box, sample_box
 from ..attractors.certify import CODES, NOT_CONVERGED, UNSTABLE, CertifyOptions
 from ..flow import Solver
-from ..interrupt import check as check_interrupt
 from ..models import get_model
 from .classes import NO_CLASS, ClassRegistry
-from .executors import executor_for
 from .provenance import provenance
 from .store import TileStore
+from .tiles import TiledSweep, run_tiles
 
 STATUS_DOC = ("0 ok (settled, or ran its whole budget), 1 max_steps (an adaptive solver ran out of steps), "
               "2 non_finite (diverged), 3 off_rod (a ball left its rod), 4 solver_failed")
@@ -340,26 +337,65 @@ def _finished(job, model, stored: xr.Dataset, registry: ClassRegistry, log) -> x
     return xr.merge([derived, borders], combine_attrs="drop_conflicts")
 
 
-def _compute_tile(job, model, grid: _Grid, rows, base, box, prev, executor, registry: ClassRegistry, options):
-    """The stored records of the tile's cells, the seed source for the next tile,
-    and the number of trajectories integrated."""
-    n_ic, n_seed = job.initial_conditions.count, job.initial_conditions.seed_from_neighbours
-    cell_params, cell_y0 = [], []
-    for i in rows:
-        for j in range(grid.n_cols):
-            p = base.replace(**grid.cell(i, j)).validate()
-            y0 = sample_box(model, box, n_ic, [job.initial_conditions.seed, i * grid.n_cols + j])
-            seeds = _seeds(prev if i == rows[0] else None, j, n_seed, model.dim)
-            cell_params.append(p)
-            cell_y0.append(np.concatenate([y0, seeds]))
-    cats = executor.catalogues(model, cell_params, cell_y0, seed=job.initial_conditions.seed, options=options,
-                               certify=certify_options(job))
-    records = [[_cell_record(cat, registry.assign(cat.attractors), n_ic, n_seed, model.dim)
-                for cat in cats[r * grid.n_cols:(r + 1) * grid.n_cols]] for r in range(len(rows))]
-    last = records[-1]
-    source = _seed_source([r["attractor_class"] for r in last], [r["attractor_direction"] for r in last],
-                          [r["attractor_state"] for r in last], [r["attractor_certified"] for r in last], grid)
-    return records, source, sum(len(y) for y in cell_y0)
+class PhaseDiagramSweep(TiledSweep):
+    """A phase diagram as `tiles.run_tiles` runs it: tiles of whole grid rows, each
+    row's catalogues seeded from the attractors of the row before (module docstring)."""
+
+    fold_mirror = True
+
+    def __init__(self, job):
+        self.job = job
+        self.model = get_model(job.model)
+        self.grid = _Grid(job)
+        self.options = mapping_options(job)
+        rows_per_tile = _rows_per_tile(job, self.grid)
+        self.tiles = [range(r, min(r + rows_per_tile, self.grid.n_rows))
+                      for r in range(0, self.grid.n_rows, rows_per_tile)]
+        self.row_size = self.grid.n_cols
+        self.tiled_dim = self.grid.names[0]
+        self.base = self.model.default_params().replace(**job.params)
+        # jobs sample the fixed box they always had (their configs widen phi' themselves)
+        self.box = default_box(self.model, self.base, scaled=False) | {
+            k: tuple(v) for k, v in (job.initial_conditions.box or {}).items()}
+        self.prev = None  # the seed source: attractors of the last row computed (or read back)
+
+    def template(self) -> xr.Dataset:
+        return _template(self.job, self.grid, self.model, _hopf_line(self.job, self.grid))
+
+    def skipped(self, rows):
+        self.prev = None
+
+    def compute(self, rows, executor, registry, store):
+        """The tile's stored arrays and the number of trajectories integrated; keeps the
+        seed source for the next tile."""
+        job, model, grid = self.job, self.model, self.grid
+        if self.prev is None:
+            self.prev = _previous_row(store, rows[0] - 1, grid)
+        n_ic, n_seed = job.initial_conditions.count, job.initial_conditions.seed_from_neighbours
+        cell_params, cell_y0 = [], []
+        for i in rows:
+            for j in range(grid.n_cols):
+                p = self.base.replace(**grid.cell(i, j)).validate()
+                y0 = sample_box(model, self.box, n_ic, [job.initial_conditions.seed, i * grid.n_cols + j])
+                seeds = _seeds(self.prev if i == rows[0] else None, j, n_seed, model.dim)
+                cell_params.append(p)
+                cell_y0.append(np.concatenate([y0, seeds]))
+        cats = executor.catalogues(model, cell_params, cell_y0, seed=job.initial_conditions.seed,
+                                   options=self.options, certify=certify_options(job))
+        records = [[_cell_record(cat, registry.assign(cat.attractors), n_ic, n_seed, model.dim)
+                    for cat in cats[r * grid.n_cols:(r + 1) * grid.n_cols]] for r in range(len(rows))]
+        last = records[-1]
+        self.prev = _seed_source([r["attractor_class"] for r in last], [r["attractor_direction"] for r in last],
+                                 [r["attractor_state"] for r in last], [r["attractor_certified"] for r in last],
+                                 grid)
+        return _tile_arrays(records, grid, rows), sum(len(y) for y in cell_y0)
+
+    def finish(self, stored, registry, log):
+        return _finished(self.job, self.model, stored, registry, log)
+
+    def tile_line(self, tile, cells_done, total, computed_now, rate, eta):
+        return (f"[{self.job.name}] tile {tile + 1}/{len(self.tiles)}: {cells_done}/{total} cells, "
+                f"{rate:,.0f} trajectories/s, ETA {eta:.0f} s")
 
 
 def run_phase_diagram(job, directory, *, log=print, progress=None) -> tuple[xr.Dataset, dict]:
@@ -367,57 +403,12 @@ def run_phase_diagram(job, directory, *, log=print, progress=None) -> tuple[xr.D
 
     `log` gets one line per tile (unless `progress` is given) and per stage; `progress`, if given, is
     called at the start and after every tile with (cells done, cells in all, trajectories/s, ETA in s)."""
-    model = get_model(job.model)
-    grid = _Grid(job)
-    options = mapping_options(job)
-    rows_per_tile = _rows_per_tile(job, grid)
-    tiles = [range(r, min(r + rows_per_tile, grid.n_rows)) for r in range(0, grid.n_rows, rows_per_tile)]
-    path = Path(directory) / f"{job.name}.zarr"
-    registry = ClassRegistry(fold_mirror=True)
-    store = TileStore.open_or_create(path, lambda: _template(job, grid, model, _hopf_line(job, grid)), grid.names[0],
-                                     len(tiles), _config(job), registry.as_dict(), tile_size=rows_per_tile)
-    registry = ClassRegistry.from_dict(store.registry)
-    done = store.tiles_done
-    base = model.default_params().replace(**job.params)
-    # jobs sample the fixed box they always had (their configs widen phi' themselves)
-    box = default_box(model, base, scaled=False) | {k: tuple(v)
-                                                    for k, v in (job.initial_conditions.box or {}).items()}
-
-    start, trajectories, cells_done = time.perf_counter(), 0, 0
-    total_cells = grid.n_rows * grid.n_cols
-    prev = None
-    if progress is not None:
-        progress(sum(len(tiles[k]) for k in range(len(tiles)) if done[k]) * grid.n_cols, total_cells,
-                 math.nan, math.nan)
-    with executor_for(job.executor, needed=not all(done)) as executor:
-        for t, rows in enumerate(tiles):
-            check_interrupt()  # a Ctrl-C whose exception was lost (phasejax/interrupt.py)
-            if done[t]:
-                prev = None
-                cells_done += len(rows) * grid.n_cols
-                continue
-            if prev is None:
-                prev = _previous_row(store, rows[0] - 1, grid)
-            records, prev, n_traj = _compute_tile(job, model, grid, rows, base, box, prev, executor, registry,
-                                                  options)
-            store.write_tile(t, slice(rows[0], rows[-1] + 1), _tile_arrays(records, grid, rows), registry.as_dict())
-            trajectories += n_traj
-            cells_done += len(rows) * grid.n_cols
-            elapsed = time.perf_counter() - start
-            computed = sum(len(tiles[k]) for k in range(t + 1) if not done[k]) * grid.n_cols
-            remaining = total_cells - cells_done
-            eta = elapsed / computed * remaining if computed else math.nan
-            if progress is not None:
-                progress(cells_done, total_cells, trajectories / elapsed, eta)
-            else:
-                log(f"[{job.name}] tile {t + 1}/{len(tiles)}: {cells_done}/{total_cells} cells, "
-                    f"{trajectories / elapsed:,.0f} trajectories/s, ETA {eta:.0f} s")
-    ds = store.result(lambda stored: _finished(job, model, stored, registry, log))
-    wall = time.perf_counter() - start
-    summary = {"job": job.name, "dataset": str(path), "cells": total_cells, "tiles": len(tiles),
-               "tiles_computed_now": sum(1 for d in done if not d), "wall_s": round(wall, 2),
-               "trajectories_now": trajectories,
-               "trajectories_per_s": round(trajectories / wall, 1) if trajectories else None,
+    sweep = PhaseDiagramSweep(job)
+    ds, run = run_tiles(sweep, directory, log=log, progress=progress)
+    summary = {"job": job.name, "dataset": str(run.path), "cells": sweep.grid.n_rows * sweep.grid.n_cols,
+               "tiles": len(sweep.tiles), "tiles_computed_now": run.tiles_computed_now, "wall_s": round(run.wall, 2),
+               "trajectories_now": run.trajectories,
+               "trajectories_per_s": round(run.trajectories / run.wall, 1) if run.trajectories else None,
                "n_r_cells": {int(k): int((ds["n_r"].values == k).sum()) for k in np.unique(ds["n_r"].values)},
                "near_boundary_cells": int(ds["near_boundary"].values.sum()), "classes": list(ds["class"].values)}
     if "border_agreement" in ds:
@@ -429,9 +420,3 @@ def run_phase_diagram(job, directory, *, log=print, progress=None) -> tuple[xr.D
         summary["certified"] = {name: int((verdicts == code).sum()) for name, code in CODES.items() if name}
         summary["cells_n_r_changed_by_certification"] = int((ds["n_r"].values != ds["n_r_sampled"].values).sum())
     return ds, summary
-
-
-def _config(job) -> dict:
-    from ..config import resolved
-
-    return resolved(job)
