@@ -40,6 +40,8 @@ import numpy as np
 import xarray as xr
 
 from ..attractors.certify import CODES, STABLE
+from ..attractors.kinds import Kind
+from .classes import AttractorClass
 
 BORDER_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blowup", "reversal")
 
@@ -146,10 +148,10 @@ def _candidates(ds: xr.Dataset, labels: list[str], start: dict | None) -> list[t
     (direction +1) of `labels` that wind, rolling or back-and-forth drifting (rolls False: the
     same cycles where v_b changes sign, whose branch meets the rolling region at a reversal),
     largest basin first (or nearest `start` first)."""
-    names = [str(n) for n in ds["class"].values]
-    label_of = {k: n.split(" ")[1] for k, n in enumerate(names)
-                if n.split(" ")[0] in ("rolling", "backforth_drifting") and len(n.split(" ")) == 2
-                and n.split(" ")[1] in labels}
+    classes = _classes(ds)
+    label_of = {k: c.label for k, c in enumerate(classes)
+                if c.kind in (Kind.ROLLING, Kind.BACKFORTH_DRIFTING) and c.rank == 1 and not c.direction
+                and c.label in labels}
     cls, verdict = ds["attractor_class"].values, ds["attractor_certified"].values
     ok = np.isin(cls, list(label_of)) & (verdict == CODES[STABLE]) & (ds["attractor_direction"].values > 0)
     hits = np.argwhere(ok)
@@ -160,8 +162,13 @@ def _candidates(ds: xr.Dataset, labels: list[str], start: dict | None) -> list[t
     else:
         key = -ds["attractor_fraction"].values[ok]
     order = hits[np.argsort(key, kind="stable")]
-    return [(int(i), int(j), int(s_), label_of[int(cls[i, j, s_])], names[int(cls[i, j, s_])].startswith("rolling"))
+    return [(int(i), int(j), int(s_), label_of[int(cls[i, j, s_])], classes[int(cls[i, j, s_])].kind is Kind.ROLLING)
             for i, j, s_ in order]
+
+
+def _classes(ds: xr.Dataset) -> list:
+    """The dataset's classes as records (`sweeps.classes.AttractorClass`), in its order."""
+    return [AttractorClass.parse(str(n)) for n in ds["class"].values]
 
 
 def _duplicate(seg: "StableSegment", segments: list, curves: list, first: str, second: str, levels, logscale,
@@ -264,8 +271,8 @@ def compute_borders(job, ds: xr.Dataset, model, log=print):
     second_range = (float(ds[second].min()), float(ds[second].max()))
     base = model.default_params().replace(**job.params)
     solver = job.mapping.solver
-    # fixed-step RK4 at the job's step, as the certification: about 5× faster than Dopri8 at 1e-9 here
-    shooting = ShootingOptions(method="rk4", dt=solver.dt, max_newton=8) if solver.method == "rk4" else \
+    # the job's fixed-step method at its step, as the certification: RK4 is about 5× faster than Dopri8 at 1e-9 here
+    shooting = ShootingOptions(method=solver.method, dt=solver.dt, max_newton=8) if solver.fixed_step else \
         ShootingOptions(rtol=1e-9, atol=1e-9, max_newton=8)
     curve_options = CurveOptions(shooting=shooting, max_steps=cfg.curve_steps)
     labels = cfg.modes if cfg.modes != "auto" else _auto_modes(ds, cfg.min_cells)
@@ -345,12 +352,12 @@ def _reversal_labelled(curve, ds: xr.Dataset, first: str, second: str, row: int)
 def _map_label(ds: xr.Dataset, row: int, col: int, period: float, tol: float = 0.02) -> str | None:
     """The p:q of the cell's certified stable rolling entry whose period is `period` (to `tol`
     relative), or None."""
-    names = [str(n) for n in ds["class"].values]
+    classes = _classes(ds)
     for s_, c in enumerate(ds["attractor_class"].values[row, col]):
-        name = names[c] if c >= 0 else ""
-        if name.startswith("rolling ") and ds["attractor_certified"].values[row, col, s_] == CODES[STABLE] \
+        if c >= 0 and classes[c].kind is Kind.ROLLING \
+                and ds["attractor_certified"].values[row, col, s_] == CODES[STABLE] \
                 and abs(float(ds["attractor_period"].values[row, col, s_]) - period) <= tol * period:
-            return name.split(" ")[1]
+            return classes[c].label
     return None
 
 
@@ -414,16 +421,14 @@ def _label_from_map(seg: StableSegment, branch, ds: xr.Dataset, first: str, row:
 
 def _auto_modes(ds: xr.Dataset, min_cells: int) -> list[str]:
     """The 1:M rolling modes certified stable in at least `min_cells` cells."""
-    names = [str(n) for n in ds["class"].values]
     stable = ds["attractor_certified"].values == CODES[STABLE]
     cls = ds["attractor_class"].values
     out = []
-    for k, n in enumerate(names):
-        parts = n.split(" ")
-        if parts[0] != "rolling" or len(parts) != 2 or not parts[1].startswith("1:"):
+    for k, c in enumerate(_classes(ds)):
+        if c.kind is not Kind.ROLLING or c.p != 1 or c.rank != 1 or c.direction:
             continue
         if int(((cls == k) & stable).any(axis=-1).sum()) >= min_cells:
-            out.append(parts[1])
+            out.append(c.label)
     return sorted(set(out), key=lambda lab: int(lab.split(":")[1]))
 
 
