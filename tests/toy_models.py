@@ -109,6 +109,10 @@ class Roller(AbstractModel):
     def angle_indices(self):
         return (0,)
 
+    @property
+    def actuator_indices(self):
+        return (2,)  # the ball x (the default would take the first non-angle coordinate, φ')
+
     def default_params(self):
         return RollerParams()
 

@@ -1,24 +1,28 @@
 """From one recorded window of a trajectory to the features of where it went.
 
 The window (states y_j at equally spaced times t_j, and the vector field
-f(y_j) there) is read in three steps:
+f(y_j) there) is read in three steps. It reads the state only through the
+model's hooks (`phasejax.models.AbstractModel`, docs/models.md): the section
+coordinate and level, the winding angle φ, the actuator coordinates x_k (the
+balls, for the barrels) and the velocity v_b:
 
 1. **Fixpoint.** Every coordinate on the cylinder (angles as cos, sin) varies
    by less than `settle_tol` over the second half of the window. A window
    whose extent over its second half is less than `SHRINK` of that over its
    first half is still closing in on something and counts as unsettled.
-2. **Poincaré section.** Upward crossings of the first ball's position x_1
-   through the midpoint of its range in the window, located by cubic Hermite
+2. **Poincaré section.** Upward crossings of the section coordinate
+   (`section_index`; the first ball's position x_1 for the barrels) through
+   `section_level` (default: the midpoint of its range in the window), located by cubic Hermite
    interpolation between samples (the vector field gives the derivatives, so
    the section points are accurate to O(Δt⁴)). The return map is periodic
    with period k if the section points repeat, r_{i+k} ≈ r_i on the cylinder
-   (φ mod 2π), to `settle_tol` over the later half of the returns; the
+   (angles mod 2π), to `settle_tol` over the later half of the returns; the
    smallest such k wins, and is then reduced to its smallest divisor d whose
    returns agree to `DIVISOR_TOL` (an orbit still settling along a Floquet
    multiplier near −1 repeats better every second return than every return).
    The orbit's period is T = mean(t_{i+k} − t_i), and p = (φ_{i+k} − φ_i) / 2π
-   is its winding.
-3. **Actuator cycles.** One ball, or a barrel that does not turn (p = 0): q
+   is its winding (φ the `winding_index` angle; p = 0 without one).
+3. **Actuator cycles** (`actuator_indices`). One ball, or a barrel that does not turn (p = 0): q
    counts the swings of the most moving ball's x larger than `hysteresis` × its
    peak-to-peak range (a zig-zag filter), two per cycle, per period. A small
    wiggle in x — a local extremum pair less than that deep — is no cycle, so
@@ -37,6 +41,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import jax
 import numpy as np
 
 from ..models import AbstractModel
@@ -90,10 +95,6 @@ def _extent(model: AbstractModel, ys: np.ndarray) -> np.ndarray:
         for c in columns:
             size = np.maximum(size, c.max(axis=1) - c.min(axis=1))
     return size
-
-
-def actuator_indices(model: AbstractModel) -> list[int]:
-    return [i for i, name in enumerate(model.state_names) if name.startswith("x")]
 
 
 def _hermite(y0, y1, f0, f1, h, theta):
@@ -158,6 +159,21 @@ def _return_errors(points, counts, rows, k):
     return later, early
 
 
+def _rows_of(params, rows):
+    """The parameters of trajectories `rows` (leaves of shape (n,)), shaped to broadcast
+    against per-sample arrays of those trajectories: (m, 1) for an index array, () for one."""
+    return jax.tree_util.tree_map(lambda leaf: leaf[rows, None] if np.ndim(rows) else leaf[rows], params)
+
+
+def _orbit_mean_velocity(model: AbstractModel, params, state, winding: int, period: float) -> float:
+    """⟨v⟩ of a periodic orbit through `state`: its winding angle advances 2πp per period."""
+    if model.winding_index is None:
+        return 0.0
+    end = np.array(state, dtype=float)
+    end[model.winding_index] += 2 * math.pi * winding
+    return float(model.mean_velocity(state, end, period, params))
+
+
 def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1e-3, k_max=32,
                      hysteresis=0.25) -> list[Features]:
     """Features of n trajectories from their windows: t (T,), ys (n, T, dim),
@@ -167,14 +183,16 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
     docstring, vectorised over trajectories."""
     n, T, _ = ys.shape
     rows = np.arange(n)
-    rods = actuator_indices(model)
-    coord = rods[0]
+    params = params.broadcast((n,))
+    rods = list(model.actuator_indices)
+    coord = model.section_index
     rolls = model.rolls
-    R = np.broadcast_to(np.asarray(params.R, dtype=float), (n,)) if rolls else np.ones(n)
+    winding = model.winding_index
     ranges = ys[:, :, rods].max(axis=1) - ys[:, :, rods].min(axis=1)  # (n, K)
     amplitude = 0.5 * ranges.max(axis=1)
     duration = t[-1] - t[0]
-    window_velocity = R * (ys[:, -1, 0] - ys[:, 0, 0]) / duration if rolls else np.zeros(n)
+    window_velocity = np.asarray(model.mean_velocity(ys[:, 0], ys[:, -1], duration, params)) if rolls \
+        else np.zeros(n)
     late_size = _extent(model, ys[:, T // 2:])
     fixpoint = late_size < settle_tol
     # a spiral still closing in on a fixpoint (e.g. the barrel rocking, its swing
@@ -184,7 +202,8 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
 
     # 2. section crossings of all trajectories at once, sorted by trajectory then time
     x = ys[:, :, coord]
-    level = 0.5 * (x.max(axis=1) + x.min(axis=1))
+    level = model.section_level(params)
+    level = 0.5 * (x.max(axis=1) + x.min(axis=1)) if level is None else np.broadcast_to(level, (n,))
     s = x - level[:, None]
     traj, j = np.nonzero((s[:, :-1] < 0) & (s[:, 1:] >= 0))
     h = t[1] - t[0]
@@ -205,7 +224,8 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
     times = np.full((n, m_max), np.nan)
     times[traj, position] = t[j] + theta * h
     turns = np.full((n, m_max), np.nan)
-    turns[traj, position] = states[:, 0]
+    if winding is not None:
+        turns[traj, position] = states[:, winding]
 
     # 2'. smallest k whose returns repeat over the later half of the pairs
     best, best_early = np.full(n, np.inf), np.full(n, np.inf)
@@ -238,7 +258,7 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
     for r in periodic:
         k, m = found[r], counts[r]
         period[r] = np.mean(times[r, k:m] - times[r, :m - k])
-        if rolls:
+        if winding is not None:
             p[r] = int(np.round(np.mean((turns[r, k:m] - turns[r, :m - k]) / (2 * math.pi))))
     last_time = np.nan_to_num(times[rows, np.maximum(counts - 1, 0)], nan=t[-1])
     # the last whole periods inside the window (after one to settle the zig-zag
@@ -264,7 +284,7 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
             angle = np.unwrap(np.arctan2(ys[r, start[r]:stop[r] + 1, rods[1]], ys[r, start[r]:stop[r] + 1, rods[0]]))
             q[r] = int(np.round(abs(angle[-1] - angle[0]) / (2 * math.pi * n_periods[r])))
         if rolls:
-            v = R[sel, None] * ys[sel, :, 1]
+            v = np.asarray(model.velocity(ys[sel], _rows_of(params, sel)))
             segment = (np.arange(T)[None, :] >= start[sel, None]) & (np.arange(T)[None, :] <= stop[sel, None])
             vmax = np.where(segment, v, -np.inf).max(axis=1)
             vmin = np.where(segment, v, np.inf).min(axis=1)
@@ -275,7 +295,8 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
             out.append(Features("fixpoint", return_error=0.0, return_error_early=0.0,
                                 state=ys[r, -1], orbit=ys[r, -1:]))
         elif found[r]:
-            velocity = float(R[r]) * 2 * math.pi * p[r] / period[r] if rolls else 0.0
+            velocity = _orbit_mean_velocity(model, _rows_of(params, r), states[first[r] + counts[r] - 1], p[r],
+                                            period[r]) if rolls else 0.0
             out.append(Features("periodic", period=float(period[r]), k_returns=int(found[r]), p=int(p[r]),
                                 q=int(q[r]), mean_velocity=velocity, v_changes_sign=bool(changes_sign[r]),
                                 amplitude=float(amplitude[r]), return_error=float(best[r]),

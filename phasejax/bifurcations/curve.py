@@ -217,6 +217,9 @@ def hopf_curve(model, params=None, *, a_range=(0.1, 4.0), eps_range=(0.001, 3.0)
             from ..models import ParameterError
             raise ParameterError(name, (lo, hi), "two finite numbers 0 < lo < hi")
     params.replace(a=a_range[0], eps=eps_range[0]).validate()
+    if plane_system(model).log != (False, True):
+        raise ValueError(f"model {model.name!r}: hopf_curve traces the plane (a, log ε), which needs a linear "
+                         f"and eps log-scaled (model.log_scaled_params = {model.log_scaled_params!r})")
     log_eps_range = tuple(np.log(eps_range))
     system = plane_system(model)
     P = as_arrays(params)

@@ -23,7 +23,6 @@ The off mode (docs/model.md, "Model A" and "Modes") is the resting, non-rolling 
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import equinox as eqx
@@ -32,7 +31,6 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
-from ..models import Barrel, FixedRod
 from ._util import as_arrays, field, jacobian
 
 
@@ -156,22 +154,7 @@ def find_equilibrium(model, params, guess, *, rtol: float = 1e-12, atol: float =
     return _verdict(y, jac, float(residual), bool(ok))
 
 
-def off_mode_guess(model, params) -> np.ndarray:
-    """The analytic off-mode state of `fixed_rod` or a barrel (see the module docstring)."""
-    if isinstance(model, FixedRod):
-        shift = float(model.gravity_shift(params))
-        return np.array([-shift, 0.0, -shift])
-    if isinstance(model, Barrel):
-        phi = math.pi / 2
-        rods = []
-        for alpha in model.rod_angles:
-            x = -float(params.g) * math.sin(phi + alpha) / float(params.omega2)
-            rods += [x, 0.0, x]
-        return np.array([phi, 0.0] + rods)
-    raise ValueError(f"model {model.name!r} has no off mode defined (fixed_rod, barrel1, barrel2 have)")
-
-
 def off_mode(model, params) -> Equilibrium:
-    """The non-rolling off-mode fixpoint of `fixed_rod` or a barrel, by Newton
-    from its analytic form, with its eigenvalues and stability."""
-    return find_equilibrium(model, params, off_mode_guess(model, params))
+    """The model's reference equilibrium (the off mode of `fixed_rod` and the barrels), by
+    Newton from `model.equilibrium_guess(params)`, with its eigenvalues and stability."""
+    return find_equilibrium(model, params, model.equilibrium_guess(params))

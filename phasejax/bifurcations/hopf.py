@@ -29,7 +29,7 @@ import numpy as np
 
 from ..models import ParameterError
 from ._util import as_arrays
-from .equilibria import find_equilibrium, off_mode_guess
+from .equilibria import find_equilibrium
 from .lyapunov import first_lyapunov_coefficient
 from .system import HopfSystem, critical_eigenvector, critical_pair, plane_system, solve_fixed, solve_point
 
@@ -130,16 +130,16 @@ def _newton_on_line(model, params, param, state, q, omega, value):
         z0 = system.pack(state, q, omega, values)
         z, ok, _ = solve_fixed(system, as_arrays(params), z0, np.real(q), np.imag(q), PLANE.index(param) ^ 1)
     else:
-        system = HopfSystem(model, (param,), (False,))
+        system = HopfSystem(model, (param,), (param in model.log_scaled_params,))
         z, ok, _ = solve_point(system, as_arrays(params), system.pack(state, q, omega, (value,)),
                                np.real(q), np.imag(q))
     return np.asarray(z), bool(ok)
 
 
 def _value(model, param, z):
-    """The value of `param` at z as packed by `_newton_on_line`."""
+    """The value of `param` at z as packed by `_newton_on_line` (log-scaled ones as their log)."""
     u = z[3 * model.dim + 1 + (PLANE.index(param) if param in PLANE else 0)]
-    return float(np.exp(u)) if param == "eps" else float(u)
+    return float(np.exp(u)) if param in model.log_scaled_params else float(u)
 
 
 def hopf_points(model, params, param: str, lo: float, hi: float, *, n_scan: int = 201,
@@ -153,7 +153,7 @@ def hopf_points(model, params, param: str, lo: float, hi: float, *, n_scan: int 
     _check_line(params, param, float(lo), float(hi), n_scan)
     values = scan_values(float(lo), float(hi), n_scan)
     at = lambda v: params.replace(**{param: float(v)})
-    y = np.asarray(off_mode_guess(model, at(values[0])) if guess is None else guess, dtype=float)
+    y = np.asarray(model.equilibrium_guess(at(values[0])) if guess is None else guess, dtype=float)
     psi, states = [], []
     for v in values:
         eq = find_equilibrium(model, at(v), y)

@@ -107,9 +107,12 @@ def correct(system: HopfSystem, params, z_pred, v_ref, w_ref, t_plane):
 
 
 def plane_system(model) -> HopfSystem:
-    """The system with (a, log ε) free: one compiled corrector serves the curve,
-    its turning points and Hopf points on cuts at fixed a or fixed ε."""
-    return HopfSystem(model, ("a", "eps"), (False, True))
+    """The system with (a, ε) free, each in log where the model says it is naturally
+    log-scaled (`model.log_scaled_params`: ε for the barrels, so (a, log ε)): one
+    compiled corrector serves the curve, its turning points and Hopf points on cuts
+    at fixed a or fixed ε."""
+    plane = ("a", "eps")
+    return HopfSystem(model, plane, tuple(name in model.log_scaled_params for name in plane))
 
 
 def solve_fixed(system: HopfSystem, params, z0, v_ref, w_ref, k: int):

@@ -274,9 +274,6 @@ def orbit_samples(model: AbstractModel, params, orbit: PeriodicOrbit, n: int = 1
 
 
 def amplitude(model: AbstractModel, samples: np.ndarray) -> float:
-    """Half the largest peak-to-peak range of the ball positions x_k (the
-    catalogue's definition); of all non-angle coordinates for models without balls."""
-    rods = [i for i, name in enumerate(model.state_names) if name.startswith("x")]
-    if not rods:
-        rods = [i for i in range(model.dim) if i not in model.angle_indices]
-    return float(0.5 * np.max(np.ptp(samples[:, rods], axis=0)))
+    """Half the largest peak-to-peak range of the actuator coordinates (`model.actuator_indices`,
+    the ball positions x_k of the barrels): the catalogue's definition."""
+    return float(0.5 * np.max(np.ptp(samples[:, list(model.actuator_indices)], axis=0)))

@@ -4,12 +4,27 @@ A model is an `equinox.Module` whose fields are its *structure* (static: number
 of rods, rod angles) and whose methods are pure functions of `(t, y, params)`.
 The numbers that can be swept or batched live in a separate parameter pytree,
 so that one model object serves a whole grid of parameters.
+
+State layout (the one convention every layer relies on; docs/models.md):
+
+- A state is a vector of `dim` numbers in the order of `state_names`.
+- `vector_field` and the integration hooks take the coordinate axis *first*,
+  (dim, *batch); everything the layers above store and hand to the
+  observables (`velocity`, windows, orbits) has it *last*, (..., dim).
+- The coordinates in `angle_indices` live on a circle and are integrated
+  unwrapped, so they count turns. One period of a periodic orbit adds 2πp to
+  each of them with one winding number p (the engine's orbits carry one p):
+  a model whose angles wind at different rates (a drive phase beside a
+  rotation) writes the faster one as a point (cos, sin) on a limit cycle.
+- The layers above read the state only through the hooks of `AbstractModel`,
+  never by column number or coordinate name.
 """
 
 from __future__ import annotations
 
 import abc
 import dataclasses
+import math
 from typing import Callable, ClassVar
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
@@ -77,17 +92,41 @@ class AbstractParams(eqx.Module):
 
 
 class AbstractModel(eqx.Module):
-    """An autonomous ODE dy/dt = f(y; params) on a cylinder.
+    """An autonomous ODE dy/dt = f(y; params) on a cylinder (the state layout: module docstring).
 
-    Subclasses provide the vector field, the names of the state coordinates
-    (in the order of the state vector), which of them are angles (they live on
-    a circle and are integrated unwrapped), the domain in which the model is
-    valid, and the symmetries of the flow.
+    A subclass must provide `name`, `state_names`, `default_params` and
+    `vector_field`; every other hook has a default. The hooks, and who uses them
+    (docs/models.md):
+
+    Dynamics
+      `state_names`, `dim`, `angle_indices`: the coordinates, and which are angles.
+      `default_params()`: the parameter pytree (an `AbstractParams`).
+      `vector_field(t, y, params)`: dy/dt (flow, cycles, bifurcations).
+      `outside_domain(y, params)`: where the model stops holding (flow: `Status.OFF_ROD`).
+      `to_integration`, `from_integration`, `renormalise`, `integration_rates`,
+      `outside_domain_rows`: other integration coordinates (flow's RK4 engine).
+    Symmetries
+      `same_motion_maps()`, `mirror_maps()`: orbits counted once / mirror twins (group).
+    Attractor search (attractors/detect.py, sampling.py, cycles/shooting.py)
+      `winding_index`: the angle whose turns per period are the winding p.
+      `actuator_indices`: the coordinates whose cycles per period are q, and
+      whose range is an orbit's amplitude.
+      `section_index`, `section_level(params)`: the Poincaré section, upward
+      crossings of that coordinate through that level.
+      `sampling_box(params, scaled)`: where initial conditions are drawn from.
+    Rotation observable (a model with `rolls = True`; detect, cycles, plotting)
+      `velocity(y, params)`: the velocity whose sign is the direction of motion.
+      `mean_velocity(y_start, y_end, duration, params)`: ⟨v⟩ from the winding angle.
+    Bifurcations (bifurcations/)
+      `equilibrium_guess(params)`: where Newton starts for the reference equilibrium.
+      `log_scaled_params`: parameters continued in log (positive, spanning decades).
     """
 
     name: ClassVar[str]
-    #: True for models whose barrel rolls (they define `velocity`).
+    #: True for models that roll (or rotate): they define `velocity` and `mean_velocity`.
     rolls: ClassVar[bool] = False
+    #: Parameters that are naturally log-scaled: the Hopf curve is continued in log of them.
+    log_scaled_params: ClassVar[tuple[str, ...]] = ()
 
     @property
     @abc.abstractmethod
@@ -154,11 +193,56 @@ class AbstractModel(eqx.Module):
         related by a symmetry of the physics (e.g. the left–right mirror)."""
         return ()
 
+    # -- attractor search ------------------------------------------------------
+
+    @property
+    def winding_index(self) -> int | None:
+        """The angle whose turns per period are an orbit's winding p (None: no angle,
+        p = 0 always). Default: the first of `angle_indices`."""
+        return self.angle_indices[0] if self.angle_indices else None
+
+    @property
+    def actuator_indices(self) -> tuple[int, ...]:
+        """The coordinates whose cycles per period are q (the p:q label) and whose
+        largest half range is an orbit's amplitude. With one, q counts its swings;
+        with several on a winding orbit, the winding of the first two about the
+        origin (docs/attractors.md). Default: the first coordinate that is not an angle."""
+        return tuple(i for i in range(self.dim) if i not in self.angle_indices)[:1]
+
+    @property
+    def section_index(self) -> int:
+        """The coordinate whose upward crossings of `section_level` are the Poincaré
+        section. Default: the first actuator coordinate."""
+        return self.actuator_indices[0]
+
+    def section_level(self, params):
+        """The level of the Poincaré section (a number, or an array broadcast against
+        the parameters' batch), or None for the midpoint of the section coordinate's
+        range over each window (the default: it suits any oscillating coordinate)."""
+        return None
+
+    def sampling_box(self, params, *, scaled: bool = True) -> dict[str, tuple[float, float]]:
+        """name -> (low, high) for every state coordinate: where initial conditions are
+        drawn from (`attractors.sample_box`). `scaled`: a box sized by the parameters
+        (the catalogue's default) rather than the fixed one phase-diagram jobs keep.
+        Default: the whole circle for angles, (−1, 1) for every other coordinate."""
+        return {name: (0.0, 2 * math.pi) if i in self.angle_indices else (-1.0, 1.0)
+                for i, name in enumerate(self.state_names)}
+
+    # -- rotation observable (models with rolls = True) -----------------------
+
     def velocity(self, y, params):
-        """The rolling velocity v_b; only for models with `rolls = True`."""
+        """The rolling velocity v_b of states y (..., dim); only for models with `rolls = True`."""
         raise NotImplementedError(f"model {self.name!r} does not roll: it has no velocity v_b")
 
     def mean_velocity(self, y_start, y_end, duration, params):
         """⟨v_b⟩ over a window, from the unwrapped rolling angle at its two ends."""
         raise NotImplementedError(f"model {self.name!r} does not roll: it has no mean velocity")
+
+    # -- bifurcations -----------------------------------------------------------
+
+    def equilibrium_guess(self, params) -> np.ndarray:
+        """A state near the model's reference equilibrium (the barrels' off mode), where
+        Newton starts (`bifurcations.off_mode`, the Hopf scans). Default: the origin."""
+        return np.zeros(self.dim)
 

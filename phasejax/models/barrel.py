@@ -70,6 +70,7 @@ class Barrel(AbstractModel):
     rod_angles: tuple[float, ...] = eqx.field(static=True, default=(0.0,))
 
     rolls: ClassVar[bool] = True
+    log_scaled_params: ClassVar[tuple[str, ...]] = ("eps",)
 
     @property
     def name(self) -> str:
@@ -251,6 +252,56 @@ class Barrel(AbstractModel):
 
     def outside_domain(self, y, p):
         return self.outside_domain_rows(y, p)  # indexing rows works on a (dim, *batch) array too
+
+    # -- attractor search and bifurcation hooks (docs/models.md) -------------
+
+    @property
+    def actuator_indices(self):
+        """The ball positions x_1 … x_K."""
+        return tuple(2 + 3 * k for k in range(self.n_rods))
+
+    def sampling_box(self, params, *, scaled: bool = True):
+        """The rolling angle anywhere on the circle, balls within half a rod of the
+        axis (|x_k| ≤ R/2), ball speeds |x_k'| ≤ 2 m/s, thresholds |b_k| ≤ R/2, and
+
+            |φ'| ≤ ω/2,        ω = √omega2
+
+        (7.07 rad/s at the paper's ω² = 200 s⁻²). A barrel spinning at φ' weakens
+        the actuator's stiffness along the rod from ω² to ω² − φ'² (centrifugal
+        force), so rolling modes stay well below φ' = ω; at ω/2 the actuator still
+        holds the ball with 3/4 of its stiffness. The fast modes this is for: the
+        one-rod 1:1 mode at a = 1.9, ε = 0.9–0.975 (φ' from 4.0 to 7.2 rad/s over
+        its orbit) and the two-rod 1:1 at ε = 1.0 and 1.5 (φ' ≈ 5.8 and 6.7 rad/s),
+        which the fixed |φ'| ≤ 4 rad/s missed (docs/attractors.md, section 1). Ball
+        speeds are not widened with it: starts with |x_k'| up to ω R/2 found the fast
+        modes about as often and threw more balls off their rods.
+
+        `scaled=False` is the older box, |φ'| ≤ 4 rad/s. Phase-diagram jobs keep it
+        (each shipped config widens φ' itself), so that their results, the benchmark
+        and the stored CI snapshot are unchanged."""
+        R = float(np.asarray(params.R))
+        spin = math.sqrt(float(np.asarray(params.omega2))) / 2 if scaled else 4.0
+        box = {"phi": (0.0, 2 * math.pi), "dphi": (-spin, spin)}
+        for name in self.state_names[2:]:
+            box[name] = (-2.0, 2.0) if name.startswith("dx") else (-R / 2, R / 2)
+        return box
+
+    def equilibrium_guess(self, params):
+        """The off mode: rod 1 vertical (φ = π/2), at rest, each ball where the actuator
+        balances gravity along its rod, x_k = b_k = −g sin θ_k / Ω²."""
+        phi = math.pi / 2
+        rods = []
+        for alpha in self.rod_angles:
+            x = -float(params.g) * math.sin(phi + alpha) / float(params.omega2)
+            rods += [x, 0.0, x]
+        return np.array([phi, 0.0] + rods)
+
+    def pose(self, ys, params):
+        """What a drawing of the barrel needs from states ys (n, dim): the rolling angle
+        φ (n,), the ball positions x (n, K), the radius R and the rod angles α_k
+        (plotting/animation.py)."""
+        ys = np.asarray(ys)
+        return ys[:, 0], ys[:, list(self.actuator_indices)], float(params.R), self.rod_angles
 
     # -- observables ---------------------------------------------------------
 

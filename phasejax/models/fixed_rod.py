@@ -18,6 +18,7 @@ from typing import ClassVar
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import jax.numpy as jnp
+import numpy as np
 
 from . import neuron, spec
 from ._base import AbstractModel, AbstractParams
@@ -43,6 +44,7 @@ class FixedRod(AbstractModel):
     """Model A, state (x, v, b)."""
 
     name: ClassVar[str] = "fixed_rod"
+    log_scaled_params: ClassVar[tuple[str, ...]] = ("eps",)
 
     @property
     def state_names(self):
@@ -57,6 +59,22 @@ class FixedRod(AbstractModel):
         db = neuron.threshold_rate(rate, p.a, p.eps)
         dv = neuron.actuator_acceleration(x, v, rate, db, p.a, p.R, p.omega2, p.gamma) - p.g * jnp.sin(p.phi0)
         return jnp.stack([v, dv, db])
+
+    @property
+    def actuator_indices(self):
+        """The ball position x."""
+        return (0,)
+
+    def sampling_box(self, params, *, scaled: bool = True):
+        """|x| ≤ R/2, |v| ≤ 2 m/s, |b| ≤ R/2 (the barrels' ranges for the same
+        coordinates; `scaled` changes nothing: the rod does not roll)."""
+        R = float(np.asarray(params.R))
+        return {"x": (-R / 2, R / 2), "v": (-2.0, 2.0), "b": (-R / 2, R / 2)}
+
+    def equilibrium_guess(self, params):
+        """The off mode x = b = −δ, v = 0 (`gravity_shift`)."""
+        shift = float(self.gravity_shift(params))
+        return np.array([-shift, 0.0, -shift])
 
     def outside_domain(self, y, p):
         return jnp.abs(y[0]) > p.R

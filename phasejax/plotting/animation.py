@@ -9,6 +9,11 @@ counter-clockwise turn) therefore moves the barrel to the left on screen.
 `draw_barrel_animation` draws a trajectory that is already computed;
 `animate_barrel` integrates one first (the only function in
 `phasejax.plotting` that runs a simulation).
+
+Only barrels can be drawn: the drawing reads the state through the model's
+`pose(ys, params)` (φ, ball positions, R, rod angles; `Barrel.pose`), which
+is not one of the `AbstractModel` hooks (docs/models.md); other models get a
+ValueError saying so.
 """
 
 from __future__ import annotations
@@ -61,8 +66,13 @@ def check_output(path) -> Path:
     return path
 
 
-def _rod_angles(model) -> tuple[float, ...]:
-    return tuple(getattr(model, "rod_angles", (0.0,)))
+def _pose(model, ys, params):
+    """φ (n,), ball positions (n, K), R and the rod angles, from the barrel's `pose`."""
+    pose = getattr(model, "pose", None)
+    if pose is None or not model.rolls:
+        raise ValueError(f"model {model.name!r} cannot be animated: the drawing is the rolling barrel's "
+                         "(it needs the model's pose(ys, params), which Barrel defines)")
+    return pose(ys, params)
 
 
 def _write_gif(frames, path: Path, fps: float) -> None:
@@ -110,13 +120,10 @@ def draw_barrel_animation(model, params, t, ys, path, *, fps: float = 20.0, titl
         raise ValueError(f"ys must have shape (n, {model.dim}) with n = len(t) >= 1, not {ys.shape}")
     if not math.isfinite(fps) or fps <= 0:
         raise ValueError(f"fps = {fps!r} is not allowed: it must be > 0")
-    R = float(params.R)
-    alphas = _rod_angles(model)
+    phi, x, R, alphas = _pose(model, ys, params)  # x: (n, K) ball positions
     K = len(alphas)
-    phi = ys[:, 0]
-    x = ys[:, [2 + 3 * k for k in range(K)]]  # (n, K) ball positions
     X = -R * (phi - phi[0])  # the axis, rolling without slipping; 0 at the first frame
-    v_b = R * ys[:, 1]
+    v_b = np.asarray(model.velocity(ys, params))
     width = 7.0 * R if view_width is None else float(view_width)
     follow = (X.max() - X.min()) + 2.4 * R > width
     # drawn in view coordinates, world minus `camera`: the camera follows the axis, or stands still at 0
@@ -222,8 +229,8 @@ def animate_barrel(model, params, y0, t1: float, path, *, fps: float = 20.0, fra
     """
     from .. import flow
 
-    if not model.rolls:
-        raise ValueError(f"model {model.name!r} does not roll: only the barrels can be animated")
+    if not model.rolls or getattr(model, "pose", None) is None:
+        raise ValueError(f"model {model.name!r} cannot be animated: only the barrels can (see the module docstring)")
     path = check_output(path)
     if not (math.isfinite(t1) and t1 > 0):
         raise ValueError(f"t1 = {t1!r} is not allowed: it must be finite and > 0")

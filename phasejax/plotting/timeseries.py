@@ -23,25 +23,36 @@ def finish_figure(fig, path, title: str = "", *, dpi: int = 120, ax=None):
         plt.close(fig)
     return fig
 
+def _rates(model: AbstractModel, params, ys: np.ndarray, index: int) -> np.ndarray:
+    """d/dt of coordinate `index` along the window ys (n, dim), from the vector field."""
+    return np.asarray(model.vector_field(0.0, ys.T, params))[index]
+
+
+def _coordinate_label(name: str) -> str:
+    """x1 -> $x_{1}$, x -> $x$: a state name as a math label."""
+    stem = name.rstrip("0123456789")
+    return f"${stem}_{{{name[len(stem):]}}}$" if stem != name else f"${name}$"
+
+
 def plot_window(model: AbstractModel, params, t, ys, *, title: str = "", path=None):
     """Three panels from a window `ys` of shape (n, dim) sampled at times `t`:
-    ball position(s) against time, the velocity against time, and the phase
-    plane (ball position, velocity). For a rolling model the velocity is the
-    barrel's v_b = R φ'; for the fixed rod, the ball's dx/dt."""
+    the actuator coordinate(s) (`model.actuator_indices`: the ball positions)
+    against time, the velocity against time, and the phase plane (actuator,
+    velocity). For a rolling model the velocity is `model.velocity` (the
+    barrel's v_b = R φ'); otherwise the first actuator's rate (the fixed rod's dx/dt)."""
     t = np.asarray(t)
     ys = np.asarray(ys)
+    rods = list(model.actuator_indices)
     if model.rolls:
-        rods = [i for i, name in enumerate(model.state_names) if name.startswith("x")]
         velocity = np.asarray(model.velocity(ys, params))
         v_label = r"barrel velocity $v_b = R\,\dot\varphi$ (m/s)"
     else:
-        rods = [model.state_names.index("x")]
-        velocity = ys[:, model.state_names.index("v")]
+        velocity = _rates(model, params, ys, rods[0])
         v_label = r"ball velocity $\dot x$ (m/s)"
 
     fig, (ax_x, ax_v, ax_phase) = plt.subplots(1, 3, figsize=(14, 4.2), constrained_layout=True)
     for i in rods:
-        label = "$x_{%s}$" % model.state_names[i][1:] if len(model.state_names[i]) > 1 else "$x$"
+        label = _coordinate_label(model.state_names[i])
         ax_x.plot(t, ys[:, i], lw=1.0, label=label)
         ax_phase.plot(ys[:, i], velocity, lw=0.8, label=label)
     ax_x.set(xlabel="time t (s)", ylabel="ball position on rod x (m)", title="ball position")
@@ -72,7 +83,7 @@ def plot_modes(model, params, modes, *, title: str = "", path=None):
     and ``params`` (the row's parameters if they differ from `params`).
     Time is drawn from the window's start.
     """
-    rods = [i for i, name in enumerate(model.state_names) if name.startswith("x") and not name.startswith("dx")]
+    rods = list(model.actuator_indices)
     two = len(rods) == 2
     names = ["$x$"] if len(rods) == 1 else ["$x_{%d}$" % (k + 1) for k in range(len(rods))]
     ncols = 4 if two else 3
@@ -89,7 +100,8 @@ def plot_modes(model, params, modes, *, title: str = "", path=None):
         for k, i in enumerate(rods):
             ax_x.plot(t, ys[:, i], lw=1.0, color=f"C{k}", label=names[k])
             if at_rest:  # (x, v_b) would be a line: draw the ball's own phase plane instead
-                ax_p.plot(ys[:, i], ys[:, i + 1], lw=0.8, color=f"C{k}", label=f"({names[k]}, d{names[k]}/dt)")
+                ax_p.plot(ys[:, i], _rates(model, p, ys, i), lw=0.8, color=f"C{k}",
+                          label=f"({names[k]}, d{names[k]}/dt)")
             else:
                 ax_p.plot(ys[:, i], v, lw=0.8, color=f"C{k}", label=f"({names[k]}, $v_b$)")
         ax_x.axhline(0.0, color="0.6", lw=0.6)
