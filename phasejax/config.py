@@ -187,7 +187,8 @@ class ExecutorConfig(_Strict):
 
 class _JobBase(_Strict):
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", description="Names the dataset and figures.")
-    model: str = Field(description=f"One of {', '.join(MODEL_NAMES)}.")
+    model: str = Field(description=f"One of {', '.join(MODEL_NAMES)}, or a model class as package.module:ClassName "
+                                   "or path/to/file.py:ClassName (relative to the current folder; docs/models.md).")
     params: dict[str, float] = Field(default_factory=dict, description="Fixed model parameters (others default).")
     mapping: MappingConfig = MappingConfig()
     output: OutputConfig = OutputConfig()
@@ -199,8 +200,16 @@ class _JobBase(_Strict):
     @pydantic.field_validator("model")
     @classmethod
     def _known_model(cls, value):
-        if value not in MODEL_NAMES:
-            raise ValueError(f"must be one of {', '.join(MODEL_NAMES)}")
+        if value in MODEL_NAMES:
+            return value
+        if ":" not in value:
+            raise ValueError(f"must be {spec.allowed_models()}")
+        from .models.loading import load_model
+
+        try:
+            load_model(value)
+        except ParameterError as err:
+            raise ValueError(f"must be {err.allowed}") from None
         return value
 
 

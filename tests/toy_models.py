@@ -179,6 +179,51 @@ class DrivenPendulum(AbstractModel):
         return jnp.stack([omega, p.torque - p.damping * omega - jnp.sin(theta)])
 
 
+class TorquedParams(AbstractParams):
+    damping: float = 0.5
+    torque: float = 0.85
+
+    constraints: ClassVar[dict[str, str]] = {"damping": ">=0", "torque": ">=0"}
+
+
+class TorquedPendulum(DrivenPendulum):
+    """DrivenPendulum with its rotation as the velocity, for the bring-your-own-model flow
+    (tests/test_user_models.py, docs/models.md). For 0.69 ≲ F < 1 at γ = 0.5 two attractors
+    coexist: the fixpoint θ = arcsin F, ω = 0 (eigenvalues λ² + γλ + √(1 − F²) = 0) and the
+    rotation, whose one nontrivial multiplier is exp(−γT)."""
+
+    name: ClassVar[str] = "torqued_pendulum"
+    rolls: ClassVar[bool] = True
+
+    def default_params(self):
+        return TorquedParams()
+
+    def sampling_box(self, params, *, scaled=True):
+        return {"theta": (0.0, 2 * math.pi), "dtheta": (-1.0, 4.0)}
+
+    def velocity(self, y, p):
+        return y[..., 1]
+
+    def mean_velocity(self, y_start, y_end, duration, p):
+        return (y_end[..., 0] - y_start[..., 0]) / duration
+
+
+class IncompleteModel(AbstractModel):
+    """No default_params: not a model (the loader must say what is missing)."""
+
+    name: ClassVar[str] = "incomplete"
+
+    @property
+    def state_names(self):
+        return ("x",)
+
+    def vector_field(self, t, s, p):
+        return -s
+
+
+NOT_A_MODEL = 42
+
+
 class NormalParams(AbstractParams):
     lam: float = -0.2  # the normal rate that crosses 0
     lam2: float = -1.0  # the other normal rate (FlipCycle)

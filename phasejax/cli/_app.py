@@ -23,7 +23,7 @@ from ..interrupt import MESSAGE as INTERRUPTED
 from ..interrupt import Interrupted
 from ..interrupt import handler as _on_sigint
 from ..interrupt import reset as _reset_interrupt
-from ..models import ParameterError
+from ..models import MODEL_NAMES, ParameterError
 
 
 def package_version() -> str:
@@ -122,10 +122,24 @@ def parse_settings(settings: list[str]) -> dict[str, float]:
     return out
 
 
+#: --model's help: the registered names, or a user's class (docs/models.md).
+MODEL_HELP = (f"Model: {', '.join(MODEL_NAMES)}, or a model class as package.module:ClassName or "
+              "path/to/file.py:ClassName (docs/models.md).")
+
+
+def params_text(params) -> str:
+    """'a = 1.9, eps = 0.25' for the barrels (their gain and adaption rate); every field
+    for a model without those two."""
+    names = [n for n in ("a", "eps") if n in params.field_names()]
+    if len(names) < 2:
+        names = params.field_names()
+    return ", ".join(f"{n} = {float(getattr(params, n)):g}" for n in names)
+
+
 def model_and_params(model: str, a, eps, set_):
     from ..models import get_model
 
-    m = get_model(model)
+    m = get_model(model, field="model")
     changes = parse_settings(set_)
     changes.update({k: v for k, v in (("a", a), ("eps", eps)) if v is not None})
     return m, m.default_params().replace(**changes).validate()

@@ -8,13 +8,12 @@ import sys
 
 import click
 
-from ..models import MODEL_NAMES
-from ._app import app, model_and_params
+from ._app import MODEL_HELP, app, model_and_params, params_text
 from ._progress import Bar, quiet_option
 
 
 @app.command()
-@click.option("--model", required=True, help=f"Model: {', '.join(MODEL_NAMES)}.")
+@click.option("--model", required=True, help=MODEL_HELP)
 @click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9).")
 @click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25).")
 @click.option("--n-ic", type=int, default=256, show_default=True,
@@ -71,7 +70,7 @@ def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, b
     if json_output:
         print(json.dumps(out))
         return
-    print(f"{model} at a = {params.a:g}, eps = {params.eps:g}: {n_ic} initial conditions, seed {seed}"
+    print(f"{model} at {params_text(params)}: {n_ic} initial conditions, seed {seed}"
           + ("" if seeds is None else f", {len(seeds)} seed state(s)"))
     sampled = f" (sampled: {out['n_r_sampled']})" if cat.certified and out["n_r_sampled"] != out["n_r"] else ""
     print(f"n_r = {out['n_r']}{sampled}  n_backforth = {out['n_backforth']}  n_nonrolling = {out['n_nonrolling']}  "

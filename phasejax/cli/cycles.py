@@ -11,8 +11,8 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..models import MODEL_NAMES, ParameterError
-from ._app import OPTION_OF_FIELD, CliError, app, model_and_params, writable_file
+from ..models import ParameterError
+from ._app import MODEL_HELP, OPTION_OF_FIELD, CliError, app, model_and_params, params_text, writable_file
 from ._progress import Bar, quiet_option
 
 OPTION_OF_FIELD.update({"mode": "--mode", "param": "--param", "range": "--range", "n_segments": "--segments",
@@ -24,7 +24,7 @@ DEFAULT_RANGES = {"eps": (0.005, 1.5), "a": (1.0, 3.0)}
 
 def _common(f):
     options = [
-        click.option("--model", required=True, help=f"Model: {', '.join(MODEL_NAMES)}."),
+        click.option("--model", required=True, help=MODEL_HELP),
         click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9)."),
         click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25)."),
         click.option("--mode", default=None,
@@ -89,7 +89,7 @@ def cycle(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_outpu
         print(json.dumps(out))
     else:
         v = out["mean_velocity"]
-        print(f"{model} {orbit.label} at a = {params.a:g}, eps = {params.eps:g}: period {orbit.period:.6f} s"
+        print(f"{model} {orbit.label} at {params_text(params)}: period {orbit.period:.6f} s"
               + ("" if v is None else f", <v_b> = {v:.6f} m/s"))
         print("state " + ", ".join(f"{n} = {x:.6f}" for n, x in zip(m.state_names, orbit.state)))
         print("multipliers " + ", ".join(f"{z:.6g}" for z in fl.multipliers))
@@ -170,12 +170,12 @@ def continue_(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_o
     if plot is not None and curves is not None:
         from ..plotting.curves import plot_curves
 
-        plot_curves(curves, plot, title=f"{model}: special points of the {orbit.label} branch (from a = "
-                    f"{params.a:g}, eps = {params.eps:g}) continued in ({param}, {second})")
+        plot_curves(curves, plot, title=f"{model}: special points of the {orbit.label} branch (from "
+                    f"{params_text(params)}) continued in ({param}, {second})")
     elif plot is not None:
         from ..plotting.branches import plot_branch
 
-        plot_branch(branch, plot, title=f"{model}: {orbit.label} branch from a = {params.a:g}, eps = {params.eps:g}\n"
+        plot_branch(branch, plot, title=f"{model}: {orbit.label} branch from {params_text(params)}\n"
                     f"stop: {branch.stop_reason}")
     if json_output:
         print(json.dumps(out))

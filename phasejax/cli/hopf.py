@@ -9,6 +9,8 @@ from pathlib import Path
 
 import click
 
+from ..models.loading import is_model_spec
+
 from ._app import OPTION_OF_FIELD, CliError, app, model_and_params, writable_file
 
 MODELS = ("fixed_rod", "barrel1")
@@ -28,7 +30,9 @@ def _nulls(values):
 
 
 @app.command()
-@click.option("--model", required=True, help=f"Model: {', '.join(MODELS)} (the barrel's off mode).")
+@click.option("--model", required=True, help=f"Model: {', '.join(MODELS)} (the barrel's off mode), or a model class "
+              "with parameters a and eps as package.module:ClassName or path/to/file.py:ClassName (docs/models.md; "
+              "its equilibrium_guess starts Newton).")
 @click.option("--a", type=float, default=None, help="Fix the gain a and scan ε.")
 @click.option("--eps", type=float, default=None, help="Fix the adaption rate ε and scan a.")
 @click.option("--curve", is_flag=True, help="Trace the whole Hopf curve in the (a, ε) box instead.")
@@ -43,8 +47,9 @@ def _nulls(values):
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
 def hopf(model, a, eps, curve, a_range, eps_range, n_scan, set_, plot, json_output):
     """Hopf points of the off mode along a cut (--a or --eps), or its Hopf curve (--curve)."""
-    if model not in MODELS:
-        raise CliError(f"--model = {model!r} is not allowed: it must be one of {', '.join(MODELS)}")
+    if model not in MODELS and not is_model_spec(model):
+        raise CliError(f"--model = {model!r} is not allowed: it must be one of {', '.join(MODELS)}, or a model "
+                       "class as package.module:ClassName or path/to/file.py:ClassName")
     if not curve and (a is None) == (eps is None):
         raise CliError(f"--a / --eps = {a} / {eps} is not allowed: give exactly one of --a (scan ε) "
                        "or --eps (scan a), or --curve")

@@ -9,12 +9,11 @@ from pathlib import Path
 
 import click
 
-from ..models import MODEL_NAMES
-from ._app import CliError, app, model_and_params, parse_floats, writable_file
+from ._app import MODEL_HELP, CliError, app, model_and_params, params_text, parse_floats, writable_file
 
 
 @app.command()
-@click.option("--model", required=True, help=f"Model: {', '.join(MODEL_NAMES)}.")
+@click.option("--model", required=True, help=MODEL_HELP)
 @click.option("--y0", required=True, help="Initial state, comma-separated, in the model's order "
               "(fixed_rod: x,v,b; barrel1: phi,dphi,x,dx,b; barrel2: phi,dphi,x1,dx1,b1,x2,dx2,b2).")
 @click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9).")
@@ -62,7 +61,7 @@ def simulate(model, y0, a, eps, t1, window, save_dt, rtol, atol, set_, plot, jso
         "state_names": list(m.state_names),
     }
     if plot is not None:
-        title = f"{model}: a = {params.a:g}, ε = {params.eps:g}, window [{t1 - window:g}, {t1:g}] s"
+        title = f"{model}: {params_text(params)}, window [{t1 - window:g}, {t1:g}] s"
         if mean_velocity is not None:
             title += f", ⟨v_b⟩ = {mean_velocity:.4f} m/s"
         plot_window(m, params, result.window_t, result.window, title=title, path=plot)

@@ -9,8 +9,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..models import MODEL_NAMES
-from ._app import OPTION_OF_FIELD, CliError, app, model_and_params, parse_floats
+from ._app import MODEL_HELP, OPTION_OF_FIELD, CliError, app, model_and_params, parse_floats
 
 OPTION_OF_FIELD.update({"t_switch": "--t-switch", "settle": "--settle"})
 
@@ -52,7 +51,7 @@ def _is_option(arg: str) -> bool:
 
 
 @app.command()
-@click.option("--model", required=True, help=f"Model: {', '.join(MODEL_NAMES)}.")
+@click.option("--model", required=True, help=MODEL_HELP)
 @click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9).")
 @click.option("--eps-before", type=float, required=True, help="Adaption rate ε before the switch.")
 @click.option("--eps-after", type=float, required=True, help="Adaption rate ε after the switch.")

@@ -2,7 +2,9 @@
 
 `get_model(name)` returns a model by the names the CLI and configs use:
 ``fixed_rod`` (model A), ``barrel1`` (one rod) and ``barrel2`` (two
-perpendicular rods).
+perpendicular rods), or a user's model class given as
+``package.module:ClassName`` or ``path/to/file.py:ClassName``
+(`loading.load_model`; docs/models.md).
 
 `MODEL_NAMES`, `ParameterError` and `spec` (each model's parameters and
 state names) are available without importing JAX; the model classes are
@@ -31,8 +33,14 @@ def __dir__():
     return sorted(set(globals()) | set(_LAZY))
 
 
-def get_model(name: str):
-    """The model registered under `name` (one of `MODEL_NAMES`): an `AbstractModel`."""
+def get_model(name: str, field: str = "model"):
+    """The model registered under `name` (one of `MODEL_NAMES`) or of the class `name` names
+    (``module:Class``, ``file.py:Class``): an `AbstractModel`. `field` names the option or job
+    field in the errors."""
+    from .loading import is_model_spec, load_model
+
+    if is_model_spec(name):
+        return load_model(name, field)
     from .barrel import Barrel
     from .fixed_rod import FixedRod
 
@@ -42,7 +50,7 @@ def get_model(name: str):
         "barrel2": lambda: Barrel(rod_angles=(0.0, math.pi / 2)),
     }
     if name not in models:
-        raise ParameterError("model", name, f"one of {', '.join(MODEL_NAMES)}")
+        raise ParameterError(field, name, spec.allowed_models())
     return models[name]()
 
 

@@ -1,7 +1,8 @@
 """What the models are, without JAX: names, parameters, constraints, state names.
 
 This module imports nothing heavier than numpy, so that the command line can
-check a job file (`phasejax validate`) or an argument without starting JAX.
+check a job file (`phasejax validate`) or an argument without starting JAX
+(unless the model is a user's class, ``module:Class``, which must be imported).
 The equinox parameter classes (`BarrelParams`, `FixedRodParams`) declare the
 same fields and defaults; a test keeps the two in step.
 """
@@ -54,11 +55,22 @@ MODELS = {
 MODEL_NAMES = tuple(MODELS)
 
 
+def allowed_models() -> str:
+    """What a model may be named, in the words of the error messages."""
+    return f"one of {', '.join(MODEL_NAMES)}, or a model class as package.module:ClassName or " \
+           "path/to/file.py:ClassName"
+
+
 def _spec(model: str):
-    try:
+    """(defaults, constraints, state names); a user's model class (``module:Class``) is
+    imported for them (with JAX: its module defines an equinox class)."""
+    if model in MODELS:
         return MODELS[model]
-    except KeyError:
-        raise ParameterError("model", model, f"one of {', '.join(MODEL_NAMES)}") from None
+    if ":" in model:
+        from .loading import describe
+
+        return describe(model)
+    raise ParameterError("model", model, allowed_models())
 
 
 def parameter_names(model: str) -> tuple[str, ...]:

@@ -37,7 +37,7 @@ from ..attractors import MappingOptions, default_box, sample_box
 from ..attractors.certify import CODES, NOT_CONVERGED, UNSTABLE, CertifyOptions
 from ..flow import Solver
 from ..interrupt import check as check_interrupt
-from ..models import get_model
+from ..models import MODEL_NAMES, get_model
 from .classes import NO_CLASS, ClassRegistry
 from .executors import executor_for
 from .provenance import provenance
@@ -171,8 +171,9 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
 
 
 def _hopf_line(job, grid: _Grid):
-    """Model A's Hopf line over the grid's (a, ε) range, where the grid sweeps both."""
-    if not job.hopf_line or set(grid.names) != {"a", "eps"}:
+    """Model A's Hopf line over the grid's (a, ε) range, where a barrel job's grid sweeps both
+    (a user's model with parameters of those names has nothing to do with model A's line)."""
+    if not job.hopf_line or set(grid.names) != {"a", "eps"} or job.model not in MODEL_NAMES:
         return None
     if min(len(axis) for axis in grid.axes) < 2 or min(grid.axes[grid.names.index("eps")]) <= 0:
         return None  # no box to trace the curve in (one value on an axis, or ε from 0)

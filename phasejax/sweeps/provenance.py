@@ -15,8 +15,11 @@ def _version(package: str) -> str:
 
 
 def provenance(job) -> dict:
-    """Dataset attributes that say how to make the same arrays again."""
+    """Dataset attributes that say how to make the same arrays again. The model is its
+    name or spec string as the job gives it (`model`); a user's model class (docs/models.md)
+    adds its source file and the file's sha256 (`model_file`, `model_sha256`)."""
     from ..config import resolved
+    from ..models.loading import is_model_spec, model_source
 
     config = resolved(job)
     seed = config.get("initial_conditions", {}).get("seed")
@@ -25,5 +28,5 @@ def provenance(job) -> dict:
         "diffrax_version": _version("diffrax"), "numpy_version": _version("numpy"),
         "python_version": platform.python_version(),
         "config": json.dumps(config, sort_keys=True), "seed": -1 if seed is None else int(seed),
-        "job_name": job.name, "model": job.model,
+        "job_name": job.name, "model": job.model, **(model_source(job.model) if is_model_spec(job.model) else {}),
     }
