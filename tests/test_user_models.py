@@ -138,3 +138,16 @@ output: {{figures: false}}
     assert ds["n_nonrolling"].values.tolist() == [1, 0]  # the fixpoint, only below F = 1
     periods = ds["attractor_period"].sel(torque=1.2).values
     assert np.nanmax(periods) == pytest.approx(rotation_period(1.2), rel=1e-5)
+
+
+def test_the_documented_example_and_its_job_validate(monkeypatch):
+    """docs/models.md's pendulum and configs/pendulum_quick.yaml, with the spec read relative
+    to the repository root as the doc runs it (no integration: the doc shows the measured runs)."""
+    root = Path(__file__).parent.parent
+    monkeypatch.chdir(root)
+    job = load_job(root / "configs" / "pendulum_quick.yaml")
+    model = get_model(job.model)
+    assert job.model == "examples/pendulum.py:DrivenPendulum" and model.state_names == ("theta", "omega", "c", "s")
+    assert (model.section_index, model.section_level(model.default_params()), model.actuator_indices) == (3, 0.0, (2,))
+    with pytest.raises(ConfigError, match="grid.eps is not allowed: examples/pendulum.py:DrivenPendulum has "):
+        parse_job({**job.model_dump(mode="json"), "grid": {"eps": {"values": [0.1]}}})
