@@ -52,8 +52,9 @@ def test_loads_by_module_and_by_file():
 
 BAD_SPECS = [
     ("toy_models:Nope", "a class defined in toy_models (it defines"),
-    ("toy_models:NOT_A_MODEL", "a subclass of phasejax.models.AbstractModel"),
-    ("toy_models:TorquedParams", "a subclass of phasejax.models.AbstractModel"),
+    ("toy_models:NOT_A_MODEL", "a subclass of phasejax.models.AbstractModel (docs/models.md), not int 42"),
+    ("toy_models:TorquedParams", "a subclass of phasejax.models.AbstractModel (docs/models.md), not the class "
+                                 "TorquedParams"),
     ("toy_models:IncompleteModel", "a model class that implements default_params"),
     ("no_such_module_xyz:Model", "a model class in an importable module (ModuleNotFoundError"),
     ("missing/model.py:Model", "a model class in a file that exists"),

@@ -70,8 +70,9 @@ def _check_class(cls, spec: str, field: str):
     from ._base import AbstractModel, AbstractParams
 
     if not (isinstance(cls, type) and issubclass(cls, AbstractModel)):
+        shown = f"the class {cls.__name__}" if isinstance(cls, type) else f"{type(cls).__name__} {cls!r}"
         raise ParameterError(field, spec, f"a subclass of phasejax.models.AbstractModel (docs/models.md), "
-                                          f"not {cls!r}")
+                                          f"not {shown}")
     missing = sorted(getattr(cls, "__abstractmethods__", ()))
     if missing:
         raise ParameterError(field, spec, f"a model class that implements {', '.join(missing)} (docs/models.md)")
