@@ -34,7 +34,7 @@ import xarray as xr
 from ..attractors import Kind, MappingOptions, default_box, sample_box
 from ..attractors.certify import CODES, NOT_CONVERGED, UNSTABLE, CertifyOptions
 from ..flow import Solver
-from ..models import get_model
+from ..models import MODEL_NAMES, get_model
 from .classes import NO_CLASS, ClassRegistry
 from .provenance import provenance
 from .store import TileStore
@@ -168,8 +168,9 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
 
 
 def _hopf_line(job, grid: _Grid):
-    """Model A's Hopf line over the grid's (a, ε) range, where the grid sweeps both."""
-    if not job.hopf_line or set(grid.names) != {"a", "eps"}:
+    """Model A's Hopf line over the grid's (a, ε) range, where a barrel job's grid sweeps both
+    (a user's model with parameters of those names has nothing to do with model A's line)."""
+    if not job.hopf_line or set(grid.names) != {"a", "eps"} or job.model not in MODEL_NAMES:
         return None
     if min(len(axis) for axis in grid.axes) < 2 or min(grid.axes[grid.names.index("eps")]) <= 0:
         return None  # no box to trace the curve in (one value on an axis, or ε from 0)
