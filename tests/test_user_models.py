@@ -56,6 +56,8 @@ BAD_SPECS = [
     ("toy_models:TorquedParams", "a subclass of phasejax.models.AbstractModel (docs/models.md), not the class "
                                  "TorquedParams"),
     ("toy_models:IncompleteModel", "a model class that implements default_params"),
+    ("toy_models:AllAngles", "a model with at least one actuator coordinate that is not an angle (actuator_indices "
+                             "(), angle_indices (0, 1)"),
     ("no_such_module_xyz:Model", "a model class in an importable module (ModuleNotFoundError"),
     ("missing/model.py:Model", "a model class in a file that exists"),
     ("toy_models:", "a model class as package.module:ClassName or path/to/file.py:ClassName"),

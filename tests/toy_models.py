@@ -435,3 +435,23 @@ class IsolaOscillator(AbstractModel):
         g = 0.1 * (1.0 - (p.mu / 0.5) ** 2 - ((r2 - 1.0) / 0.5) ** 2)
         w = p.omega * (1.0 + 0.5 * r2)
         return jnp.stack([g * x - w * y, g * y + w * x])
+
+
+class AllAngles(AbstractModel):
+    """Two angles and nothing else: no coordinate to count actuator cycles on, refused by the loader."""
+
+    name: ClassVar[str] = "all_angles"
+
+    @property
+    def state_names(self):
+        return ("u", "v")
+
+    @property
+    def angle_indices(self):
+        return (0, 1)
+
+    def default_params(self):
+        return OscillatorParams()
+
+    def vector_field(self, t, s, p):
+        return jnp.stack([jnp.ones_like(s[0]) * p.omega, jnp.ones_like(s[1]) * p.omega2])

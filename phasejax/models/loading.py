@@ -91,6 +91,11 @@ def _check_class(cls, spec: str, field: str):
     if bad:
         raise ParameterError(field, spec, f"a model whose angle_indices are coordinates 0..{model.dim - 1} "
                                           f"(not {bad[0]})")
+    actuators = tuple(model.actuator_indices)
+    if not actuators or any(not 0 <= i < model.dim or i in model.angle_indices for i in actuators):
+        raise ParameterError(field, spec, f"a model with at least one actuator coordinate that is not an angle "
+                                          f"(actuator_indices {actuators}, angle_indices "
+                                          f"{tuple(model.angle_indices)}; docs/models.md)")
     return model
 
 
