@@ -3,7 +3,7 @@ plane: every fold, period doubling, torus point and period-blowup end of the
 branches of the 1:3 and 1:1 modes of a = 1.9, ε = 0.25 (continued in ε),
 continued in a by `phasejax continue --curves a`.
 
-    python scripts/border_curves.py [--curve-steps 120] [--replot]
+    python scripts/border_curves.py [--curve-steps 120] [--replot] [--out docs/figures]
 
 Writes docs/figures/border_curves.json ({"1:3": <the CLI's JSON>, "1:1": <same>})
 and docs/figures/border_curves.png (ε log-scaled on x, a on y). Method and
@@ -75,17 +75,21 @@ def plot(results: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def main() -> None:
+def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--curve-steps", type=int, default=120)
     parser.add_argument("--replot", action="store_true", help="Only redraw the PNG from the JSON.")
-    args = parser.parse_args()
+    parser.add_argument("--out", type=Path, default=OUT, help="Folder for the JSON and the figure "
+                        "(default: docs/figures).")
+    args = parser.parse_args(argv)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
     if args.replot:
-        results = json.loads((OUT / "border_curves.json").read_text())
+        results = json.loads((out / "border_curves.json").read_text())
     else:
         results = {mode: run(mode, args.curve_steps) for mode in ("1:3", "1:1")}
-        (OUT / "border_curves.json").write_text(json.dumps(results))
-    plot(results, OUT / "border_curves.png")
+        (out / "border_curves.json").write_text(json.dumps(results))
+    plot(results, out / "border_curves.png")
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ rolling branch of the one-rod barrel against ε at a = 1.9, and against a at
 folds and other special points marked, the off mode's Hopf point marked, and
 the 0:1 (on) mode's branch drawn at ⟨v_b⟩ = 0 with its stability.
 
-    python scripts/branch_figures.py [--cut eps|a|both] [--n-ic 128]
+    python scripts/branch_figures.py [--cut eps|a|both] [--n-ic 128] [--out docs/figures]
 
 Branches are found by running the attractor catalogue at several points of
 the cut: each stable rolling attractor (direction +1; the mirror twins are the
@@ -198,19 +198,22 @@ def summary(name, branches, checks, hopfs):
     }
 
 
-def main():
+def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--cut", choices=("eps", "a", "both"), default="both")
     parser.add_argument("--n-ic", type=int, default=128)
-    args = parser.parse_args()
-    OUT.mkdir(parents=True, exist_ok=True)
+    parser.add_argument("--out", type=Path, default=OUT, help="Folder for the figures and their JSON "
+                        "(default: docs/figures).")
+    args = parser.parse_args(argv)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
     for name in (("eps", "a") if args.cut == "both" else (args.cut,)):
         model, base, branches, checks, found, resting = run_cut(name, args.n_ic)
         hopfs = hopf_marks(model, base, name)
-        figure(name, base, branches, hopfs, found, resting, OUT / f"branches_{name}.png")
+        figure(name, base, branches, hopfs, found, resting, out / f"branches_{name}.png")
         everything = branches + ([resting] if resting is not None else [])
-        (OUT / f"branches_{name}.json").write_text(json.dumps(summary(name, everything, checks, hopfs), indent=1))
-        log(f"wrote {OUT / f'branches_{name}.png'}")
+        (out / f"branches_{name}.json").write_text(json.dumps(summary(name, everything, checks, hopfs), indent=1))
+        log(f"wrote {out / f'branches_{name}.png'}")
 
 
 if __name__ == "__main__":

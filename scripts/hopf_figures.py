@@ -1,10 +1,12 @@
 """Regenerate the figures and the table of docs/bifurcations.md.
 
     python scripts/hopf_figures.py        # writes docs/figures/hopf_*.png, prints the tables
+    python scripts/hopf_figures.py --out DIR
 """
 
 from __future__ import annotations
 
+import argparse
 import time
 from pathlib import Path
 
@@ -23,7 +25,11 @@ FIGURES = Path(__file__).resolve().parents[1] / "docs" / "figures"
 CUTS = [("eps", 0.001, 3.0, {"a": 1.9}), ("a", 0.1, 4.0, {"eps": 0.25})]
 
 
-def main():
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=FIGURES, help="Folder for the figures (default: docs/figures).")
+    out = parser.parse_args(argv).out
+    out.mkdir(parents=True, exist_ok=True)
     curves, points = {}, {}
     for name in ("fixed_rod", "barrel1"):
         model = get_model(name)
@@ -56,7 +62,7 @@ def main():
                     title="Hopf curve of the off mode (model A and one-rod barrel)")
     ax.text(0.003, 1.80, "off mode stable", fontsize=9, color="0.3")
     ax.text(0.3, 1.91, "off mode unstable\n(0:1 on mode born\nat the curve)", fontsize=9, color="0.3")
-    fig.savefig(FIGURES / "hopf_curve.png", dpi=120)
+    fig.savefig(out / "hopf_curve.png", dpi=120)
     plt.close(fig)
 
     c = curves["fixed_rod"]
@@ -73,7 +79,7 @@ def main():
     ax_w.set(ylabel="Hopf frequency ω (1/s)", title="frequency of the cycle born")
     ax_l.set(ylabel="−l1, minus the first Lyapunov coefficient (|q| = 1)", yscale="log",
              title="l1 < 0 all along: supercritical everywhere")
-    fig.savefig(FIGURES / "hopf_omega_l1.png", dpi=120)
+    fig.savefig(out / "hopf_omega_l1.png", dpi=120)
     plt.close(fig)
 
     box = hopf_curve(get_model("fixed_rod"), a_range=(0.5, 3.0), eps_range=(0.01, 1.5))
@@ -81,7 +87,7 @@ def main():
     plot_hopf_curve({"fixed_rod": box}, ax=ax, log_eps=False,
                     title="Hopf curve in the phase-diagram box a ∈ [0.5, 3], ε ∈ [0.01, 1.5]")
     ax.set(xlim=(0.0, 1.5), ylim=(0.5, 3.0), ylabel=A_LABEL)
-    fig.savefig(FIGURES / "hopf_curve_box.png", dpi=120)
+    fig.savefig(out / "hopf_curve_box.png", dpi=120)
     plt.close(fig)
     print(f"box curve: {len(box)} points")
 

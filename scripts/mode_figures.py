@@ -17,7 +17,8 @@ a window of a few periods, which the figure draws:
 - modes.json: the numbers quoted in docs/modes.md.
 
 Run from the repository's root: ``python scripts/mode_figures.py`` (about
-45 s on 2 shared cores, the two-rod catalogue most of it). ``--only fig4`` (or fig6, fig9, gif) redoes one.
+45 s on 2 shared cores, the two-rod catalogue most of it). ``--only fig4`` (or
+fig6, fig9, gif) redoes one; ``--out DIR`` writes elsewhere.
 """
 
 from __future__ import annotations
@@ -124,21 +125,24 @@ def mode_gif(path, numbers):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", choices=["fig4", "fig6", "fig9", "gif"], action="append")
+    parser.add_argument("--out", type=Path, default=OUT, help="Folder for the figures and modes.json "
+                        "(default: docs/figures).")
     args = parser.parse_args(argv)
     only = set(args.only or ["fig4", "fig6", "fig9", "gif"])
-    OUT.mkdir(parents=True, exist_ok=True)
-    numbers_path = OUT / "modes.json"
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    numbers_path = out / "modes.json"
     old = json.loads(numbers_path.read_text()) if numbers_path.exists() else []
     numbers: list = []
     jobs = {
-        "fig4": lambda: mode_figure(FIG4, OUT / "modes_fig4_a1.9_eps0.25.png",
+        "fig4": lambda: mode_figure(FIG4, out / "modes_fig4_a1.9_eps0.25.png",
                                     "one-rod barrel, a = 1.9, ε = 0.25: the three coexisting modes", numbers),
-        "fig6": lambda: mode_figure(FIG6, OUT / "modes_fig6_a1.9_eps0.019-0.015.png",
+        "fig6": lambda: mode_figure(FIG6, out / "modes_fig6_a1.9_eps0.019-0.015.png",
                                     "one-rod barrel, a = 1.9: the slow modes at ε = 0.019, 0.017 and 0.015",
                                     numbers),
-        "fig9": lambda: mode_figure(FIG9, OUT / "modes_fig9_barrel2_a1.9.png",
+        "fig9": lambda: mode_figure(FIG9, out / "modes_fig9_barrel2_a1.9.png",
                                     "two-rod barrel, a = 1.9: rolling 1:1 and 1:3 at ε = 1.0, 1:3 at ε = 0.5", numbers),
-        "gif": lambda: mode_gif(OUT / "mode_1to1_a1.9_eps0.25.gif", numbers),
+        "gif": lambda: mode_gif(out / "mode_1to1_a1.9_eps0.25.gif", numbers),
     }
     files = {"fig4": "modes_fig4_a1.9_eps0.25.png", "fig6": "modes_fig6_a1.9_eps0.019-0.015.png",
              "fig9": "modes_fig9_barrel2_a1.9.png", "gif": "mode_1to1_a1.9_eps0.25.gif"}
