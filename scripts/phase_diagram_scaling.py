@@ -43,7 +43,8 @@ def timed(side: int, n_ic: int) -> dict:
 
 def main():
     timed(6, 64)  # warm-up: compiles
-    out = {"cells": [timed(side, 64) for side in (4, 8, 16)], "initial_conditions": [timed(8, n) for n in (16, 64, 256)]}
+    out = {"cells": [timed(side, 64) for side in (4, 8, 16)],
+           "initial_conditions": [timed(8, n) for n in (16, 64, 256)]}
     per_cell = out["cells"][-1]["ms_per_cell"]
     out["fig2_extrapolation_s"] = round(2500 * per_cell / 1e3, 1)
     print(json.dumps(out, indent=1))
