@@ -111,7 +111,8 @@ def plot_phase_diagram(ds, path: str | Path) -> Path:
         if handles:  # below the axes, outside the data
             fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=8, markerscale=1.0)
     cfg = ds.attrs.get("job_name", "")
-    ax.set_title(f"{ds.attrs.get('model', '')} phase diagram ({cfg}): {ds.sizes.get('ic', 0)} random initial "
+    # two lines: on one, a job name longer than fig2's ran the title off the figure's left edge
+    ax.set_title(f"{ds.attrs.get('model', '')} phase diagram ({cfg})\n{ds.sizes.get('ic', 0)} random initial "
                  "conditions per cell")
     path = Path(path)
     fig.savefig(path, dpi=130)
