@@ -53,8 +53,9 @@ class Entry:
     paper: str       # the paper's figure it reproduces, or "beyond the paper"
     what: str
     outputs: tuple[str, ...]
-    #: wall seconds estimated on this project's 2-core machine shared with other work
-    #: (from the timings in the docs named in `source`; quick: measured with this script)
+    #: wall seconds on this project's 2-core machine. full: the timings of the doc named in
+    #: `source` (little else running) with a margin; quick: measured with this script while
+    #: other jobs held the machine (load average 5-8), so an upper bound
     full_s: int
     quick_s: int
     source: str      # the doc that describes the figure and its numbers
@@ -214,7 +215,8 @@ def list_entries() -> str:
         lines.append(f"{'':<10} {e.what} ({e.source})")
     total = sum(e.full_s for e in ENTRIES)
     quick = sum(e.quick_s for e in ENTRIES)
-    lines.append(f"all: ~{_duration(total)} (--quick ~{_duration(quick)}), estimated on 2 cores shared with other work")
+    lines.append(f"all: ~{_duration(total)} (--quick ~{_duration(quick)}) on 2 cores; full: from the docs' timings, "
+                 "--quick: measured beside other jobs (load average 5-8)")
     lines.append("not covered yet:")
     lines += [f"  {key}: {why}" for key, why in NOT_COVERED.items()]
     return "\n".join(lines)
