@@ -53,9 +53,11 @@ class Entry:
     paper: str       # the paper's figure it reproduces, or "beyond the paper"
     what: str
     outputs: tuple[str, ...]
-    #: wall seconds on this project's 2-core machine. full: the timings of the doc named in
-    #: `source` (little else running) with a margin; quick: measured with this script while
-    #: other jobs held the machine (load average 5-8), so an upper bound
+    #: wall seconds on this project's 2-core machine with little else running. full: the
+    #: timings of the doc named in `source`, with a margin. quick: measured with this script
+    #: beside other jobs (load average 5-8) and divided by 3, about the ratio of wall to CPU
+    #: time then (docs/paper.md); borders' quick run was not measured, its figure is a guess;
+    #: entries without a quick size cost the same both ways
     full_s: int
     quick_s: int
     source: str      # the doc that describes the figure and its numbers
@@ -169,23 +171,23 @@ def make_basins(ctx: Context) -> None:
 ENTRIES = [
     Entry("fig2", "Fig. 2", "one-rod phase diagram in (a, ε): n_r, Hopf line, border curves; the cells where the "
           "borders disagree", ("phase_diagram_fig2.png", "phase_diagram_fig2_basin_fractions.png",
-                               "fig2_border_disagreements.json"), 780, 240, "docs/jobs.md", make_fig2),
+                               "fig2_border_disagreements.json"), 780, 170, "docs/jobs.md", make_fig2),
     Entry("hopf", "Fig. 2 (its red line)", "Hopf curve of the off mode, model A and one-rod barrel",
           ("hopf_curve.png", "hopf_curve_box.png", "hopf_omega_l1.png"), 40, 40, "docs/bifurcations.md", make_hopf),
     Entry("branches", "the ⟨v_b⟩ figure (one rod)", "⟨v_b⟩ of the rolling branches against ε (a = 1.9) and a "
           "(ε = 0.25), stable and unstable, special points, Hopf point",
-          ("branches_eps.png", "branches_eps.json", "branches_a.png", "branches_a.json"), 240, 200,
+          ("branches_eps.png", "branches_eps.json", "branches_a.png", "branches_a.json"), 240, 220,
           "docs/cycles.md", make_branches),
     Entry("borders", "beyond the paper", "the special points of the 1:1/1:3 branch continued in (ε, a)",
-          ("border_curves.png", "border_curves.json"), 1110, 360, "docs/cycles.md", make_borders),
+          ("border_curves.png", "border_curves.json"), 1110, 300, "docs/cycles.md", make_borders),
     Entry("fig4", "Fig. 4", "one rod at (1.9, 0.25): x(t), v_b(t), (x, v_b) of the 1:1, 1:3 and 0:1 modes",
           ("modes_fig4_a1.9_eps0.25.png", "modes.json"), 40, 40, "docs/modes.md", _modes("fig4")),
     Entry("basins", "beyond the paper", "basins of the modes of Fig. 4 over (φ'(0), x(0))",
-          ("basins_1p9_0p25.png",), 40, 25, "docs/jobs.md", make_basins),
+          ("basins_1p9_0p25.png",), 40, 35, "docs/jobs.md", make_basins),
     Entry("fig6", "Fig. 6", "one rod at a = 1.9, ε = 0.019 / 0.017 / 0.015: the 1:1 and back-and-forth modes",
           ("modes_fig6_a1.9_eps0.019-0.015.png", "modes.json"), 60, 60, "docs/modes.md", _modes("fig6")),
     Entry("fig7", "Fig. 7", "direction switching: ε 0.017 → 0.02 at t = 45 and 53 s, and the map over the "
-          "switch time", ("switching_t45_t53.png", "switching_phase_map.png", "switching_sweep.json"), 60, 30,
+          "switch time", ("switching_t45_t53.png", "switching_phase_map.png", "switching_sweep.json"), 60, 60,
           "docs/switching.md", make_fig7),
     Entry("fig9", "Fig. 9", "two rods at a = 1.9: x_1, x_2, v_b and the (x_1, x_2) plane of the 1:1 and 1:3 "
           "(ε = 1.0) and the 1:3 (ε = 0.5)", ("modes_fig9_barrel2_a1.9.png", "modes.json"), 120, 120,
@@ -215,8 +217,8 @@ def list_entries() -> str:
         lines.append(f"{'':<10} {e.what} ({e.source})")
     total = sum(e.full_s for e in ENTRIES)
     quick = sum(e.quick_s for e in ENTRIES)
-    lines.append(f"all: ~{_duration(total)} (--quick ~{_duration(quick)}) on 2 cores; full: from the docs' timings, "
-                 "--quick: measured beside other jobs (load average 5-8)")
+    lines.append(f"all: ~{_duration(total)} (--quick ~{_duration(quick)}), estimated for 2 cores with little else "
+                 "running; on a shared machine several times more")
     lines.append("not covered yet:")
     lines += [f"  {key}: {why}" for key, why in NOT_COVERED.items()]
     return "\n".join(lines)
