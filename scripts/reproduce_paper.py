@@ -162,9 +162,12 @@ def make_fig7(ctx: Context) -> None:
 
 
 def make_basins(ctx: Context) -> None:
+    # quick: 12 x 8 pixels, not certified: Newton's compilation was 10 of the 24 s of CPU this
+    # map took, and the same five classes come out without it (the quick fig2 certifies)
     _job(ctx, "configs/basins_1p9_0p25.yaml", {
         "initial_conditions": {"x": {"coordinate": "dphi", "linspace": [-5.0, 5.0, 12]},
-                               "y": {"coordinate": "x", "linspace": [-0.5, 0.5, 8]}}},
+                               "y": {"coordinate": "x", "linspace": [-0.5, 0.5, 8]}},
+        "certify": False},
         {"": "basins_1p9_0p25.png"})
 
 
@@ -183,7 +186,7 @@ ENTRIES = [
     Entry("fig4", "Fig. 4", "one rod at (1.9, 0.25): x(t), v_b(t), (x, v_b) of the 1:1, 1:3 and 0:1 modes",
           ("modes_fig4_a1.9_eps0.25.png", "modes.json"), 40, 40, "docs/modes.md", _modes("fig4")),
     Entry("basins", "beyond the paper", "basins of the modes of Fig. 4 over (φ'(0), x(0))",
-          ("basins_1p9_0p25.png",), 40, 35, "docs/jobs.md", make_basins),
+          ("basins_1p9_0p25.png",), 40, 20, "docs/jobs.md", make_basins),
     Entry("fig6", "Fig. 6", "one rod at a = 1.9, ε = 0.019 / 0.017 / 0.015: the 1:1 and back-and-forth modes",
           ("modes_fig6_a1.9_eps0.019-0.015.png", "modes.json"), 60, 60, "docs/modes.md", _modes("fig6")),
     Entry("fig7", "Fig. 7", "direction switching: ε 0.017 → 0.02 at t = 45 and 53 s, and the map over the "
