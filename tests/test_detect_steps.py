@@ -1,5 +1,5 @@
 """The featurizer steps of `attractors.detect.describe_windows`, each alone, on windows
-written in closed form (no integration, no JAX compile): a circle x = r cos ωt,
+written in closed form (no integration): a circle x = r cos ωt,
 y = r sin ωt, and a rotation φ = ωt carrying a ball x = cos 3φ."""
 
 import math
@@ -116,3 +116,53 @@ def test_velocity_changes_sign_only_when_it_reverses_beyond_the_tolerance():
     window = detect.CountingWindow(n_periods=np.ones(3, int), lead=np.zeros(3, int), start=np.zeros(3, int),
                                    stop=np.full(3, len(T_GRID) - 1), one_period=np.zeros(3, int))
     assert detect.velocity_changes_sign(v, window, rows).tolist() == [True, False, False]
+
+
+def _zigzag_one(x, hysteresis, lead, start, stop):
+    """A zig-zag filter written sample by sample for one signal (the reference): the
+    direction is set by the first move deeper than δ = hysteresis × range(x[lead..stop]),
+    then every retreat of more than δ from the running extreme is a reversal."""
+    delta = hysteresis * (max(x[lead:stop + 1]) - min(x[lead:stop + 1]))
+    if delta <= 0:
+        return 0
+    direction, low, high, extreme, count = 0, x[lead], x[lead], x[lead], 0
+    for j in range(lead + 1, stop + 1):
+        v = x[j]
+        if direction == 0:
+            low, high = min(low, v), max(high, v)
+            if v >= low + delta:
+                direction, extreme = 1, v
+            elif v <= high - delta:
+                direction, extreme = -1, v
+        elif direction * (v - extreme) > 0:
+            extreme = v
+        elif direction * (extreme - v) > delta:
+            direction, extreme, count = -direction, v, count + (j >= start)
+    return count
+
+
+def test_zigzag_reversals_equal_a_sample_by_sample_filter():
+    """The compiled scan over all rows at once counts what the one-signal loop counts, on
+    noisy two-tone signals with per-row spans (rows padded to a compiled shape: 37 → 64)."""
+    rng = np.random.default_rng(3)
+    n, t = 37, T_GRID
+    x = (np.sin(rng.uniform(0.5, 6, (n, 1)) * t) + rng.uniform(0, 0.6, (n, 1)) * np.sin(rng.uniform(2, 20, (n, 1)) * t)
+         + 1e-2 * rng.normal(size=(n, len(t))))
+    x[0] = 0.3  # a constant row: no range, no reversal
+    lead = rng.integers(0, 200, n)
+    start = lead + rng.integers(0, 100, n)
+    stop = np.minimum(start + rng.integers(0, 500, n), len(t) - 1)
+    expected = [_zigzag_one(x[r], 0.25, lead[r], start[r], stop[r]) for r in range(n)]
+    assert detect.zigzag_reversals(x, 0.25, lead, start, stop).tolist() == expected
+    assert sum(expected) > 10 * n  # the signals do reverse
+
+
+def test_orbit_mean_velocity_from_the_winding_over_a_period():
+    """⟨v⟩ = R · 2πp / T for a Roller orbit of winding p and period T, all rows in one call;
+    zero for a model without a winding angle."""
+    model = Roller()
+    params = model.default_params().replace(R=np.array([1.0, 0.5, 2.0]))
+    states = np.zeros((3, 4))
+    v = detect.orbit_mean_velocity(model, params, states, np.array([1, -2, 3]), np.array([2.0, 4.0, 1.5]))
+    np.testing.assert_allclose(v, [2 * math.pi / 2.0, -0.5 * 4 * math.pi / 4.0, 2.0 * 6 * math.pi / 1.5])
+    assert detect.orbit_mean_velocity(StuartLandau(), None, np.zeros((2, 2)), [0, 0], [1.0, 1.0]).tolist() == [0, 0]

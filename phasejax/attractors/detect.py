@@ -48,7 +48,9 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from ..models import AbstractModel
@@ -120,31 +122,50 @@ def zigzag_reversals(x, hysteresis, lead, start, stop):
     """Per row of x (n, T): direction reversals deeper than `hysteresis` × the
     row's peak-to-peak range on samples lead..stop (a zig-zag filter), counting
     those confirmed at index >= start (the samples before only establish the
-    direction). Vectorised over rows; loops over samples."""
+    direction). One compiled scan over the samples, vectorised over rows
+    (`_zigzag_scan`): a numpy loop over the samples cost a third of
+    `describe_windows` (docs/performance.md, "The search at the speed of the
+    integrator")."""
+    x = np.asarray(x, dtype=float)
     n, T = x.shape
-    rows = np.arange(n)
+    lead, start, stop = (np.asarray(a, dtype=np.int32) for a in (lead, start, stop))
     idx = np.arange(T)
     inside = (idx >= lead[:, None]) & (idx <= stop[:, None])
     delta = hysteresis * (np.where(inside, x, -np.inf).max(axis=1) - np.where(inside, x, np.inf).min(axis=1))
-    direction = np.zeros(n)  # +1 rising, −1 falling, 0 not yet known
-    low = x[rows, lead].copy()
-    high, extreme = low.copy(), low.copy()
-    reversals = np.zeros(n, dtype=int)
-    for j in range(int(lead.min()) + 1, int(stop.max()) + 1):
-        v = x[:, j]
+    # rows padded to a power of two (at least 64), so that few shapes are compiled
+    take = np.minimum(np.arange(max(64, 1 << (n - 1).bit_length())), n - 1)
+    counts = _zigzag_scan(x[take].T, delta[take], lead[take], start[take], stop[take])
+    return np.asarray(counts)[:n].astype(int)
+
+
+@jax.jit
+def _zigzag_scan(samples, delta, lead, start, stop):
+    """The zig-zag filter of `zigzag_reversals` on samples (T, n), all rows at once; a
+    sample outside a row's lead < j <= stop leaves that row's filter as it was."""
+    n = samples.shape[1]
+    low = samples[lead, jnp.arange(n)]
+
+    def sample(carry, j_v):
+        direction, low, high, extreme, reversals = carry
+        j, v = j_v
         active = (j > lead) & (j <= stop) & (delta > 0)
         unknown = active & (direction == 0)
-        low = np.where(unknown, np.minimum(low, v), low)
-        high = np.where(unknown, np.maximum(high, v), high)
+        low = jnp.where(unknown, jnp.minimum(low, v), low)
+        high = jnp.where(unknown, jnp.maximum(high, v), high)
         up = unknown & (v >= low + delta)
         down = unknown & ~up & (v <= high - delta)
         known = active & (direction != 0)
         further = known & (direction * (v - extreme) > 0)
         flip = known & ~further & (direction * (extreme - v) > delta)
-        reversals += flip & (j >= start)
-        extreme = np.where(further | flip | up | down, v, extreme)
-        direction = np.where(up, 1.0, np.where(down, -1.0, np.where(flip, -direction, direction)))
-    return reversals
+        reversals = reversals + (flip & (j >= start))
+        extreme = jnp.where(further | flip | up | down, v, extreme)
+        direction = jnp.where(up, 1.0, jnp.where(down, -1.0, jnp.where(flip, -direction, direction)))
+        return (direction, low, high, extreme, reversals), None
+
+    # direction: +1 rising, −1 falling, 0 not yet known
+    carry = (jnp.zeros(n), low, low, low, jnp.zeros(n, dtype=jnp.int32))
+    carry, _ = jax.lax.scan(sample, carry, (jnp.arange(samples.shape[0], dtype=jnp.int32), samples))
+    return carry[4]
 
 
 def count_swings(x, hysteresis, count_from=0):
@@ -172,13 +193,14 @@ def _rows_of(params, rows):
     return jax.tree_util.tree_map(lambda leaf: leaf[rows, None] if np.ndim(rows) else leaf[rows], params)
 
 
-def _orbit_mean_velocity(model: AbstractModel, params, state, winding: int, period: float) -> float:
-    """⟨v⟩ of a periodic orbit through `state`: its winding angle advances 2πp per period."""
+def orbit_mean_velocity(model: AbstractModel, params, states, winding, period) -> np.ndarray:
+    """⟨v⟩ of periodic orbits through `states` (m, dim), one model call for all of them:
+    over one period (m,) the winding angle advances 2πp (winding (m,)); params leaves (m,)."""
     if model.winding_index is None:
-        return 0.0
-    end = np.array(state, dtype=float)
-    end[model.winding_index] += 2 * math.pi * winding
-    return float(model.mean_velocity(state, end, period, params))
+        return np.zeros(len(states))
+    end = np.array(states, dtype=float)
+    end[:, model.winding_index] += 2 * math.pi * np.asarray(winding)
+    return np.asarray(model.mean_velocity(states, end, np.asarray(period), params), dtype=float)
 
 
 @dataclasses.dataclass
@@ -387,6 +409,13 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
     window_velocity = np.asarray(model.mean_velocity(ys[:, 0], ys[:, -1], t[-1] - t[0], params)) if model.rolls \
         else np.zeros(n)
 
+    orbit_velocity = np.zeros(n)
+    if model.rolls and periodic.size:
+        last_states = crossings.states[crossings.first[periodic] + crossings.counts[periodic] - 1]
+        orbit_velocity[periodic] = orbit_mean_velocity(
+            model, jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[periodic], params), last_states,
+            p[periodic], period[periodic])
+
     out: list[Features] = []
     for r in range(n):
         if fixpoint[r]:
@@ -394,10 +423,9 @@ def describe_windows(model: AbstractModel, params, t, ys, field, *, settle_tol=1
                                 state=ys[r, -1], orbit=ys[r, -1:]))
         elif found[r]:
             state = crossings.last_state(r)
-            velocity = _orbit_mean_velocity(model, _rows_of(params, r), state, p[r], period[r]) if model.rolls \
-                else 0.0
             out.append(Features("periodic", period=float(period[r]), k_returns=int(found[r]), p=int(p[r]),
-                                q=int(q[r]), mean_velocity=velocity, v_changes_sign=bool(changes_sign[r]),
+                                q=int(q[r]), mean_velocity=float(orbit_velocity[r]),
+                                v_changes_sign=bool(changes_sign[r]),
                                 amplitude=float(amplitude[r]), return_error=float(best[r]),
                                 return_error_early=float(best_early[r]), state=state,
                                 orbit=ys[r, window.one_period[r]:window.stop[r] + 1]))
