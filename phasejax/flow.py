@@ -622,6 +622,33 @@ def check_run(model: AbstractModel, y0, t0: float, t1: float, window: float | No
     return y0, n_window
 
 
+#: the smallest chunk a batch is cut into; a rest below it is padded to a power of two (at least 64)
+MIN_CHUNK = 256
+
+
+def chunk_spans(n: int, chunk_size: int) -> list[tuple[int, int, int]]:
+    """How `integrate` cuts a batch of n: (start, stop, compiled size) per call.
+
+    Whole chunks of `chunk_size` first; the rest in powers of two, largest first,
+    down to `MIN_CHUNK`; what is left below that padded to a power of two (at least
+    64). Every size but `chunk_size` is a power of two, so that the attractor
+    search's shrinking batches reuse a few compiled shapes, and a batch pads by less
+    than `MIN_CHUNK` trajectories: padding 3 600 (a fig2 row) to 4 096, as one
+    power of two, integrated 14 % of the lanes for nothing (docs/performance.md,
+    "The search at the speed of the integrator")."""
+    spans, start = [], 0
+    while n - start >= chunk_size:
+        spans.append((start, start + chunk_size, chunk_size))
+        start += chunk_size
+    while n - start >= MIN_CHUNK:
+        size = 1 << ((n - start).bit_length() - 1)
+        spans.append((start, start + size, size))
+        start += size
+    if start < n:
+        spans.append((start, n, min(chunk_size, max(64, 1 << (n - start - 1).bit_length()))))
+    return spans
+
+
 def integrate(
     model: AbstractModel,
     params: AbstractParams,
@@ -663,12 +690,7 @@ def integrate(
     saved = np.empty((n, n_window, model.dim), dtype=dtype) if n_window else None
 
     window_t, grid = solver._prepare(t0, t1, window, save_dt, n_window, dtype)
-    # Batches smaller than a chunk are padded to a power of two (at least 64), so
-    # that repeated calls on shrinking batches (the attractor search's later
-    # rounds) reuse a few compiled shapes instead of compiling one per size.
-    size = min(chunk_size, max(64, 1 << (n - 1).bit_length()))
-    for start in range(0, n, size):
-        stop = min(start + size, n)
+    for start, stop, size in chunk_spans(n, chunk_size):
         take = np.minimum(np.arange(start, start + size), n - 1)  # pad by repeating the last one
         chunk_params = jax.tree_util.tree_map(lambda leaf: leaf[take], flat_params)  # noqa: B023
         m = stop - start

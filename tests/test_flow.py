@@ -373,3 +373,20 @@ def test_method_names_map_onto_engines_as_job_files_name_them():
         ButcherTableau("bad", a=((), (0.5,)), b=(0.5, 0.4), c=(0.0, 0.5), order=2)
     with pytest.raises(ParameterError, match="tableau"):
         ButcherTableau("bad", a=((), (0.5,)), b=(0.5, 0.5), c=(0.0, 1.0), order=2)
+
+
+def test_chunk_spans_cover_the_batch_in_few_shapes_with_little_padding():
+    """Every trajectory in exactly one call, in order; sizes are the chunk size or powers of
+    two (a few compiled shapes); a batch pads by fewer than MIN_CHUNK trajectories, and
+    never beyond the chunk size."""
+    from phasejax.flow import MIN_CHUNK, chunk_spans
+
+    for n, chunk_size in [(1, 4096), (63, 4096), (300, 4096), (3600, 4096), (4096, 4096), (9000, 4096),
+                          (517, 100), (5, 10)]:
+        spans = chunk_spans(n, chunk_size)
+        assert [s for s, _, _ in spans] == [0] + [e for _, e, _ in spans[:-1]] and spans[-1][1] == n
+        sizes = [size for _, _, size in spans]
+        assert all(size == chunk_size or size & (size - 1) == 0 for size in sizes)
+        assert all(e - s <= size <= chunk_size for s, e, size in spans)
+        assert sum(sizes) - n < MIN_CHUNK
+    assert chunk_spans(3600, 4096) == [(0, 2048, 2048), (2048, 3072, 1024), (3072, 3584, 512), (3584, 3600, 64)]
