@@ -284,3 +284,83 @@ def run_benchmark(quick: bool = False, n_scipy: int | None = None, log=print, si
         "fraction_within_tolerance_of_phasejax": agreement,
         "tolerance": TOLERANCE,
     }
+
+
+# -- the phase-diagram workload ----------------------------------------------------
+
+def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1_size: tuple | None = None,
+                                directory=None) -> dict:
+    """A phase-diagram job's wall time over the wall time of W1's ``numba_rk4`` row, both
+    measured in this process one after the other (issue 13's target is this ratio: the
+    machine's speed cancels).
+
+    `rows` None: the job as shipped (its Hopf line, certification and borders, compiles
+    included; the persistent compilation cache as it is), its wall time from
+    `run_job`'s start to its summary. `rows` = K: K rows of the job's grid, evenly
+    spaced over its first axis (each seeded from the one before, as in a whole run),
+    without the Hopf line and borders, after a warm-up job of one other row that pays
+    the compiles; the wall time is extrapolated to the whole grid as measured × rows / K
+    (steady state: compiles, Hopf line and borders not counted). `w1_size` =
+    (trajectories, t1) shrinks W1 (tests); `directory` is where the job's store goes (a
+    temporary folder by default)."""
+    import tempfile
+
+    import yaml
+
+    from .attractors import default_box, sample_box
+    from .config import parse_job
+    from .models import get_model
+    from .sweeps import run_job
+
+    n, t1 = w1_size or (4096, 600.0)
+    model = get_model("barrel1")
+    params = model.default_params()
+    y0 = sample_box(model, default_box(model, params, scaled=False), n, seed=0)
+    log("bench: numba_rk4 (W1) ...")
+    numba_natural, _ = _numba_kernels()
+    _, steps, numba_wall, numba_compile, _ = _numba(numba_natural, params, y0, t1)
+    log(f"bench: numba_rk4: {numba_wall:.2f} s")
+
+    spec = yaml.safe_load(open(job_path).read())
+    if spec.get("kind") != "phase_diagram":
+        raise ValueError(f"{job_path}: a phase_diagram job is needed (kind: {spec.get('kind')!r})")
+    spec = dict(spec, output={"figures": False})
+    whole = parse_job(spec)
+    first = list(whole.grid)[0]
+    axis = whole.grid[first].array()
+    measured_rows = len(axis)
+    if rows is not None:
+        if not 1 <= rows < len(axis):
+            raise ValueError(f"rows = {rows}: between 1 and {len(axis) - 1} (or None for the whole job)")
+        picked = np.unique(np.round(np.linspace(0, len(axis) - 1, rows)).astype(int))
+        spare = next(i for i in range(len(axis)) if i not in picked)
+        measured_rows = len(picked)
+        part = dict(spec, hopf_line=False, borders=None)
+
+        def rows_job(indices, name):
+            return parse_job(dict(part, name=name, grid=dict(spec["grid"], **{first: {
+                "values": [float(axis[i]) for i in indices]}})))
+
+        job, warm = rows_job(picked, f"{whole.name}_rows"), rows_job([spare], f"{whole.name}_warmup")
+    else:
+        job, warm = whole, None
+
+    with tempfile.TemporaryDirectory(dir=directory) as folder:
+        if warm is not None:
+            log(f"bench: warm-up: row {spare} of {whole.name} ...")
+            run_job(warm, folder, log=lambda _: None)
+        log(f"bench: {job.name} ({measured_rows} of {len(axis)} rows) ...")
+        start = time.perf_counter()
+        _, summary = run_job(job, folder, log=lambda _: None)
+        wall = time.perf_counter() - start
+    scale = len(axis) / measured_rows
+    estimate = wall * scale
+    return {
+        "job": whole.name, "rows": len(axis), "rows_measured": measured_rows, "whole_job": rows is None,
+        "phase_diagram_wall_s": round(wall, 3), "phase_diagram_wall_extrapolated_s": round(estimate, 3),
+        "trajectories_measured": summary["trajectories_now"],
+        "numba_rk4": {"wall_s": round(numba_wall, 3), "compile_s": round(numba_compile, 3), "steps": steps,
+                      "n_trajectories": n, "t1": t1},
+        "ratio": round(estimate / numba_wall, 3),
+        "machine": _machine(),
+    }

@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from phasejax.bench import TOLERANCE, run_benchmark
 
 
@@ -22,7 +24,7 @@ def test_all_methods_agree_on_a_small_w1():
 
 
 def test_bench_table_marks_scaled_rows(capsys, monkeypatch):
-    import pytest
+
 
     import phasejax.bench
     from phasejax.cli import main
@@ -45,3 +47,52 @@ def test_bench_table_marks_scaled_rows(capsys, monkeypatch):
     phasejax_row = next(line for line in lines if line.startswith("phasejax"))
     assert "120.90*" in scipy and scipy.split()[-1] == "4" and "*" not in phasejax_row
     assert "* scipy_dop853: measured on 4 of 512 trajectories; its wall time and steps are scaled to 512" in lines
+
+
+def test_phase_diagram_workload_reports_the_job_over_numba_ratio(tmp_path):
+    """`--phase-diagram` at a tiny size: a 3-row job, 2 rows of it measured after a warm-up
+    row, against a small W1; the ratio is the extrapolated job time over numba's, and the
+    measured rows are the first and the last of the grid."""
+    import yaml
+
+    from phasejax.bench import run_phase_diagram_benchmark
+
+    job = {"kind": "phase_diagram", "name": "tiny", "model": "barrel1",
+           "grid": {"a": {"linspace": [1.5, 2.3, 3]}, "eps": {"values": [0.1, 0.5]}},
+           "initial_conditions": {"count": 4, "seed": 0, "seed_from_neighbours": 1},
+           "mapping": {"t_transient": 20, "window": 10, "max_time": 60, "solver": {"dt": 0.02}},
+           "certify": False, "hopf_line": False}
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(job))
+    out = run_phase_diagram_benchmark(path, rows=2, log=lambda _: None, w1_size=(16, 1.0), directory=tmp_path)
+    assert (out["rows"], out["rows_measured"], out["whole_job"]) == (3, 2, False)
+    assert out["phase_diagram_wall_extrapolated_s"] == pytest.approx(1.5 * out["phase_diagram_wall_s"], rel=1e-3)
+    assert out["ratio"] == pytest.approx(out["phase_diagram_wall_extrapolated_s"] / out["numba_rk4"]["wall_s"],
+                                         rel=1e-2)
+    # 2 rows x 2 cells x 4 random starts, plus seeds from the first measured row's attractors in the second
+    assert 16 <= out["trajectories_measured"] <= 16 + 2
+    assert out["numba_rk4"]["steps"] == 16 * 100  # W1's numba loop at dt = 0.01 to t = 1
+    json.dumps(out)
+    with pytest.raises(ValueError, match="rows = 3"):
+        run_phase_diagram_benchmark(path, rows=3, log=lambda _: None, w1_size=(16, 1.0))
+
+
+def test_bench_phase_diagram_option_prints_the_ratio(capsys, monkeypatch, tmp_path):
+    import phasejax.bench
+    from phasejax.cli import main
+
+    seen = {}
+    canned = {"job": "fig2", "rows": 50, "rows_measured": 5, "whole_job": False, "phase_diagram_wall_s": 20.0,
+              "phase_diagram_wall_extrapolated_s": 200.0, "trajectories_measured": 17000,
+              "numba_rk4": {"wall_s": 25.0}, "ratio": 8.0}
+    monkeypatch.setattr(phasejax.bench, "run_phase_diagram_benchmark",
+                        lambda path, rows, log: seen.update(path=path, rows=rows) or canned)
+    job = tmp_path / "job.yaml"
+    job.write_text("kind: phase_diagram\n")
+    with pytest.raises(SystemExit) as done:
+        main(["bench", "--phase-diagram", str(job), "--rows", "5"])
+    assert done.value.code == 0 and seen == {"path": str(job), "rows": 5}
+    assert "5 of 50 rows, extrapolated to 200.0 s" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as done:
+        main(["bench", "--rows", "5"])
+    assert done.value.code != 0

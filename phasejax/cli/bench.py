@@ -13,10 +13,23 @@ from ._progress import Bar, quiet_option
 @app.command()
 @click.option("--quick", is_flag=True, help="512 trajectories to t = 60 s instead of 4096 to t = 600 s.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("--phase-diagram", "phase_diagram", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="Instead: this phase-diagram job's wall time over W1's numba_rk4 wall time, one run "
+                   "(e.g. configs/fig2_phase_diagram.yaml).")
+@click.option("--rows", type=click.IntRange(min=1), default=None,
+              help="With --phase-diagram: only this many rows of its grid, evenly spaced, after a warm-up "
+                   "row, extrapolated to the whole grid (no Hopf line, no borders).")
 @quiet_option
-def bench(quick, json_output, quiet):
-    """Workload W1 by phasejax, vmapped diffrax, numba RK4 (two formulations) and scipy DOP853."""
+def bench(quick, json_output, phase_diagram, rows, quiet):
+    """Workload W1 by phasejax, vmapped diffrax, numba RK4 (two formulations) and scipy DOP853;
+    or, with --phase-diagram, a job's wall time as a multiple of numba RK4's on W1."""
     from ..bench import run_benchmark
+
+    if phase_diagram is not None:
+        _phase_diagram_ratio(phase_diagram, rows, quick, json_output, quiet)
+        return
+    if rows is not None:
+        raise CliError("--rows goes with --phase-diagram")
 
     with Bar("methods", 5, quiet=quiet) as bar:
         def progress(k, n, name):
@@ -47,3 +60,26 @@ def bench(quick, json_output, quiet):
     print(f"max final-state difference vs scipy on its subset: {out['max_final_state_diff']:.2e} "
           f"(tolerance {out['tolerance']:g}); fraction within tolerance of phasejax: "
           + ", ".join(f"{k} {v:.3f}" for k, v in out["fraction_within_tolerance_of_phasejax"].items()))
+
+
+def _phase_diagram_ratio(path, rows, quick, json_output, quiet):
+    from ..bench import run_phase_diagram_benchmark
+
+    if quick:
+        raise CliError("--quick is W1's; with --phase-diagram the ratio is over the whole W1 (use --rows to "
+                       "shorten the job)")
+    log = (lambda _: None) if quiet or json_output else print
+    try:
+        out = run_phase_diagram_benchmark(path, rows=rows, log=log)
+    except ImportError as err:
+        raise CliError(f'bench needs the benchmark extras: pip install ".[bench]" ({err})') from None
+    except ValueError as err:
+        raise CliError(str(err)) from None
+    if json_output:
+        print(json.dumps(out))
+        return
+    estimate = out["phase_diagram_wall_extrapolated_s"]
+    what = "the whole job" if out["whole_job"] else \
+        f"{out['rows_measured']} of {out['rows']} rows, extrapolated to {estimate:.1f} s"
+    print(f"{out['job']}: {out['phase_diagram_wall_s']:.2f} s ({what}, {out['trajectories_measured']} trajectories); "
+          f"numba_rk4 on W1: {out['numba_rk4']['wall_s']:.2f} s; ratio {out['ratio']:.2f}")
