@@ -86,9 +86,9 @@ class Features:
 
 def embed(model: AbstractModel, ys: np.ndarray) -> np.ndarray:
     """Coordinates on the cylinder: each angle replaced by (cos, sin)."""
-    cols = []
-    for i in range(model.dim):
-        if i in model.angle_indices:
+    cols, angles = [], model.angle_indices  # the model's properties are not free: read once
+    for i in range(ys.shape[-1]):
+        if i in angles:
             cols += [np.cos(ys[..., i]), np.sin(ys[..., i])]
         else:
             cols.append(ys[..., i])
@@ -98,9 +98,9 @@ def embed(model: AbstractModel, ys: np.ndarray) -> np.ndarray:
 def _extent(model: AbstractModel, ys: np.ndarray) -> np.ndarray:
     """max over the cylinder coordinates of their peak-to-peak range along axis 1
     (the same as on `embed(ys)`, without building it: windows are large)."""
-    size = np.zeros(ys.shape[0])
-    for i in range(model.dim):
-        columns = (np.cos(ys[:, :, i]), np.sin(ys[:, :, i])) if i in model.angle_indices else (ys[:, :, i],)
+    size, angles = np.zeros(ys.shape[0]), model.angle_indices
+    for i in range(ys.shape[-1]):
+        columns = (np.cos(ys[:, :, i]), np.sin(ys[:, :, i])) if i in angles else (ys[:, :, i],)
         for c in columns:
             size = np.maximum(size, c.max(axis=1) - c.min(axis=1))
     return size

@@ -69,10 +69,14 @@ def _identity(y):
 
 @dataclasses.dataclass
 class _OrbitImages:
-    """One orbit thinned and embedded, under every map of a group (computed once)."""
+    """One orbit thinned and embedded, under every map of a group (computed once), the
+    images also stacked (maps, points, coordinates) to be compared with an orbit at once."""
 
     images: list[np.ndarray]
     spacing: float
+
+    def __post_init__(self):
+        self.stacked = np.stack(self.images)
 
 
 def _spacing(model: AbstractModel, orbit: np.ndarray) -> float:
@@ -89,6 +93,13 @@ def _images(model: AbstractModel, orbit: np.ndarray, maps) -> _OrbitImages:
 def _hausdorff(za: np.ndarray, zb: np.ndarray) -> float:
     d = np.max(np.abs(za[:, None, :] - zb[None, :, :]), axis=-1)
     return float(max(d.min(axis=0).max(), d.min(axis=1).max()))
+
+
+def _nearest_image_distance(images: _OrbitImages, z: np.ndarray) -> float:
+    """min over the images g of the Hausdorff distance between g and the embedded orbit z:
+    `_hausdorff` of each image, all images in one array operation."""
+    d = np.max(np.abs(images.stacked[:, :, None, :] - z[None, None, :, :]), axis=-1)
+    return float(np.maximum(d.min(axis=1).max(axis=1), d.min(axis=2).max(axis=1)).min())
 
 
 def orbit_distance(model: AbstractModel, a: np.ndarray, b: np.ndarray, maps) -> float:
@@ -108,7 +119,8 @@ def _features_match(a: Outcome, b: Outcome, rel: float) -> bool:
             and _close(fa.amplitude, fb.amplitude, rel, 1.0))
 
 
-def _same_attractor(model, maps, opts: GroupingOptions, rep: Outcome, rep_images, outcome: Outcome) -> bool:
+def _same_attractor(model, maps, opts: GroupingOptions, rep: Outcome, rep_images, outcome: Outcome,
+                    embedded_orbit) -> bool:
     if (rep.kind, rep.label, rep.direction) != (outcome.kind, outcome.label, outcome.direction):
         return False
     if not outcome.kind.is_attractor:
@@ -124,8 +136,7 @@ def _same_attractor(model, maps, opts: GroupingOptions, rep: Outcome, rep_images
     # min over g of H(g(rep), outcome) equals min over g of H(rep, g⁻¹(outcome)):
     # the group holds the inverses, so the representative's images serve all
     images = rep_images()
-    z = embed(model, _thin(outcome.features.orbit))
-    return min(_hausdorff(za, z) for za in images.images) <= opts.orbit_tol + images.spacing
+    return _nearest_image_distance(images, embedded_orbit()) <= opts.orbit_tol + images.spacing
 
 
 def group_outcomes(model: AbstractModel, outcomes: list[Outcome],
@@ -144,8 +155,15 @@ def group_outcomes(model: AbstractModel, outcomes: list[Outcome],
         return images
 
     for i, outcome in enumerate(outcomes):
+        embedded: list[np.ndarray] = []
+
+        def embedded_orbit():  # the outcome's orbit on the cylinder, computed for its first orbit test only
+            if not embedded:
+                embedded.append(embed(model, _thin(outcome.features.orbit)))  # noqa: B023
+            return embedded[0]  # noqa: B023
+
         match = next((c for c, rep in enumerate(reps)
-                      if _same_attractor(model, maps, options, rep, images_of(c), outcome)), None)
+                      if _same_attractor(model, maps, options, rep, images_of(c), outcome, embedded_orbit)), None)
         if match is None:
             clusters.append([i])
             reps.append(outcome)
