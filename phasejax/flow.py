@@ -302,9 +302,12 @@ class RungeKutta(AbstractEngine):
         final, status, steps, window = jax.device_get(
             run(params, jnp.asarray(y0.T), dt_traced, jnp.int32(n_pre), jnp.int32(save_every)))
         t_final = (t0 + steps * dt).astype(final.dtype)
-        if n_window:  # samples after a trajectory was stopped are not states
-            window = np.array(window)
-            window[window_t[None, :] > t_final[:, None] + 0.5 * dt] = np.nan
+        stopped = np.nonzero(window_t[-1] > t_final + 0.5 * dt)[0] if n_window else ()
+        if len(stopped):  # samples after a trajectory was stopped are not states
+            window = np.array(window)  # (a copy only then: a window is ~40 kB a trajectory)
+            rows = window[stopped]
+            rows[window_t[None, :] > t_final[stopped, None] + 0.5 * dt] = np.nan
+            window[stopped] = rows
         return final, t_final, status, steps, window
 
     def flow_map(self, model, params, y0, T, fractions=None):
