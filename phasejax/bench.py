@@ -359,7 +359,8 @@ def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1
         "job": whole.name, "rows": len(axis), "rows_measured": measured_rows, "whole_job": rows is None,
         "phase_diagram_wall_s": round(wall, 3), "phase_diagram_wall_extrapolated_s": round(estimate, 3),
         "trajectories_measured": summary["trajectories_now"],
-        "numba_rk4": {"wall_s": round(numba_wall, 3), "compile_s": round(numba_compile, 3), "steps": steps,
+        # four significant figures, not three decimals: a small W1 runs in well under a millisecond
+        "numba_rk4": {"wall_s": float(f"{numba_wall:.4g}"), "compile_s": round(numba_compile, 3), "steps": steps,
                       "n_trajectories": n, "t1": t1},
         "ratio": round(estimate / numba_wall, 3),
         "machine": _machine(),
