@@ -35,9 +35,16 @@ def reference(tmp_path_factory):
     return ds, directory / "tiny.zarr"
 
 
+# A suite started in the background (`cmd &`) inherits SIGINT ignored, and so would the
+# command, which then rightly ignores the fault hook's Ctrl-C and runs to the end: the child
+# puts Python's own Ctrl-C handler back before it runs the command line.
+_CLI_WITH_CTRL_C = ("import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+                    "sys.argv[0] = 'phasejax'; runpy.run_module('phasejax.cli', run_name='__main__')")
+
+
 def _cli(args, env=None, timeout=300):
     full = dict(os.environ, **(env or {}))
-    return subprocess.run([sys.executable, "-m", "phasejax.cli", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-c", _CLI_WITH_CTRL_C, *args], capture_output=True, text=True,
                           env=full, timeout=timeout)
 
 
