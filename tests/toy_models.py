@@ -15,8 +15,9 @@ class OscillatorParams(AbstractParams):
 
 
 class _RadialOscillator(AbstractModel):
-    """ż = g(|z|²) z + iω z, z = x + i y: a planar normal form whose cycles are
-    the circles where g = 0, each of period 2π/ω."""
+    """ż = g(|z|²) z + iω(|z|²) z, z = x + i y: a planar normal form whose cycles are
+    the circles where g = 0, each of period 2π/ω there (ω = p.omega unless `rotation`
+    says otherwise)."""
 
     @property
     def state_names(self):
@@ -25,10 +26,14 @@ class _RadialOscillator(AbstractModel):
     def growth(self, r2, p):
         raise NotImplementedError
 
+    def rotation(self, r2, p):
+        return p.omega
+
     def vector_field(self, t, s, p):
         x, y = s[0], s[1]
-        g = self.growth(x * x + y * y, p)
-        return jnp.stack([g * x - p.omega * y, g * y + p.omega * x])
+        r2 = x * x + y * y
+        g, w = self.growth(r2, p), self.rotation(r2, p)
+        return jnp.stack([g * x - w * y, g * y + w * x])
 
 
 class StuartLandau(_RadialOscillator):
@@ -413,7 +418,7 @@ class IsolaParams(AbstractParams):
     omega: float = 1.0
 
 
-class IsolaOscillator(AbstractModel):
+class IsolaOscillator(_RadialOscillator):
     """ż = g z + iω(1 + |z|²/2) z with g = 0.1 (1 − (μ/0.5)² − ((|z|² − 1)/0.5)²): its cycles
     are the circles |z|² = r² on the ellipse (μ/0.5)² + ((r² − 1)/0.5)² = 1 of the
     (μ, r²) plane, a closed branch (an isola) with folds at μ = ±0.5 (r² = 1), stable
@@ -422,19 +427,14 @@ class IsolaOscillator(AbstractModel):
 
     name: ClassVar[str] = "isola"
 
-    @property
-    def state_names(self):
-        return ("x", "y")
-
     def default_params(self):
         return IsolaParams()
 
-    def vector_field(self, t, s, p):
-        x, y = s[0], s[1]
-        r2 = x * x + y * y
-        g = 0.1 * (1.0 - (p.mu / 0.5) ** 2 - ((r2 - 1.0) / 0.5) ** 2)
-        w = p.omega * (1.0 + 0.5 * r2)
-        return jnp.stack([g * x - w * y, g * y + w * x])
+    def growth(self, r2, p):
+        return 0.1 * (1.0 - (p.mu / 0.5) ** 2 - ((r2 - 1.0) / 0.5) ** 2)
+
+    def rotation(self, r2, p):
+        return p.omega * (1.0 + 0.5 * r2)
 
 
 class AllAngles(AbstractModel):
