@@ -68,6 +68,30 @@ class QuasiPeriodic(AbstractModel):
         return jnp.concatenate([first, second])
 
 
+class ShearedTorus(AbstractModel):
+    """QuasiPeriodic with a shear: the second oscillator turns at ω2 + c (r1² − μ),
+    r1 the first one's radius. The torus r1² = r2² = μ is the same attracting
+    2-torus (both Lyapunov exponents on it 0, the others −2μ), but a displacement
+    off it in r1 shifts the second phase by c δ(r1²) / (2μ) before it decays: a
+    one-off growth by ~c/2 that a Lyapunov estimate must not read as chaos."""
+
+    name: ClassVar[str] = "sheared_torus"
+    shear: float = 400.0
+
+    @property
+    def state_names(self):
+        return ("x", "y", "u", "w")
+
+    def default_params(self):
+        return OscillatorParams()
+
+    def vector_field(self, t, s, p):
+        first = StuartLandau().vector_field(t, s[:2], p)
+        r1_squared = s[0] ** 2 + s[1] ** 2
+        second = StuartLandau().vector_field(t, s[2:], p.replace(omega=p.omega2 + self.shear * (r1_squared - p.mu)))
+        return jnp.concatenate([first, second])
+
+
 class LorenzParams(AbstractParams):
     sigma: float = 10.0
     rho: float = 28.0

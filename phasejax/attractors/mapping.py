@@ -211,17 +211,28 @@ def largest_lyapunov(model: AbstractModel, params, states: np.ndarray, opts: Map
                      d0: float = 1e-7) -> np.ndarray:
     """Largest Lyapunov exponent (1/s) of each state's orbit, from the growth of
     a copy displaced by d0, renormalised back to d0 every `lyapunov_segment`.
-    NaN where either copy failed to integrate. `params` leaves have shape (n,)."""
+
+    The exponent is the least-squares slope of the accumulated log growth
+    against time over the later half of `lyapunov_time` only. In the first
+    half the displacement turns from its random start into the most unstable
+    direction, and on an attracting torus that turn alone grows it by a
+    bounded factor of up to e⁴–e⁵ (the two-rod barrel's slow drifting torus,
+    docs/modes.md), which over all of 200 s reads as 0.02 /s, the chaos
+    threshold; after it, the growth per segment of a torus still swings by
+    ±1.5 about zero, and a slope through every segment's running total feels
+    that swing less than the ratio of the last total to the time does. NaN
+    where either copy failed to integrate. `params` leaves have shape (n,)."""
     n = len(states)
     params = jax.tree_util.tree_map(lambda leaf: np.concatenate([leaf, leaf]), params.broadcast((n,)))
     direction = np.random.default_rng(0).normal(size=model.dim)
     direction /= np.linalg.norm(direction)
     base = np.array(states, dtype=float)
     other = base + d0 * direction
-    log_growth = np.zeros(n)
     n_segments = max(1, int(round(opts.lyapunov_time / opts.lyapunov_segment)))
+    n_aligning = n_segments // 2
+    log_growth = np.zeros((n_segments - n_aligning + 1, n))  # running totals from the end of the aligning half
     failed = np.zeros(n, dtype=bool)
-    for _ in range(n_segments):
+    for segment in range(n_segments):
         result = integrate(model, params, np.concatenate([base, other]), opts.lyapunov_segment,
                            solver=opts.solver, chunk_size=opts.chunk_size)
         failed |= (result.status[:n] != Status.OK) | (result.status[n:] != Status.OK)
@@ -229,7 +240,12 @@ def largest_lyapunov(model: AbstractModel, params, states: np.ndarray, opts: Map
         gap = moved - base
         distance = np.linalg.norm(gap, axis=1)
         distance = np.where(distance > 0, distance, d0)
-        log_growth += np.log(distance / d0)
+        if segment >= n_aligning:
+            k = segment - n_aligning + 1
+            log_growth[k] = log_growth[k - 1] + np.log(distance / d0)
         other = base + d0 * gap / distance[:, None]
-    exponents = log_growth / (n_segments * opts.lyapunov_segment)
+    if n == 0:
+        return np.zeros(0)
+    times = opts.lyapunov_segment * np.arange(len(log_growth))
+    exponents = np.polyfit(times, np.where(np.isfinite(log_growth), log_growth, 0.0), 1)[0]
     return np.where(failed, np.nan, exponents)
