@@ -11,7 +11,11 @@ import pytest
 
 from phasejax.attractors import MappingOptions, catalogue
 from phasejax.attractors.detect import count_swings
-from toy_models import Lorenz, LorenzParams, OscillatorParams, QuasiPeriodic, Roller, RollerParams, StuartLandau
+from phasejax.attractors.lyapunov import lyapunov_spectrum
+from phasejax.attractors.mapping import largest_lyapunov
+from phasejax.models import ParameterError
+from toy_models import (Lorenz, LorenzParams, OscillatorParams, QuasiPeriodic, Roller, RollerParams, ShearedTorus,
+                        StuartLandau)
 
 SHORT = MappingOptions(t_transient=40.0, window=40.0, max_time=80.0, lyapunov_time=100.0)
 
@@ -67,6 +71,26 @@ def test_quasiperiodic_orbit_is_not_a_cycle():
     (torus,) = cat.attractors
     assert torus.kind == "quasiperiodic" and torus.label is None and torus.period is None
     assert cat.n_nonrolling == 0
+
+
+def test_a_sheared_torus_is_quasiperiodic_not_chaotic():
+    """The displacement's one-off growth by ~c/2 = 200 while it turns onto the torus
+    (ln 200 = 5.3 in the first second) averaged over the whole 100 s would read
+    0.053 /s, past the chaos threshold 0.02: the estimate uses the later half only."""
+    model, start = ShearedTorus(), np.array([[1.0, 0.0, 0.0, 1.0]])
+    params = model.default_params().broadcast((1,))
+    (lam,) = largest_lyapunov(model, params, start, SHORT)
+    assert abs(lam) < 0.005
+    (torus,) = catalogue(model, model.default_params(), start, options=SHORT).attractors
+    assert torus.kind == "quasiperiodic"
+
+
+def test_lorenz_exponent():
+    """The Lorenz attractor's largest exponent is 0.906 /s (Sprott's value, to 3 digits)."""
+    state = np.array([[-6.2, -9.0, 18.9]])  # near the attractor
+    opts = MappingOptions(lyapunov_time=200.0)
+    (lam,) = largest_lyapunov(Lorenz(), LorenzParams().broadcast((1,)), state, opts)
+    assert lam == pytest.approx(0.906, rel=0.15)
 
 
 def test_lorenz_is_chaotic():
@@ -171,3 +195,31 @@ def test_sharp_cycle_is_periodic_although_coarse_samples_blur_its_returns(barrel
     assert "quasiperiodic" not in kinds and "chaotic" not in kinds
     drifting = [a for a in cat.attractors if a.kind == "backforth_drifting"]
     assert {a.label for a in drifting} == {"1:1"} and abs(abs(drifting[0].mean_velocity) - 3.2536) < 1e-3
+
+
+# --- Lyapunov spectra from the tangent flow ------------------------------------
+
+def test_lorenz_spectrum_sums_to_the_divergence():
+    """Lorenz's divergence is −(σ + 1 + β) everywhere, so the three exponents sum to
+    it exactly (up to RK4's O(dt⁴)); the largest is 0.906 /s, the middle one 0
+    (the flow direction)."""
+    p = LorenzParams()
+    spec = lyapunov_spectrum(Lorenz(), p, [1.0, 1.0, 20.0], time=500.0, transient=20.0)
+    divergence = -(float(p.sigma) + 1.0 + float(p.beta))
+    assert spec.exponents.sum() == pytest.approx(divergence, rel=1e-4)
+    assert spec.exponents[0] == pytest.approx(0.906, rel=0.1)
+    assert abs(spec.exponents[1]) < 0.02
+    assert np.all(np.diff(spec.exponents) <= 0) and spec.history.shape == (500, 3)
+
+
+def test_torus_spectrum_is_two_zeros_and_the_radial_rates():
+    """Two Stuart–Landau oscillators: a 2-torus with exponents (0, 0, −2μ, −2μ)."""
+    spec = lyapunov_spectrum(QuasiPeriodic(), OscillatorParams(mu=1.0), [1.0, 0.0, 0.0, 1.0], time=200.0)
+    np.testing.assert_allclose(spec.exponents, [0.0, 0.0, -2.0, -2.0], atol=0.02)
+
+
+def test_lyapunov_spectrum_refuses_bad_input():
+    with pytest.raises(ParameterError, match="k"):
+        lyapunov_spectrum(Lorenz(), LorenzParams(), [1.0, 1.0, 20.0], k=4)
+    with pytest.raises(ParameterError, match="state"):
+        lyapunov_spectrum(Lorenz(), LorenzParams(), [1.0, 1.0])
