@@ -10,7 +10,7 @@ import pytest
 from phasejax.attractors import Attractor, GroupingOptions, Kind
 from phasejax.attractors.classify import Outcome
 from phasejax.attractors.detect import Features
-from phasejax.attractors.group import group_outcomes
+from phasejax.attractors.group import group_outcomes, symmetry_classes
 from phasejax.models import ParameterError, get_model
 from phasejax.sweeps.classes import AttractorClass, ClassRegistry
 
@@ -89,7 +89,7 @@ def test_registry_names_ranks_and_round_trips_through_the_store():
 
 
 def _outcome(kind, v, amplitude=0.5):
-    return Outcome(kind, Features("unsettled", mean_velocity=v, amplitude=amplitude), direction=1)
+    return Outcome(kind, Features("unsettled", mean_velocity=v, amplitude=amplitude), direction=int(np.sign(v)))
 
 
 def test_grouping_tolerances_come_from_the_options():
@@ -102,3 +102,18 @@ def test_grouping_tolerances_come_from_the_options():
     assert clusters == [[0], [1]]
     with pytest.raises(ParameterError):
         GroupingOptions(orbit_tol=0.0)
+
+
+def test_irregular_mirror_twins_share_a_class():
+    """A quasi-periodic or chaotic attractor and the one with ⟨v_b⟩ and direction
+    reversed and the same amplitude are mirror twins; a different amplitude, another
+    kind or the same direction is not."""
+    model = get_model("barrel2")
+    reps = [_outcome(Kind.QUASIPERIODIC, 0.275, 0.671), _outcome(Kind.QUASIPERIODIC, -0.272, 0.672),
+            _outcome(Kind.CHAOTIC, -0.27, 0.671), _outcome(Kind.QUASIPERIODIC, -2.64, 0.679),
+            _outcome(Kind.QUASIPERIODIC, 2.643, 0.80), _outcome(Kind.QUASIPERIODIC, 2.64, 0.679)]
+    classes = symmetry_classes(model, reps)
+    assert classes[0] == classes[1]  # twins
+    assert classes[2] not in (classes[0], classes[1])  # another kind
+    assert classes[3] == classes[5] != classes[4]  # twins; 18 % larger amplitude: not a twin
+    assert len(set(classes)) == 4

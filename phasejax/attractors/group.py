@@ -8,7 +8,8 @@ each, after the best symmetry, is below `orbit_tol` plus the sampling spacing
 (rolling orbits whose features agree to `fast_match` skip that test). Two
 attractors are in one symmetry class when a mirror map sends one onto the
 other by the same test. Quasi-periodic and chaotic outcomes are grouped by
-kind, direction, ⟨v_b⟩ and amplitude alone (`irregular_tol`, 5 %). The
+kind, direction, ⟨v_b⟩ and amplitude alone (`irregular_tol`, 5 %), and paired
+with their mirror twins by the same features, ⟨v_b⟩ and direction reversed. The
 tolerances are `mapping.GroupingOptions` (docs/attractors.md, "Grouping and
 symmetries").
 """
@@ -119,6 +120,15 @@ def _features_match(a: Outcome, b: Outcome, rel: float) -> bool:
             and _close(fa.amplitude, fb.amplitude, rel, 1.0))
 
 
+def _mirror_features_match(a: Outcome, b: Outcome, rel: float) -> bool:
+    """Whether b has the features of a's mirror image: the opposite direction and ⟨v_b⟩
+    (both 0 for a motion without drift), the same amplitude. How irregular attractors
+    are paired: their windows sample the attractor too unevenly for an orbit test."""
+    fa, fb = a.features, b.features
+    return (a.direction == -b.direction and _close(fa.mean_velocity, -fb.mean_velocity, rel, 1.0)
+            and _close(fa.amplitude, fb.amplitude, rel, 1.0))
+
+
 def _same_attractor(model, maps, opts: GroupingOptions, rep: Outcome, rep_images, outcome: Outcome,
                     embedded_orbit) -> bool:
     if (rep.kind, rep.label, rep.direction) != (outcome.kind, outcome.label, outcome.direction):
@@ -181,9 +191,13 @@ def symmetry_classes(model: AbstractModel, reps: list[Outcome],
         for i, a in enumerate(reps):
             for j in range(i + 1, len(reps)):
                 b = reps[j]
-                if (a.kind, a.label) != (b.kind, b.label) or a.features.orbit is None or b.features.orbit is None:
+                if (a.kind, a.label) != (b.kind, b.label) or not a.kind.is_attractor:
                     continue
-                if not a.kind.is_attractor or a.kind.is_irregular:
+                if a.kind.is_irregular:
+                    if _mirror_features_match(a, b, options.irregular_tol):
+                        classes[j] = classes[i]
+                    continue
+                if a.features.orbit is None or b.features.orbit is None:
                     continue
                 # thin before mapping: `_apply` is compiled for orbits of at most MAX_ORBIT_POINTS
                 image, orbit = _apply(mirror, _thin(a.features.orbit)), b.features.orbit
