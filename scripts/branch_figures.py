@@ -1,16 +1,17 @@
-"""The paper's figure (docs/cycles.md, section 4), computed: ⟨v_b⟩ of every stable
-rolling branch of the one-rod barrel against ε at a = 1.9, and against a at
-ε = 0.25, each branch continued both ways to its ends, unstable parts dashed,
-folds and other special points marked, the off mode's Hopf point marked, and
-the 0:1 (on) mode's branch drawn at ⟨v_b⟩ = 0 with its stability.
+"""The paper's ⟨v_b⟩ figures (docs/cycles.md, section 4; docs/modes.md), computed:
+⟨v_b⟩ of every stable rolling branch of the one-rod barrel against ε at a = 1.9
+and against a at ε = 0.25, and of the two-rod barrel against ε at a = 1.9 (the
+paper's Fig. 8), each branch continued both ways to its ends, unstable parts
+dashed, folds and other special points marked, the off mode's Hopf point
+marked, and the 0:1 (on) mode's branch drawn at ⟨v_b⟩ = 0 with its stability.
 
-    python scripts/branch_figures.py [--cut eps|a|both] [--n-ic 128] [--out docs/figures]
+    python scripts/branch_figures.py [--cut eps|a|eps_barrel2|both] [--n-ic 128] [--out docs/figures]
 
 Branches are found by running the attractor catalogue at several points of
 the cut: each stable rolling attractor (direction +1; the mirror twins are the
 same branches with v_b → −v_b) that no branch computed so far passes through
-is shot and continued. Writes docs/figures/branches_{eps,a}.png and
-docs/figures/branches_{eps,a}.json (special points, branch ends, stop reasons,
+is shot and continued. Writes docs/figures/branches_{cut}.png and
+docs/figures/branches_{cut}.json (special points, branch ends, stop reasons,
 and the check against the catalogue: every catalogue entry's ⟨v_b⟩ against
 the branch's orbit corrected at exactly that parameter value).
 """
@@ -33,11 +34,15 @@ from phasejax.models import get_model
 from phasejax.plotting.branches import PARAM_LABELS, draw_branch, legend_handles, plt
 
 CUTS = {
-    "eps": {"fixed": {"a": 1.9}, "range": (0.005, 1.5),
+    "eps": {"model": "barrel1", "param": "eps", "fixed": {"a": 1.9}, "range": (0.005, 1.5),
             "samples": (0.02, 0.05, 0.1, 0.18, 0.25, 0.4, 0.6, 0.85, 1.1, 1.4)},
-    "a": {"fixed": {"eps": 0.25}, "range": (1.0, 3.0),
+    "a": {"model": "barrel1", "param": "a", "fixed": {"eps": 0.25}, "range": (1.0, 3.0),
           "samples": (1.1, 1.3, 1.5, 1.7, 1.9, 2.1, 2.3, 2.6, 2.9)},
+    # the paper's Fig. 8: its samples are the ε values at which it reports modes
+    "eps_barrel2": {"model": "barrel2", "param": "eps", "fixed": {"a": 1.9}, "range": (0.3, 1.6),
+                    "samples": (0.5, 0.61, 0.76, 0.92, 1.0, 1.122, 1.263, 1.37, 1.5)},
 }
+TITLES = {"barrel1": "one-rod barrel", "barrel2": "two-rod barrel"}
 #: a branch whose period exceeds this (s) is taken to approach a homoclinic orbit
 #: (10× the 1:1 period at the paper's point)
 MAX_PERIOD = 20.0
@@ -82,9 +87,10 @@ def check_against_catalogue(model, base, param, branch, entry, value):
     return best
 
 
-def run_cut(name: str, n_ic: int):
-    cut = CUTS[name]
-    model = get_model("barrel1")
+def run_cut(cut_name: str, n_ic: int):
+    cut = CUTS[cut_name]
+    name = cut["param"]
+    model = get_model(cut["model"])
     base = model.default_params().replace(**cut["fixed"])
     lo, hi = cut["range"]
     branches, found = [], []
@@ -133,20 +139,20 @@ def run_cut(name: str, n_ic: int):
         log(f"  continued 0:1 from {name} = {value}: {len(resting.points)} points, stop {resting.stop_reason}")
         for sp in resting.special_points:
             log(f"    {sp.type} {name} = {sp.value:.6f} T = {sp.period:.4f}")
-    log(f"cut {name}: {time.perf_counter() - start:.0f} s")
+    log(f"cut {cut_name}: {time.perf_counter() - start:.0f} s")
     return model, base, branches, checks, found, resting
 
 
-def hopf_marks(model, base, name):
-    try:
-        from phasejax.bifurcations import hopf_points
-    except ImportError:  # pragma: no cover - the bifurcations package came later
-        return []
-    lo, hi = CUTS[name]["range"]
-    return hopf_points(model, base, name, lo, hi)
+def hopf_marks(model, base, cut_name):
+    from phasejax.bifurcations import hopf_points
+
+    lo, hi = CUTS[cut_name]["range"]
+    return hopf_points(model, base, CUTS[cut_name]["param"], lo, hi)
 
 
-def figure(name, base, branches, hopfs, found, resting, path):
+def figure(cut_name, base, branches, hopfs, found, resting, path):
+    cut = CUTS[cut_name]
+    name = cut["param"]
     fig, ax = plt.subplots(figsize=(8.5, 5.5), constrained_layout=True)
     if resting is not None:
         draw_branch(ax, resting, color="0.45", label="0:1 mode (barrel at rest, on mode)")
@@ -174,21 +180,24 @@ def figure(name, base, branches, hopfs, found, resting, path):
                           label="attractor catalogue (stable, from random starts)"))
     types = sorted({sp.type for b in branches + ([resting] if resting else []) for sp in b.special_points})
     ax.legend(handles=handles + legend_handles(types), fontsize=8, loc="best")
-    fixed = ", ".join(f"{k} = {v:g}" for k, v in CUTS[name]["fixed"].items())
+    fixed = ", ".join(f"{k} = {v:g}" for k, v in cut["fixed"].items())
     ax.set(xlabel=PARAM_LABELS[name], ylabel=r"mean velocity $\langle v_b\rangle$ (m/s)",
-           title=f"one-rod barrel, {fixed}: rolling limit cycles (mirror twins at $-\\langle v_b\\rangle$)")
-    ax.set_xlim(*CUTS[name]["range"])
+           title=f"{TITLES[cut['model']]}, {fixed}: rolling limit cycles (mirror twins at $-\\langle v_b\\rangle$)")
+    ax.set_xlim(*cut["range"])
     ax.grid(alpha=0.3)
     fig.savefig(path, dpi=140)
     plt.close(fig)
 
 
-def summary(name, branches, checks, hopfs):
+def summary(cut_name, branches, checks, hopfs):
+    cut = CUTS[cut_name]
+    name = cut["param"]
+
     def end(p):
         return {name: p.value, "mean_velocity": p.mean_velocity, "period": p.period, "stable": bool(p.stable)}
 
     return {
-        "cut": name, "fixed": CUTS[name]["fixed"], "range": CUTS[name]["range"],
+        "cut": cut_name, "model": cut["model"], "param": name, "fixed": cut["fixed"], "range": cut["range"],
         "hopf_points": [{name: h.value, "omega": h.omega, "period": h.period, "kind": h.kind} for h in hopfs],
         "branches": [{"start": list(b.start), "modes": sorted(b.modes), "n_points": len(b.points),
                       "stop_reasons": b.stop_reasons, "ends": [end(b.points[0]), end(b.points[-1])],
@@ -200,7 +209,8 @@ def summary(name, branches, checks, hopfs):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--cut", choices=("eps", "a", "both"), default="both")
+    parser.add_argument("--cut", choices=("eps", "a", "eps_barrel2", "both"), default="both",
+                        help="both: the one-rod barrel's eps and a cuts")
     parser.add_argument("--n-ic", type=int, default=128)
     parser.add_argument("--out", type=Path, default=OUT, help="Folder for the figures and their JSON "
                         "(default: docs/figures).")

@@ -136,6 +136,11 @@ def make_branches(ctx: Context) -> None:
     _run(_python("scripts/branch_figures.py", "--n-ic", "32" if ctx.quick else "128", "--out", str(ctx.out)))
 
 
+def make_fig8(ctx: Context) -> None:
+    _run(_python("scripts/branch_figures.py", "--cut", "eps_barrel2", "--n-ic", "32" if ctx.quick else "128",
+                 "--out", str(ctx.out)))
+
+
 def make_borders(ctx: Context) -> None:
     _run(_python("scripts/border_curves.py", "--curve-steps", "8" if ctx.quick else "120", "--out", str(ctx.out)))
 
@@ -181,6 +186,9 @@ ENTRIES = [
           "(ε = 0.25), stable and unstable, special points, Hopf point",
           ("branches_eps.png", "branches_eps.json", "branches_a.png", "branches_a.json"), 240, 220,
           "docs/cycles.md", make_branches),
+    Entry("fig8", "Fig. 8", "two rods at a = 1.9: ⟨v_b⟩ against ε of the rolling branches (1:1, 1:3, 1:2), "
+          "stable and unstable, folds and torus points", ("branches_eps_barrel2.png", "branches_eps_barrel2.json"),
+          300, 200, "docs/modes.md", make_fig8),
     Entry("borders", "beyond the paper", "the special points of the 1:1/1:3 branch continued in (ε, a)",
           ("border_curves.png", "border_curves.json"), 1110, 300, "docs/cycles.md", make_borders),
     Entry("fig4", "Fig. 4", "one rod at (1.9, 0.25): x(t), v_b(t), (x, v_b) of the 1:1, 1:3 and 0:1 modes",
@@ -201,9 +209,8 @@ ENTRIES = [
 
 #: the paper's figures phasejax does not draw yet, and why
 NOT_COVERED = {
-    "fig8": "two rods, ⟨v_b⟩ against ε of the 1:1, 1:3 and 1:5 modes: their continuation is issue 12 item 3",
-    "fig9 (1:5 panel)": "the 1:5 at (1.9, 1.5) is not in the default catalogue there (docs/modes.md, "
-                        "docs/paper.md); the search for it is issue 12 item 3",
+    "fig8 and fig9 (their 1:5)": "the reduced model has no stable 1:5 at a = 1.9 that kicks, 1024 random starts "
+                                 "or Newton found (docs/paper.md, claim 15)",
 }
 
 

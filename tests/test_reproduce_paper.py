@@ -37,19 +37,19 @@ def test_list_names_every_figure_with_its_cost_and_what_is_not_covered():
         row = next(line for line in lines if line.startswith(entry.key + " "))
         assert entry.paper in row and row.count("~") == 2  # full and --quick estimates
         assert all(name in row for name in entry.outputs)
-    assert "fig8" in result.stdout.split("not covered yet:")[1]
+    assert "1:5" in result.stdout.split("not covered yet:")[1]
     # every file an entry regenerates is one docs/ shows, so a rename on either side is caught here
     for entry in entries:
         for name in entry.outputs:
             assert (ROOT / "docs" / "figures" / name).is_file(), (entry.key, name)
     paper_figures = {e.paper for e in entries if e.paper.startswith("Fig.")}
-    assert {"Fig. 2", "Fig. 4", "Fig. 6", "Fig. 7", "Fig. 9"} <= paper_figures
+    assert {"Fig. 2", "Fig. 4", "Fig. 6", "Fig. 7", "Fig. 8", "Fig. 9"} <= paper_figures
 
 
 def test_a_figure_it_does_not_make_is_refused():
-    result = _run("--only", "fig8")
+    result = _run("--only", "fig5")
     assert result.returncode == 2
-    assert "invalid choice: 'fig8'" in result.stderr
+    assert "invalid choice: 'fig5'" in result.stderr
 
 
 def test_quick_basins_map_is_drawn_into_the_given_folder(tmp_path):
