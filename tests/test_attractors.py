@@ -223,3 +223,19 @@ def test_lyapunov_spectrum_refuses_bad_input():
         lyapunov_spectrum(Lorenz(), LorenzParams(), [1.0, 1.0, 20.0], k=4)
     with pytest.raises(ParameterError, match="state"):
         lyapunov_spectrum(Lorenz(), LorenzParams(), [1.0, 1.0])
+
+
+def test_two_rod_slow_drift_is_one_torus_class_with_its_mirror_twin(barrel2):
+    """The two-rod barrel's slow drifting motion at (1.9, 1.0) is a 2-torus (tangent-flow
+    spectrum ≈ (0, 0, −0.11, −0.36) /s, docs/modes.md): from a state on it and from that
+    state's mirror image the catalogue reads `quasiperiodic` twice (not `chaotic`, as the
+    whole-run Lyapunov average did), with opposite drift, in one symmetry class."""
+    on_torus = np.array([1.076747, -0.698061, -0.498389, 2.981672, -0.140484, -0.097563, 3.979834, -0.107443])
+    mirrored = np.asarray(barrel2.mirror(on_torus))
+    cat = catalogue(barrel2, barrel2.default_params().replace(a=1.9, eps=1.0), np.stack([on_torus, mirrored]),
+                    options=MappingOptions(t_transient=100.0, window=100.0, max_time=300.0), certify=False)
+    a, b = (cat.attractors[i] for i in cat.labels)
+    assert a.kind == b.kind == "quasiperiodic"
+    assert a.mean_velocity == pytest.approx(0.27, abs=0.02) and b.mean_velocity == pytest.approx(-a.mean_velocity,
+                                                                                                  rel=0.05)
+    assert a.symmetry_class == b.symmetry_class
