@@ -13,12 +13,17 @@ a window of a few periods, which the figure draws:
 - modes_fig9_barrel2_a1.9.png: the two-rod barrel's rolling 1:1 and
   1:3 at (1.9, 1.0) and its 1:3 at (1.9, 0.5), with the (x_1, x_2) plane
   (paper, Fig. 9);
+- modes_tori_barrel2_a1.9_eps1.0.png: the two-rod barrel's slow and fast
+  drifting motions at (1.9, 1.0), quasi-periodic: v_b(t), (x_1, x_2), and the
+  Poincaré section x_1 = 0 (upward) over 1000 s, a closed curve for a torus,
+  with each motion's Lyapunov spectrum from the tangent flow over 2000 s and
+  its rotation number (actuator cycles per revolution);
 - mode_1to1_a1.9_eps0.25.gif: an animation of the 1:1 mode at (1.9, 0.25);
 - modes.json: the numbers quoted in docs/modes.md.
 
 Run from the repository's root: ``python scripts/mode_figures.py`` (about
 45 s on 2 shared cores, the two-rod catalogue most of it). ``--only fig4`` (or
-fig6, fig9, gif) redoes one; ``--out DIR`` writes elsewhere.
+fig6, fig9, tori, gif) redoes one; ``--out DIR`` writes elsewhere.
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from phasejax import flow
-from phasejax.attractors import catalogue
+from phasejax.attractors import catalogue, lyapunov_spectrum
 from phasejax.models import get_model
 from phasejax.plotting import animate_barrel, plot_modes
 
@@ -110,6 +115,62 @@ def mode_figure(spec, path, title, numbers):
     print(f"wrote {path}", flush=True)
 
 
+def _section(t, ys, index):
+    """Upward crossings of coordinate `index` through 0, linearly interpolated: (times, states)."""
+    x = ys[:, index]
+    k = np.where((x[:-1] < 0) & (x[1:] >= 0))[0]
+    w = (-x[k] / (x[k + 1] - x[k]))[:, None]
+    return t[k] + w[:, 0] * (t[k + 1] - t[k]), (1 - w) * ys[k] + w * ys[k + 1]
+
+
+def tori_figure(path, numbers, eps=1.0, a=1.9, long=1000.0, spectrum_time=2000.0):
+    """The two-rod barrel's quasi-periodic motions at (a, eps), one row each, slow first."""
+    import matplotlib.pyplot as plt
+
+    model = get_model("barrel2")
+    params = model.default_params().replace(a=a, eps=eps)
+    entries = sorted((e for e in _catalogue(model, a, eps).attractors if e.kind == "quasiperiodic"
+                      and e.direction == 1), key=lambda e: abs(e.mean_velocity))
+    R = float(params.R)
+    i_x1, i_x2, i_phi = (model.state_names.index(n) for n in ("x1", "x2", "phi"))
+    fig, axes = plt.subplots(len(entries), 3, figsize=(14, 3.8 * len(entries)), constrained_layout=True,
+                             squeeze=False)
+    for row, entry in zip(axes, entries):
+        spec = lyapunov_spectrum(model, params, entry.state, time=spectrum_time, k=4)
+        res = flow.integrate(model, params, spec.final_state, long, window=long, save_dt=0.01, solver=SOLVER)
+        t, ys = np.asarray(res.window_t), np.asarray(res.window)
+        revolutions = (ys[-1, i_phi] - ys[0, i_phi]) / (2 * np.pi)
+        t_sec, sec = _section(t, ys, i_x1)
+        rotation = len(t_sec) / abs(revolutions)
+        v = R * ys[:, model.state_names.index("dphi")]
+        what = ("slow torus: back and forth, drifting" if np.any(ys[:, model.state_names.index("dphi")] < 0)
+                else "fast torus: rolling, modulated")
+        short = t <= t[0] + 40.0
+        row[0].plot(t[short] - t[0], v[short], lw=0.9)
+        row[0].axhline(0, color="0.6", lw=0.6)
+        row[0].set(xlabel="t (s)", ylabel="$v_b$ (m/s)")
+        row[0].set_title(f"{what}\n$\\langle v_b\\rangle$ = {entry.mean_velocity:.3f} m/s, "
+                         f"basin {entry.basin_fraction:.1%} (+)", fontsize=10)
+        row[1].plot(ys[short, i_x1], ys[short, i_x2], lw=0.6)
+        row[1].set(xlabel="$x_1$ (m)", ylabel="$x_2$ (m)", aspect="equal")
+        row[1].set_title(f"$(x_1, x_2)$ over 40 s\n{rotation:.2f} actuator cycles per revolution", fontsize=10)
+        row[2].plot(np.mod(sec[:, i_phi], 2 * np.pi), R * sec[:, model.state_names.index("dphi")], ".", ms=1.5)
+        lam = ", ".join(f"{x:+.3f}" for x in spec.exponents)
+        row[2].set(xlabel="φ mod 2π (rad) at $x_1$ = 0 ↑", ylabel="$v_b$ (m/s) there")
+        row[2].set_title(f"section over {long:.0f} s ({len(t_sec)} returns): a closed curve\n"
+                         f"Lyapunov exponents (1/s): {lam}", fontsize=10)
+        numbers.append({"figure": path.name, "model": "barrel2", "a": a, "eps": eps, "kind": entry.kind,
+                        "motion": what, "direction": entry.direction, "mean_velocity": entry.mean_velocity,
+                        "basin_fraction": entry.basin_fraction, "lyapunov_exponents": spec.exponents.round(5).tolist(),
+                        "lyapunov_time": spectrum_time, "section_returns": len(t_sec),
+                        "revolutions": round(float(revolutions), 3), "cycles_per_revolution": round(rotation, 4),
+                        "state": [round(v, 6) for v in entry.state]})
+    fig.suptitle(f"two-rod barrel, a = {a}, ε = {eps}: the quasi-periodic (torus) motions")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    print(f"wrote {path}", flush=True)
+
+
 def mode_gif(path, numbers):
     model = get_model("barrel1")
     params = model.default_params().replace(a=1.9, eps=0.25)
@@ -124,11 +185,11 @@ def mode_gif(path, numbers):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", choices=["fig4", "fig6", "fig9", "gif"], action="append")
+    parser.add_argument("--only", choices=["fig4", "fig6", "fig9", "tori", "gif"], action="append")
     parser.add_argument("--out", type=Path, default=OUT, help="Folder for the figures and modes.json "
                         "(default: docs/figures).")
     args = parser.parse_args(argv)
-    only = set(args.only or ["fig4", "fig6", "fig9", "gif"])
+    only = set(args.only or ["fig4", "fig6", "fig9", "tori", "gif"])
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     numbers_path = out / "modes.json"
@@ -142,11 +203,13 @@ def main(argv=None):
                                     numbers),
         "fig9": lambda: mode_figure(FIG9, out / "modes_fig9_barrel2_a1.9.png",
                                     "two-rod barrel, a = 1.9: rolling 1:1 and 1:3 at ε = 1.0, 1:3 at ε = 0.5", numbers),
+        "tori": lambda: tori_figure(out / "modes_tori_barrel2_a1.9_eps1.0.png", numbers),
         "gif": lambda: mode_gif(out / "mode_1to1_a1.9_eps0.25.gif", numbers),
     }
     files = {"fig4": "modes_fig4_a1.9_eps0.25.png", "fig6": "modes_fig6_a1.9_eps0.019-0.015.png",
-             "fig9": "modes_fig9_barrel2_a1.9.png", "gif": "mode_1to1_a1.9_eps0.25.gif"}
-    for job in ["fig4", "fig6", "fig9", "gif"]:
+             "fig9": "modes_fig9_barrel2_a1.9.png", "tori": "modes_tori_barrel2_a1.9_eps1.0.png",
+             "gif": "mode_1to1_a1.9_eps0.25.gif"}
+    for job in ["fig4", "fig6", "fig9", "tori", "gif"]:
         if job in only:
             jobs[job]()
     redone = {files[j] for j in only}
