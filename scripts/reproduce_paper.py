@@ -128,6 +128,13 @@ def make_fig2(ctx: Context) -> None:
     _run(_python("scripts/border_disagreements.py", str(dataset), str(ctx.out / "fig2_border_disagreements.json")))
 
 
+def make_two_rod(ctx: Context) -> None:
+    _job(ctx, "configs/two_rod_phase_diagram.yaml", {
+        "grid": {"a": {"linspace": [1.0, 2.6, 8]}, "eps": {"logspace": [0.02, 1.6, 8]}},
+        "initial_conditions": {"count": 16, "seed_from_neighbours": 4}},
+        {"": "phase_diagram_two_rod.png", "_basin_fractions": "phase_diagram_two_rod_basin_fractions.png"})
+
+
 def make_hopf(ctx: Context) -> None:
     _run(_python("scripts/hopf_figures.py", "--out", str(ctx.out)))
 
@@ -180,6 +187,9 @@ ENTRIES = [
     Entry("fig2", "Fig. 2", "one-rod phase diagram in (a, ε): n_r, Hopf line, border curves; the cells where the "
           "borders disagree", ("phase_diagram_fig2.png", "phase_diagram_fig2_basin_fractions.png",
                                "fig2_border_disagreements.json"), 780, 170, "docs/jobs.md", make_fig2),
+    Entry("two_rod", "beyond the paper", "two-rod phase diagram in (a, ε): n_r and the basin fractions",
+          ("phase_diagram_two_rod.png", "phase_diagram_two_rod_basin_fractions.png"), 180, 40, "docs/jobs.md",
+          make_two_rod),
     Entry("hopf", "Fig. 2 (its red line)", "Hopf curve of the off mode, model A and one-rod barrel",
           ("hopf_curve.png", "hopf_curve_box.png", "hopf_omega_l1.png"), 40, 40, "docs/bifurcations.md", make_hopf),
     Entry("branches", "the ⟨v_b⟩ figure (one rod)", "⟨v_b⟩ of the rolling branches against ε (a = 1.9) and a "
