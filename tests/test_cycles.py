@@ -303,3 +303,25 @@ def test_an_isola_is_followed_once_round():
     # once round: the angle on the ellipse advances by 2π in all (to within one step)
     turned = np.sum(np.abs(np.diff(np.unwrap(angle))))
     assert 2 * math.pi - 0.5 < turned < 2 * math.pi + 0.5
+
+
+@pytest.mark.slow  # ~25 s: shooting and continuing a cycle of the two-rod barrel
+def test_a_closed_loop_lists_each_special_point_once(barrel2):
+    """The two-rod barrel's 1:2 isola at a = 1.9 (docs/modes.md, Fig. 8): started at
+    ε = 0.5, 0.0026 above a torus point, the first step down crosses that torus point and
+    so does the step that closes the loop. Each of its four special points (folds at
+    ε = 0.4465 and 0.5162, torus points at 0.4554 and 0.4974) is listed once."""
+    p = barrel2.default_params().replace(a=1.9, eps=0.5)
+    state = [3.377393, 1.7964328, 0.0681333, 4.3527297, -0.0787447, 0.653268, 0.5476223, 0.0200412]
+    orbit = shoot(barrel2, p, state, 1.9668768, 1, options=ContinuationOptions().shooting)
+    assert orbit.converged
+    # Δs up to 0.1, as `phasejax continue` steps: with 0.25 the closing step ends short of it
+    branch = continue_orbit(barrel2, p, orbit, "eps", (0.3, 1.6), options=ContinuationOptions(ds_max=0.1))
+    assert branch.stop_reasons["down"] == "closed_loop"
+    found = sorted((s.type, round(s.value, 4)) for s in branch.special_points)
+    assert found == [("fold", 0.4465), ("fold", 0.5162), ("torus", 0.4554), ("torus", 0.4974)]
+    # between the torus points no cycle of the isola is stable; beyond each, one side is
+    between = [pt.stable for pt in branch.points if 0.4564 < pt.value < 0.4964]
+    assert between and not any(between)
+    assert any(pt.stable for pt in branch.points if pt.value > 0.4974)
+    assert any(pt.stable for pt in branch.points if pt.value < 0.4554)

@@ -206,6 +206,18 @@ def _passes_start(start: BranchPoint, after: BranchPoint, current: BranchPoint, 
     return bool(np.linalg.norm(Pc + w * d - P0) <= tol * math.sqrt(length2) and (P1 - P0) @ d > 0)
 
 
+def _first_of_each(specials: list, rel: float = 1e-6) -> list:
+    """The special points of a closed loop without the ones its closing step met again: a
+    step that passes the start runs on past it, through any special point between the start
+    and the first point after it, already found on the first step."""
+    kept = []
+    for sp in specials:
+        if not any(sp.type == k.type and abs(sp.value - k.value) <= rel * max(1.0, abs(k.value))
+                   and abs(sp.period - k.period) <= rel * max(1.0, k.period) for k in kept):
+            kept.append(sp)
+    return kept
+
+
 def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opts: ContinuationOptions, max_period,
                    progress=None):
     """Step from `start` along sign · tangent until a stop condition; returns
@@ -261,7 +273,7 @@ def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opt
         if max_period is not None and new.period > max_period:
             return points, specials, "period_blowup"
         if len(points) > 10 and _passes_start(points[0], points[1], current, new):
-            return points, specials, "closed_loop"
+            return points, _first_of_each(specials), "closed_loop"
         t = t_new
         ds = min(opts.ds_max, ds * 1.5) if steps <= 3 else ds
 
