@@ -56,8 +56,9 @@ class Entry:
     #: wall seconds on this project's 2-core machine with little else running. full: the
     #: timings of the doc named in `source`, with a margin. quick: measured with this script
     #: beside other jobs (load average 5-8) and divided by 3, about the ratio of wall to CPU
-    #: time then (docs/paper.md); borders' quick run was not measured, its figure is a guess;
-    #: entries without a quick size cost the same both ways
+    #: time then (docs/paper.md); fig8's and two_rod's quick runs were measured on a nearly
+    #: idle machine; borders' quick run was not measured, its figure is a guess; entries
+    #: without a quick size cost the same both ways
     full_s: int
     quick_s: int
     source: str      # the doc that describes the figure and its numbers
@@ -188,7 +189,7 @@ ENTRIES = [
           "borders disagree", ("phase_diagram_fig2.png", "phase_diagram_fig2_basin_fractions.png",
                                "fig2_border_disagreements.json"), 780, 170, "docs/jobs.md", make_fig2),
     Entry("two_rod", "beyond the paper", "two-rod phase diagram in (a, ε): n_r and the basin fractions",
-          ("phase_diagram_two_rod.png", "phase_diagram_two_rod_basin_fractions.png"), 180, 40, "docs/jobs.md",
+          ("phase_diagram_two_rod.png", "phase_diagram_two_rod_basin_fractions.png"), 180, 75, "docs/jobs.md",
           make_two_rod),
     Entry("hopf", "Fig. 2 (its red line)", "Hopf curve of the off mode, model A and one-rod barrel",
           ("hopf_curve.png", "hopf_curve_box.png", "hopf_omega_l1.png"), 40, 40, "docs/bifurcations.md", make_hopf),
@@ -198,7 +199,7 @@ ENTRIES = [
           "docs/cycles.md", make_branches),
     Entry("fig8", "Fig. 8", "two rods at a = 1.9: ⟨v_b⟩ against ε of the rolling branches (1:1, 1:3, 1:2), "
           "stable and unstable, folds and torus points", ("branches_eps_barrel2.png", "branches_eps_barrel2.json"),
-          300, 200, "docs/modes.md", make_fig8),
+          300, 130, "docs/modes.md", make_fig8),
     Entry("borders", "beyond the paper", "the special points of the 1:1/1:3 branch continued in (ε, a)",
           ("border_curves.png", "border_curves.json"), 1110, 300, "docs/cycles.md", make_borders),
     Entry("fig4", "Fig. 4", "one rod at (1.9, 0.25): x(t), v_b(t), (x, v_b) of the 1:1, 1:3 and 0:1 modes",
