@@ -21,7 +21,10 @@ JAX is configured when the first phasejax module that needs it is imported
   solves take seconds to compile): in ``$PHASEJAX_CACHE_DIR``, else
   ``$XDG_CACHE_HOME/phasejax/jax`` (``~/.cache/phasejax/jax``); set
   ``PHASEJAX_NO_CACHE=1`` to switch it off. A cache directory set for jax
-  already (``JAX_COMPILATION_CACHE_DIR``) is left alone.
+  already (``JAX_COMPILATION_CACHE_DIR``) is left alone. Beside the compiled
+  programs, ``exports/`` in that directory keeps the *traced* programs of the
+  equilibrium, Hopf, shooting and Floquet solves (`jax.export`), so that a
+  second process does not trace them again either (`phasejax/_exported.py`).
 """
 
 import importlib as _importlib

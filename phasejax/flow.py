@@ -62,11 +62,11 @@ from typing import ClassVar
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import diffrax
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._exported import filter_jit
 from ._display import html_table, value_text
 from .models._base import AbstractModel, AbstractParams, ParameterError
 
@@ -555,7 +555,7 @@ def _sharded(kernel, n_window: int, n_devices: int):
                          out_specs=out_specs, check_vma=False)
 
 
-@eqx.filter_jit
+@filter_jit
 def _diffrax_solve(model: AbstractModel, engine: Diffrax, n_window: int, params, y0, t0, t1, window_start):
     non_angles = np.array([i for i in range(model.dim) if i not in model.angle_indices])
 

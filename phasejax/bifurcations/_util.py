@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
-import equinox as eqx
 import jax
 import jax.numpy as jnp
+
+from .._exported import filter_jit
 
 
 def as_arrays(params):
     """Every parameter field as a float64 jax array.
 
-    `eqx.filter_jit` treats Python floats as static, so a parameter passed as a
+    `filter_jit`, like `equinox.filter_jit`, treats Python floats as static, so a parameter passed as a
     float would recompile for every new value; arrays are traced instead and one
     compilation serves a whole scan or continuation."""
     return jax.tree.map(lambda v: jnp.asarray(v, dtype=float), params)
@@ -22,7 +23,7 @@ def field(model, params):
     return lambda y: model.vector_field(0.0, y, params)
 
 
-@eqx.filter_jit
+@filter_jit
 def jacobian(model, params, y):
     """J = ∂f/∂y at y, by forward-mode autodiff (dim forward passes)."""
     return jax.jacfwd(field(model, params))(y)

@@ -25,12 +25,12 @@ from __future__ import annotations
 import dataclasses
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from .._exported import filter_jit
 from ._util import as_arrays, field, jacobian
 
 
@@ -68,10 +68,10 @@ def _newton_equilibrium(model, params, guess, rtol, atol):
     return y, ok, jnp.max(jnp.abs(f(y))), jax.jacfwd(f)(y)
 
 
-_solve = eqx.filter_jit(_newton_equilibrium)
+_solve = filter_jit(_newton_equilibrium)
 
 
-@eqx.filter_jit
+@filter_jit
 def _solve_batch(model, params, guesses, rtol, atol):
     return jax.vmap(lambda p, y: _newton_equilibrium(model, p, y, rtol, atol))(params, guesses)
 
@@ -104,7 +104,7 @@ def sorted_eigenvalues(matrix) -> np.ndarray:
     return lam[np.lexsort((-lam.imag, -lam.real))]
 
 
-@eqx.filter_jit
+@filter_jit
 def _solve_least_squares(model, params, guess, rtol, atol):
     """Levenberg–Marquardt on |f|², for when Newton fails."""
     f = field(model, params)

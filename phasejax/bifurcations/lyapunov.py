@@ -29,16 +29,16 @@ derivatives).
 from __future__ import annotations
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._exported import filter_jit
 from ._util import as_arrays, field, jacobian
 from .system import critical_eigenvector
 
 
-@eqx.filter_jit
+@filter_jit
 def _l1(model, params, y, q, p, omega):
     f = field(model, params)
     jac = jax.jacfwd(f)

@@ -36,6 +36,8 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from .._exported import filter_jit
+
 
 class HopfSystem(eqx.Module):
     """The defining system above for `model`, with `free` parameters (log-scaled
@@ -85,14 +87,14 @@ def _result(sol):
     return sol.value, ok, sol.stats["num_steps"]
 
 
-@eqx.filter_jit
+@filter_jit
 def solve_point(system: HopfSystem, params, z0, v_ref, w_ref):
     """Newton on the square system (one free parameter): (z, converged, steps)."""
     sol = optx.root_find(system.residual, _NEWTON, z0, args=(params, v_ref, w_ref), max_steps=30, throw=False)
     return _result(sol)
 
 
-@eqx.filter_jit
+@filter_jit
 def correct(system: HopfSystem, params, z_pred, v_ref, w_ref, t_plane):
     """Pseudo-arclength corrector (two free parameters): the system plus
     t_plane · (u − u_pred) = 0, i.e. the new point lies on the line through the
@@ -121,7 +123,7 @@ def solve_fixed(system: HopfSystem, params, z0, v_ref, w_ref, k: int):
     return correct(system, params, z0, v_ref, w_ref, np.eye(2)[k])
 
 
-@eqx.filter_jit
+@filter_jit
 def system_jacobian(system: HopfSystem, params, z, v_ref, w_ref):
     """∂G/∂z, of shape (3n + 2, 3n + 1 + k)."""
     return jax.jacfwd(system.residual)(z, (params, v_ref, w_ref))

@@ -19,6 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from .._exported import filter_jit
 from .shooting import ShootingOptions, return_residual
 
 
@@ -31,7 +32,7 @@ def _residual(model, opts, field, X, params, shift, ref, ref_direction):
     return return_residual(model, opts, X[:-1], with_value(params, field, X[-1]), shift, ref, ref_direction)
 
 
-@eqx.filter_jit
+@filter_jit
 def reference(model, field: str, X, params):
     """The phase condition's reference point y_0 of X and unit flow direction there."""
     y0 = X[:model.dim]
@@ -39,13 +40,13 @@ def reference(model, field: str, X, params):
     return y0, f / jnp.linalg.norm(f)
 
 
-@eqx.filter_jit
+@filter_jit
 def jacobian(model, opts: ShootingOptions, field: str, X, params, shift, ref, ref_direction):
     """DF(X), n × (n+1), by forward mode through the solves."""
     return jax.jacfwd(lambda X: _residual(model, opts, field, X, params, shift, ref, ref_direction))(X)
 
 
-@eqx.filter_jit
+@filter_jit
 def correct(model, opts: ShootingOptions, field: str, X_pred, tangent, params, shift, ref, ref_direction):
     """Newton on [F(X); ⟨tangent, X − X_pred⟩] from X_pred. With tangent = e_λ this
     fixes λ = λ_pred (natural-parameter correction, used at a parameter bound)."""

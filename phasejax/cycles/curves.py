@@ -45,12 +45,12 @@ import itertools
 import math
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from .._exported import filter_jit
 from ..flow import flow_map
 from ..models import AbstractModel, ParameterError
 from . import _extended as ext
@@ -202,12 +202,12 @@ def _H(kind, model, opts, fields, Z, args):
     return jnp.concatenate([F, g])
 
 
-@eqx.filter_jit
+@filter_jit
 def _jacobian(kind, model, opts, fields, Z, args):
     return jax.jacfwd(lambda Z: _H(kind, model, opts, fields, Z, args))(Z)
 
 
-@eqx.filter_jit
+@filter_jit
 def _info(kind, model, opts, fields, Z, args):
     """At a point: the monodromy M, det F_u, V, G and W of the bordered system."""
     F, Fu, M, A = _matrices(kind, model, opts, fields, Z, args)
@@ -215,7 +215,7 @@ def _info(kind, model, opts, fields, Z, args):
     return M, jnp.linalg.det(Fu), V, G, W, A
 
 
-@eqx.filter_jit
+@filter_jit
 def _correct(kind, model, opts, fields, chord: bool, Z_pred, tangent, args):
     def fn(Z, args):
         return jnp.concatenate([_H(kind, model, opts, fields, Z, args), jnp.dot(tangent, Z - Z_pred)[None]])

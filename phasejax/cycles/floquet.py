@@ -34,11 +34,11 @@ from __future__ import annotations
 import dataclasses
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._exported import filter_jit
 from .._display import html_table, text_table
 from ..flow import flow_map
 from .shooting import DEFAULT_SHOOTING, PeriodicOrbit, ShootingOptions, jax_params
@@ -79,7 +79,7 @@ class Floquet:
         return [[float(m.real), float(m.imag)] for m in self.multipliers]
 
 
-@eqx.filter_jit
+@filter_jit
 def segment_jacobians(model, opts: ShootingOptions, segments, period, params):
     """J_i = ∂Φ_{T/m}/∂y at each segment start, (m, dim, dim)."""
     m = segments.shape[0]
@@ -90,7 +90,7 @@ def segment_jacobians(model, opts: ShootingOptions, segments, period, params):
     return jax.vmap(jax.jacfwd(phi))(segments)
 
 
-@eqx.filter_jit
+@filter_jit
 def _monodromy_batch(model, opts: ShootingOptions, states, periods, params):
     """∂Φ_T/∂y for single-shooting orbits, (n, dim, dim), and f at each state, (n, dim)."""
     def one(y, T, p):

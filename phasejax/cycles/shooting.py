@@ -32,12 +32,12 @@ import dataclasses
 import math
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from .._exported import filter_jit
 from .._display import html_table, value_text
 from ..flow import Solver, flow_map
 from ..models import AbstractModel, ParameterError
@@ -158,15 +158,15 @@ def _newton_solve(model, opts: ShootingOptions, u0, params, shift, ref, ref_dire
     return sol.value, sol.result == optx.RESULTS.successful, residual, sol.stats["num_steps"]
 
 
-_newton = eqx.filter_jit(_newton_solve)
+_newton = filter_jit(_newton_solve)
 
 
-@eqx.filter_jit
+@filter_jit
 def _newton_batch(model, opts: ShootingOptions, u0, params, shift, ref, ref_direction):
     return jax.vmap(lambda *args: _newton_solve(model, opts, *args))(u0, params, shift, ref, ref_direction)
 
 
-@eqx.filter_jit
+@filter_jit
 def _unit_field_rows(model, states, params):
     f = jax.vmap(lambda y, p: model.vector_field(0.0, y, p))(states, params)
     return f / jnp.linalg.norm(f, axis=-1, keepdims=True)
@@ -261,7 +261,7 @@ def orbit_from_u(model, params, u, winding, converged, residual, n_newton) -> Pe
                          converged=converged, residual=residual, n_newton=n_newton, params=params)
 
 
-@eqx.filter_jit
+@filter_jit
 def _samples(model, opts: ShootingOptions, n: int, state, period, params):
     return flow_map(model, params, state, period, fractions=jnp.arange(n) / n, **opts.flow)
 
