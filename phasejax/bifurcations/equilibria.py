@@ -28,7 +28,6 @@ import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, be
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
 from .._exported import filter_jit
 from ._util import as_arrays, field, jacobian
@@ -56,6 +55,8 @@ class Equilibrium:
 
 def _newton_equilibrium(model, params, guess, rtol, atol):
     """Newton from `guess`, then the residual and Jacobian there, in one compiled call."""
+    import optimistix as optx  # only to trace: a process that finds the export skips the import (_exported)
+
     f = field(model, params)
     start = jnp.max(jnp.abs(f(guess)))
     fn = lambda y, p: model.vector_field(0.0, y, p)
@@ -107,6 +108,8 @@ def sorted_eigenvalues(matrix) -> np.ndarray:
 @filter_jit
 def _solve_least_squares(model, params, guess, rtol, atol):
     """Levenberg–Marquardt on |f|², for when Newton fails."""
+    import optimistix as optx
+
     f = field(model, params)
     fn = lambda y, p: model.vector_field(0.0, y, p)
     sol = optx.least_squares(fn, optx.LevenbergMarquardt(rtol=rtol, atol=atol), guess, args=params,

@@ -34,7 +34,6 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
 from .._exported import filter_jit
 
@@ -79,10 +78,16 @@ class HopfSystem(eqx.Module):
         return jnp.concatenate([fy, jv + omega * w, jw - omega * v, norm])
 
 
-_NEWTON = optx.Newton(rtol=1e-11, atol=1e-11)
+def _newton():
+    # optimistix is imported only to trace: a process that finds the export skips it (phasejax/_exported.py)
+    import optimistix as optx
+
+    return optx, optx.Newton(rtol=1e-11, atol=1e-11)
 
 
 def _result(sol):
+    import optimistix as optx
+
     ok = (sol.result == optx.RESULTS.successful) & jnp.all(jnp.isfinite(sol.value))
     return sol.value, ok, sol.stats["num_steps"]
 
@@ -90,7 +95,8 @@ def _result(sol):
 @filter_jit
 def solve_point(system: HopfSystem, params, z0, v_ref, w_ref):
     """Newton on the square system (one free parameter): (z, converged, steps)."""
-    sol = optx.root_find(system.residual, _NEWTON, z0, args=(params, v_ref, w_ref), max_steps=30, throw=False)
+    optx, newton = _newton()
+    sol = optx.root_find(system.residual, newton, z0, args=(params, v_ref, w_ref), max_steps=30, throw=False)
     return _result(sol)
 
 
@@ -104,7 +110,8 @@ def correct(system: HopfSystem, params, z_pred, v_ref, w_ref, t_plane):
     def fn(z, args):
         return jnp.concatenate([system.residual(z, args), (t_plane @ (z[-2:] - u_pred))[None]])
 
-    sol = optx.root_find(fn, _NEWTON, z_pred, args=(params, v_ref, w_ref), max_steps=12, throw=False)
+    optx, newton = _newton()
+    sol = optx.root_find(fn, newton, z_pred, args=(params, v_ref, w_ref), max_steps=12, throw=False)
     return _result(sol)
 
 
