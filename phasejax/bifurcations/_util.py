@@ -4,18 +4,22 @@ from __future__ import annotations
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import jax
-import jax.numpy as jnp
+import numpy as np
 
 from .._exported import filter_jit
 
 
 def as_arrays(params):
-    """Every parameter field as a float64 jax array.
+    """Every parameter field as a float64 array.
 
-    `filter_jit`, like `equinox.filter_jit`, treats Python floats as static, so a parameter passed as a
-    float would recompile for every new value; arrays are traced instead and one
-    compilation serves a whole scan or continuation."""
-    return jax.tree.map(lambda v: jnp.asarray(v, dtype=float), params)
+    `filter_jit`, like `equinox.filter_jit`, treats Python floats as static, so a
+    parameter passed as a float would recompile for every new value; arrays are
+    traced instead and one compilation serves a whole scan or continuation. They
+    are numpy arrays: a jitted function takes them as it takes jax arrays (same
+    dtype, not weakly typed), and making them costs microseconds where
+    `jnp.asarray` dispatches a conversion per field (a third of a Hopf scan's
+    time)."""
+    return jax.tree.map(lambda v: np.asarray(v, dtype=float), params)
 
 
 def field(model, params):
