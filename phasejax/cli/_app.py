@@ -149,11 +149,16 @@ def _one_line(prog: str, message: str) -> None:
     print(f"{prog}: error: {' '.join(message.split())}", file=sys.stderr)
 
 
+def _config_error() -> type[Exception]:
+    """`phasejax.config.ConfigError` once a command has imported it; the other commands do not
+    import pydantic and yaml for it (an except clause is evaluated only when an error reaches it)."""
+    config = sys.modules.get("phasejax.config")
+    return CliError if config is None else config.ConfigError
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: every error one line on stderr; exit 2 for bad input, 1 for a
     failure during the work, 130 for Ctrl-C; `--debug` shows the traceback instead."""
-    from ..config import ConfigError
-
     prog = "phasejax"
     args = sys.argv[1:] if argv is None else list(argv)
     debug = os.environ.get("PHASEJAX_DEBUG", "") not in ("", "0")
@@ -184,7 +189,7 @@ def main(argv: list[str] | None = None) -> None:
         option = OPTION_OF_FIELD.get(err.field, f"--set {err.field}")
         _one_line(prog, f"{option} = {err.value!r} is not allowed: {err.field} must be {err.allowed}")
         sys.exit(2)
-    except (CliError, ConfigError) as err:
+    except (CliError, _config_error()) as err:
         if debug:
             raise
         _one_line(prog, str(err).splitlines()[0] if str(err) else type(err).__name__)

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import click
 
-from ..config import ConfigError, load_job
 from ._app import CliError, app, writable_dir, writable_file
 from ._progress import Bar, quiet_option
 
@@ -27,6 +26,8 @@ def _where(job_file: str, line: str) -> str:
 
 
 def _load(job_file: str):
+    from ..config import ConfigError, load_job  # pydantic and yaml: only for the commands that read job files
+
     try:
         return load_job(job_file)
     except ConfigError as err:
@@ -40,6 +41,8 @@ def _load(job_file: str):
 @click.option("--json", "json_output", is_flag=True, help="Print the resolved job as one JSON object.")
 def validate(job_file, json_output):
     """Check a YAML job file without running it; list every mistake."""
+    from ..config import ConfigError, load_job
+
     try:
         job = load_job(job_file)
     except ConfigError as err:
@@ -67,6 +70,8 @@ def validate(job_file, json_output):
 @quiet_option
 def run(job_file, out_dir, netcdf, no_figures, json_output, yes, quiet):
     """Run (or resume) a YAML job: phase diagram or basin map, stored as zarr tile by tile."""
+    from ..config import ConfigError
+
     job = _load(job_file)
     from ..plotting.sweeps import plot_dataset
     from ..sweeps import export_netcdf, run_job
