@@ -82,9 +82,10 @@ def _environment() -> str:
             with open(path, "rb") as f:
                 digest.update(f.read())
     versions = {}
-    for package in _VERSIONS:
+    for package in _VERSIONS:  # the whole METADATA, version included: parsing it for the version takes longer
         try:
-            versions[package] = importlib.metadata.version(package)
+            versions[package] = hashlib.sha256(
+                (importlib.metadata.distribution(package).read_text("METADATA") or "").encode()).hexdigest()
         except importlib.metadata.PackageNotFoundError:
             versions[package] = None
     settings = sorted((k, repr(v)) for k, v in jax.config.values.items() if not _IGNORED_SETTINGS.search(k))
