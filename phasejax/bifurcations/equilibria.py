@@ -25,12 +25,11 @@ from __future__ import annotations
 import dataclasses
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 
+from .._exported import filter_jit
 from ._util import as_arrays, field, jacobian
 
 
@@ -56,6 +55,8 @@ class Equilibrium:
 
 def _newton_equilibrium(model, params, guess, rtol, atol):
     """Newton from `guess`, then the residual and Jacobian there, in one compiled call."""
+    import optimistix as optx  # only to trace: a process that finds the export skips the import (_exported)
+
     f = field(model, params)
     start = jnp.max(jnp.abs(f(guess)))
     fn = lambda y, p: model.vector_field(0.0, y, p)
@@ -68,10 +69,10 @@ def _newton_equilibrium(model, params, guess, rtol, atol):
     return y, ok, jnp.max(jnp.abs(f(y))), jax.jacfwd(f)(y)
 
 
-_solve = eqx.filter_jit(_newton_equilibrium)
+_solve = filter_jit(_newton_equilibrium)
 
 
-@eqx.filter_jit
+@filter_jit
 def _solve_batch(model, params, guesses, rtol, atol):
     return jax.vmap(lambda p, y: _newton_equilibrium(model, p, y, rtol, atol))(params, guesses)
 
@@ -104,9 +105,11 @@ def sorted_eigenvalues(matrix) -> np.ndarray:
     return lam[np.lexsort((-lam.imag, -lam.real))]
 
 
-@eqx.filter_jit
+@filter_jit
 def _solve_least_squares(model, params, guess, rtol, atol):
     """Levenberg–Marquardt on |f|², for when Newton fails."""
+    import optimistix as optx
+
     f = field(model, params)
     fn = lambda y, p: model.vector_field(0.0, y, p)
     sol = optx.least_squares(fn, optx.LevenbergMarquardt(rtol=rtol, atol=atol), guess, args=params,
