@@ -68,7 +68,7 @@ class QuasiPeriodic(AbstractModel):
         return jnp.concatenate([first, second])
 
 
-class ShearedTorus(AbstractModel):
+class ShearedTorus(QuasiPeriodic):
     """QuasiPeriodic with a shear: the second oscillator turns at ω2 + c (r1² − μ),
     r1 the first one's radius. The torus r1² = r2² = μ is the same attracting
     2-torus (both Lyapunov exponents on it 0, the others −2μ), but a displacement
@@ -77,13 +77,6 @@ class ShearedTorus(AbstractModel):
 
     name: ClassVar[str] = "sheared_torus"
     shear: float = 400.0
-
-    @property
-    def state_names(self):
-        return ("x", "y", "u", "w")
-
-    def default_params(self):
-        return OscillatorParams()
 
     def vector_field(self, t, s, p):
         first = StuartLandau().vector_field(t, s[:2], p)
