@@ -6,7 +6,9 @@ Runs fig2_phase_diagram.yaml's settings (a in [1, 2.6], eps in [0.01, 1.5]
 log-spaced, 8 seeds per cell, RK4 at 0.02 s, 150 s + 50 s rounds up to 800 s)
 at three grid sizes with 64 initial conditions per cell and at three numbers of
 initial conditions on an 8 x 8 grid, after a warm-up job that compiles the
-engine's padded shapes. The Hopf line is left out (its cost is measured apart).
+engine's padded shapes. Every attractor is certified, as in the job; the Hopf
+line and the borders are left out: neither grows with cells or initial
+conditions (the borders' cost is per branch: docs/performance.md).
 """
 
 import json
@@ -25,7 +27,7 @@ BASE = yaml.safe_load((ROOT / "configs" / "fig2_phase_diagram.yaml").read_text()
 
 
 def job(side: int, n_ic: int, name: str):
-    spec = dict(BASE, name=name, hopf_line=False, output={"figures": False})
+    spec = dict(BASE, name=name, hopf_line=False, borders=None, output={"figures": False})
     spec["grid"] = {"a": {"linspace": [1.0, 2.6, side]}, "eps": {"logspace": [0.01, 1.5, side]}}
     spec["initial_conditions"] = dict(BASE["initial_conditions"], count=n_ic)
     return parse_job(spec)
