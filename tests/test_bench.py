@@ -71,6 +71,7 @@ def test_phase_diagram_workload_reports_the_job_over_numba_ratio(tmp_path):
                                          rel=1e-2)
     # 2 rows x 2 cells x 4 random starts, plus seeds from the first measured row's attractors in the second
     assert 16 <= out["trajectories_measured"] <= 16 + 2
+    assert out["borders_s"] is None and out["ratio_without_borders"] is None  # rows: no borders
     assert out["numba_rk4"]["steps"] == 16 * 100  # W1's numba loop at dt = 0.01 to t = 1
     json.dumps(out)
     with pytest.raises(ValueError, match="rows = 3"):

@@ -158,13 +158,13 @@ def borders_job(tmp_path_factory):
     })
     directory = tmp_path_factory.mktemp("borders")
     ds, summary = run_job(job, directory, log=lambda _: None)
-    return ds, summary, directory
+    return ds, summary, directory, job
 
 
 def test_job_stores_draws_and_compares_borders(borders_job):
     from phasejax.plotting.sweeps import plot_dataset
 
-    ds, summary, directory = borders_job
+    ds, summary, directory, job = borders_job
     assert ds.sizes["border_point"] > 0
     types_ = set(ds["border_type"].values)
     assert "fold" in types_
@@ -180,5 +180,9 @@ def test_job_stores_draws_and_compares_borders(borders_job):
     agreement = summary["border_agreement"]
     assert agreement["cells_compared"] == int((~ds["near_boundary"].values).sum())
     assert 0.0 <= agreement["fraction"] <= 1.0
+    # the summary gives the borders' share of the job's time; a finished store read back computes none
+    assert 0.0 < summary["borders_s"] <= summary["wall_s"]
+    again = run_job(job, directory, log=lambda _: None)[1]
+    assert again["tiles_computed_now"] == 0 and again["borders_s"] is None
     png = plot_dataset(ds, directory, stem="borders")[0]
     assert png.stat().st_size > 10_000

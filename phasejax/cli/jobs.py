@@ -109,7 +109,8 @@ def run(job_file, out_dir, netcdf, no_figures, json_output, yes, quiet):
         return
     rate = summary.get("trajectories_per_s")
     print(f"{job.name}: {summary['dataset']} complete; {summary['tiles_computed_now']} of {summary['tiles']} tiles "
-          f"computed now in {summary['wall_s']:.1f} s" + (f" ({rate:,.0f} trajectories/s)" if rate else ""))
+          f"computed now in {summary['wall_s']:.1f} s" + (f" ({rate:,.0f} trajectories/s)" if rate else "")
+          + (f", of it the borders {summary['borders_s']:.1f} s" if summary.get("borders_s") is not None else ""))
     if "n_r_cells" in summary:
         print("cells by n_r: " + ", ".join(f"n_r = {k}: {v}" for k, v in summary["n_r_cells"].items())
               + f"; near a boundary: {summary['near_boundary_cells']}")

@@ -325,17 +325,19 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
     }, coords={"class": ("class", list(registry.names), {"long_name": "attractor class (mode family)"})})
 
 
-def _finished(job, model, stored: xr.Dataset, registry: ClassRegistry, log) -> xr.Dataset:
-    """What is added to the store once every tile is in: per-class variables, and the borders if asked for."""
+def _finished(job, model, stored: xr.Dataset, registry: ClassRegistry, log) -> tuple[xr.Dataset, float | None]:
+    """What is added to the store once every tile is in: per-class variables, and the borders if
+    asked for; and the borders' wall time in s (None without borders)."""
     derived = _derived(stored, registry)
     if job.borders is None:
-        return derived
+        return derived, None
     from .borders import borders_dataset
 
     start = time.perf_counter()
     borders = borders_dataset(job, xr.merge([stored, derived], combine_attrs="override"), model, log)
-    log(f"[{job.name}] borders computed in {time.perf_counter() - start:.0f} s")
-    return xr.merge([derived, borders], combine_attrs="drop_conflicts")
+    wall = time.perf_counter() - start
+    log(f"[{job.name}] borders computed in {wall:.0f} s")
+    return xr.merge([derived, borders], combine_attrs="drop_conflicts"), wall
 
 
 class PhaseDiagramSweep(TiledSweep):
@@ -359,6 +361,7 @@ class PhaseDiagramSweep(TiledSweep):
         self.box = default_box(self.model, self.base, scaled=False) | {
             k: tuple(v) for k, v in (job.initial_conditions.box or {}).items()}
         self.prev = None  # the seed source: attractors of the last row computed (or read back)
+        self.borders_wall = None  # s, once `finish` has computed the borders
 
     def template(self) -> xr.Dataset:
         return _template(self.job, self.grid, self.model, _hopf_line(self.job, self.grid))
@@ -392,7 +395,8 @@ class PhaseDiagramSweep(TiledSweep):
         return _tile_arrays(records, grid, rows), sum(len(y) for y in cell_y0)
 
     def finish(self, stored, registry, log):
-        return _finished(self.job, self.model, stored, registry, log)
+        ds, self.borders_wall = _finished(self.job, self.model, stored, registry, log)
+        return ds
 
     def tile_line(self, tile, cells_done, total, computed_now, rate, eta):
         return (f"[{self.job.name}] tile {tile + 1}/{len(self.tiles)}: {cells_done}/{total} cells, "
@@ -408,6 +412,8 @@ def run_phase_diagram(job, directory, *, log=print, progress=None) -> tuple[xr.D
     ds, run = run_tiles(sweep, directory, log=log, progress=progress)
     summary = {"job": job.name, "dataset": str(run.path), "cells": sweep.grid.n_rows * sweep.grid.n_cols,
                "tiles": len(sweep.tiles), "tiles_computed_now": run.tiles_computed_now, "wall_s": round(run.wall, 2),
+               # of wall_s: the borders' continuation (None when the job has none or they were read back)
+               "borders_s": None if sweep.borders_wall is None else round(sweep.borders_wall, 2),
                "trajectories_now": run.trajectories,
                "trajectories_per_s": round(run.trajectories / run.wall, 1) if run.trajectories else None,
                "n_r_cells": {int(k): int((ds["n_r"].values == k).sum()) for k in np.unique(ds["n_r"].values)},
