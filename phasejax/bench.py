@@ -355,14 +355,14 @@ def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1
         wall = time.perf_counter() - start
     scale = len(axis) / measured_rows
     estimate = wall * scale
+    borders = summary["borders_s"]
     return {
         "job": whole.name, "rows": len(axis), "rows_measured": measured_rows, "whole_job": rows is None,
         "phase_diagram_wall_s": round(wall, 3), "phase_diagram_wall_extrapolated_s": round(estimate, 3),
         "trajectories_measured": summary["trajectories_now"],
         # the whole job's borders (None with --rows: not computed), and the ratio without them
-        "borders_s": summary.get("borders_s"),
-        "ratio_without_borders": None if summary.get("borders_s") is None else
-        round((wall - summary["borders_s"]) / numba_wall, 3),
+        "borders_s": borders,
+        "ratio_without_borders": None if borders is None else round((wall - borders) / numba_wall, 3),
         # four significant figures, not three decimals: a small W1 runs in well under a millisecond
         "numba_rk4": {"wall_s": float(f"{numba_wall:.4g}"), "compile_s": round(numba_compile, 3), "steps": steps,
                       "n_trajectories": n, "t1": t1},
