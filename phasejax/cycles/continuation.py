@@ -51,7 +51,7 @@ from .shooting import (
     amplitude,
     angle_shift,
     jax_params,
-    orbit_samples,
+    orbit_samples_outside,
     pack,
 )
 from .special import SpecialPoint, detect_between
@@ -175,8 +175,7 @@ class _Stepper:
         segments, T = np.asarray(X[:-2]).reshape(-1, self.dim), float(X[-2])
         orbit = PeriodicOrbit(segments[0], T, self.winding, segments, True, 0.0, 0, params)
         fl = floquet(self.model, params, orbit, self.sh)
-        samples = orbit_samples(self.model, params, orbit, 64, self.sh)
-        outside = bool(np.any(np.asarray(self.model.outside_domain(jnp.asarray(samples.T), params))))
+        samples, outside = orbit_samples_outside(self.model, params, orbit, 64, self.sh)
         bp = BranchPoint(value=value, state=segments[0], period=T, mean_velocity=orbit.mean_velocity(self.model),
                          amplitude=amplitude(self.model, samples) if not outside else math.nan,
                          multipliers=fl.multipliers, trivial=fl.trivial, trivial_error=fl.trivial_error,

@@ -41,6 +41,7 @@ docs/cycles.md, section "Two-parameter continuation".
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 
@@ -49,6 +50,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
+from jax.custom_derivatives import SymbolicZero
 
 from .._exported import filter_jit
 from ..flow import flow_map
@@ -56,7 +58,8 @@ from ..models import AbstractModel, ParameterError
 from . import _extended as ext
 from .continuation import Branch, ContinuationOptions, _Stepper, continue_orbit
 from .floquet import multipliers_of
-from .shooting import PeriodicOrbit, ShootingOptions, angle_shift, jax_params, orbit_samples, return_residual
+from .shooting import (PeriodicOrbit, ShootingOptions, angle_shift, jax_params, orbit_samples,
+                       orbit_samples_outside, return_residual, vector_field_at)
 from .special import SpecialPoint, _is_torus
 
 CURVE_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blowup", "reversal")
@@ -65,6 +68,9 @@ _TRAILING = ("torus", "reversal")
 
 #: the flow-map accuracy of two-parameter work: re-verification at 1e-11 agrees to < 1e-6 (docs/cycles.md)
 CURVE_SHOOTING = ShootingOptions(rtol=1e-9, atol=1e-9, max_newton=8)
+#: a corrector iterate Z with |Z_i − Z_pred,i| > TRUST_RADIUS · (1 + |Z_pred,i|) for some i is
+#: diverging: it is not integrated (`_within_trust`)
+TRUST_RADIUS = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -195,11 +201,59 @@ def _H(kind, model, opts, fields, Z, args):
         u, lam, _ = _split(kind, Z, args[7])
         return jnp.concatenate([_shooting(model, opts, fields, u, lam, args),
                                 _velocity_at(model, opts, fields, Z, args)])
+    if kind in ("fold", "period_doubling"):
+        return _H_scalar_border(kind, model, opts, fields, Z, args)
+    return _H_bordered(kind, model, opts, fields, Z, args)
+
+
+def _H_bordered(kind, model, opts, fields, Z, args):
+    """(F, g) with g from the bordered system; differentiated by forward mode through it."""
     F, _, _, A = _matrices(kind, model, opts, fields, Z, args)
     B, C, pick = args[4], args[5], args[6]
     _, G, _ = _bordered(A, B, C)
     g = G.ravel()[pick] if kind == "torus" else G[0]
     return jnp.concatenate([F, g])
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(0, 1, 2, 3))
+def _H_scalar_border(kind, model, opts, fields, Z, args):
+    """`_H_bordered` for a scalar test function g (fold, period doubling), with its derivative
+    from the bordered system's identity instead of forward mode through the linear solve.
+
+    Differentiating [A B; Cᵀ 0][v; g] = [0; 1] along dZ and multiplying by the solution
+    [w; h] of the transposed system (Aᵀw + Ch = 0, Bᵀw = 1) gives
+
+        dg = −wᵀ (dA) v,
+
+    and (dA) v is one second-order directional derivative of the shooting map F (of
+    F_u v along dZ, v fixed). So a column of the Jacobian costs one such derivative
+    instead of dim·m + 1 of them (the whole F_u differentiated), the same numbers to
+    round-off: both are exact derivatives of the computed F."""
+    return _H_bordered(kind, model, opts, fields, Z, args)
+
+
+def _H_scalar_border_jvp(kind, model, opts, fields, primals, tangents):
+    Z, args = primals
+    dZ, dargs = tangents
+    if any(not isinstance(t, SymbolicZero) for t in jax.tree_util.tree_leaves(dargs)):
+        raise NotImplementedError("the fold / period-doubling system is differentiated in Z only")
+    if isinstance(dZ, SymbolicZero):
+        dZ = jnp.zeros_like(Z)
+    F, _, _, A = _matrices(kind, model, opts, fields, Z, args)
+    V, G, W = _bordered(A, args[4], args[5])
+    v, w = V[:, 0], W[:, 0]
+    direction = v if kind == "fold" else jnp.concatenate([v, jnp.zeros(1)])  # A omits the T column
+
+    def F_and_Fu_v(Z):
+        u, lam, _ = _split(kind, Z, args[7])
+        return jax.jvp(lambda u: _shooting(model, opts, fields, u, lam, args), (u,), (direction,))
+
+    _, (dF, dFu_v) = jax.jvp(F_and_Fu_v, (Z,), (dZ,))
+    dg = -jnp.dot(w, dFu_v[:v.size])  # the closure's +I of period doubling is constant
+    return jnp.concatenate([F, G[0]]), jnp.concatenate([dF, dg[None]])
+
+
+_H_scalar_border.defjvp(_H_scalar_border_jvp, symbolic_zeros=True)
 
 
 @filter_jit
@@ -215,10 +269,21 @@ def _info(kind, model, opts, fields, Z, args):
     return M, jnp.linalg.det(Fu), V, G, W, A
 
 
+def _within_trust(H, Z, Z_pred):
+    """H(Z), or a constant residual of 1e10 without evaluating H where Z is outside the trust
+    region around Z_pred (|Z_i − Z_pred,i| > TRUST_RADIUS · (1 + |Z_pred,i|) for some i, or Z
+    not finite). Such an iterate belongs to a diverging correction, which fails either way,
+    and integrating the flow there can cost seconds (periods and parameters of 1e40 take the
+    adaptive solver to its step limit); one such correction was a third of a curve's time."""
+    far = ~jnp.all(jnp.abs(Z - Z_pred) <= TRUST_RADIUS * (1.0 + jnp.abs(Z_pred)))
+    return jax.lax.cond(far, lambda Z: jnp.full(Z.size - 1, 1e10, dtype=Z.dtype), H, Z)
+
+
 @filter_jit
 def _correct(kind, model, opts, fields, chord: bool, Z_pred, tangent, args):
     def fn(Z, args):
-        return jnp.concatenate([_H(kind, model, opts, fields, Z, args), jnp.dot(tangent, Z - Z_pred)[None]])
+        H = _within_trust(lambda Z: _H(kind, model, opts, fields, Z, args), Z, Z_pred)
+        return jnp.concatenate([H, jnp.dot(tangent, Z - Z_pred)[None]])
 
     if chord:  # the Jacobian (second derivatives of the flow) once per correction, at Z_pred
         solver = optx.Chord(rtol=opts.newton_tol, atol=opts.newton_tol)
@@ -259,7 +324,7 @@ class _Curve:
 
     def set_reference(self, Z):
         y0 = jnp.asarray(Z[:self.model.dim])
-        f = self.model.vector_field(0.0, y0, self.params_at(Z))
+        f = vector_field_at(self.model, y0, self.params_at(Z))
         self.ref, self.ref_direction = y0, f / jnp.linalg.norm(f)
 
     def params_at(self, Z):
@@ -334,12 +399,10 @@ class _Curve:
         return out, fl
 
     def outside(self, Z):
-        u = np.asarray(_split(self.kind, jnp.asarray(Z), self.T_fixed)[0])
+        u = np.asarray(_split(self.kind, Z, np.float64(self.T_fixed))[0])  # numpy: no dispatch per slice
         orbit = PeriodicOrbit(u[:self.model.dim], float(u[-1]), 0, u[:-1].reshape(-1, self.model.dim), True, 0.0,
                               0, None)
-        p = self.params_at(Z)
-        samples = orbit_samples(self.model, p, orbit, 32, self.sh)
-        return bool(np.any(np.asarray(self.model.outside_domain(jnp.asarray(samples.T), p))))
+        return orbit_samples_outside(self.model, self.params_at(Z), orbit, 32, self.sh)[1]
 
 
 def _one_direction(curve: _Curve, Z0, t0, sign, box, opts: CurveOptions, max_period):

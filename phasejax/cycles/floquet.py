@@ -41,7 +41,7 @@ import numpy as np
 from .._exported import filter_jit
 from .._display import html_table, text_table
 from ..flow import flow_map
-from .shooting import DEFAULT_SHOOTING, PeriodicOrbit, ShootingOptions, jax_params
+from .shooting import DEFAULT_SHOOTING, PeriodicOrbit, ShootingOptions, jax_params, vector_field_at
 
 
 @dataclasses.dataclass
@@ -131,7 +131,7 @@ def monodromy(model, params, orbit: PeriodicOrbit, options: ShootingOptions = DE
 
 def multipliers_of(model, params, state, M: np.ndarray) -> Floquet:
     """Multipliers, trivial one and verdict from a monodromy matrix M at `state`."""
-    return multipliers_from(M, np.asarray(model.vector_field(0.0, jnp.asarray(state), jax_params(params)),
+    return multipliers_from(M, np.asarray(vector_field_at(model, jnp.asarray(state), jax_params(params)),
                                           dtype=float))
 
 

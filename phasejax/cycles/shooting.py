@@ -248,7 +248,7 @@ def shoot(model: AbstractModel, params, state, period: float, winding: int = 0, 
     jp = jax_params(params)
     segments = initial_segments(model, params, state, period, options.n_segments, options)
     ref = jnp.asarray(state)
-    ref_direction = model.vector_field(0.0, ref, jp)
+    ref_direction = vector_field_at(model, ref, jp)
     ref_direction = ref_direction / jnp.linalg.norm(ref_direction)
     u, ok, residual, steps = _newton(model, options, pack(segments, period), jp, shift, ref, ref_direction)
     return orbit_from_u(model, params, u, int(winding), bool(ok), float(residual), int(steps))
@@ -271,6 +271,28 @@ def orbit_samples(model: AbstractModel, params, orbit: PeriodicOrbit, n: int = 1
     """n states evenly spaced in time over one period, (n, dim)."""
     return np.asarray(_samples(model, options, n, jnp.asarray(orbit.state), jnp.asarray(orbit.period),
                                jax_params(params)))
+
+
+@filter_jit
+def _samples_outside(model, opts: ShootingOptions, n: int, state, period, params):
+    samples = flow_map(model, params, state, period, fractions=jnp.arange(n) / n, **opts.flow)
+    return samples, jnp.any(model.outside_domain(samples.T, params))
+
+
+def orbit_samples_outside(model: AbstractModel, params, orbit: PeriodicOrbit, n: int = 128,
+                          options: ShootingOptions = DEFAULT_SHOOTING) -> tuple[np.ndarray, bool]:
+    """`orbit_samples`, and whether any of them is outside the model's domain
+    (`model.outside_domain`), in one compiled call."""
+    samples, outside = _samples_outside(model, options, n, jnp.asarray(orbit.state), jnp.asarray(orbit.period),
+                                        jax_params(params))
+    return np.asarray(samples), bool(outside)
+
+
+@filter_jit
+def vector_field_at(model, state, params):
+    """f(state) = dy/dt, compiled: evaluated eagerly, each of the model's operations is a
+    separate dispatch (about 10 ms for the barrel, which the continuations pay per point)."""
+    return model.vector_field(0.0, state, params)
 
 
 def amplitude(model: AbstractModel, samples: np.ndarray) -> float:
