@@ -27,11 +27,13 @@ shooting equations (matching and phase condition, n = m·dim + 1 of them):
                    sign (``backforth_drifting``), so the curve bounds the region where
                    the mode counts as rolling (docs/cycles.md, section 5).
 
-Every derivative is forward-mode autodiff through the diffrax solve: F_u and
-M are `jax.jacfwd` of the flow map, and the Newton and tangent Jacobians of H
-are `jax.jacfwd` of H, so they hold the second derivatives of the flow map
-(through the linear solve). Newton: `optimistix.Newton` on
-[H(Z); ⟨t, Z − Z_pred⟩]. The borders are the right and left singular vectors of
+Every derivative is forward-mode autodiff through the flow map: F_u and M
+are `jax.jacfwd` of the flow map, and the corrector and tangent Jacobians of H
+are `jax.jacfwd` of H, so they hold the second derivatives of the flow map;
+for the scalar g of folds and period doublings the identity dg = −wᵀ(dA)v
+replaces differentiating the linear solve (`_H_scalar_border`). Corrector:
+`optimistix.Chord` (or Newton) on [H(Z); ⟨t, Z − Z_pred⟩], with iterates far
+from Z_pred not integrated (`_within_trust`). The borders are the right and left singular vectors of
 A at the start and are replaced after each accepted point by the normalised
 solutions v (of the system) and w (of the transposed system), which span the
 right and left (near-)kernels there. Method, stop rules and results:
