@@ -275,7 +275,7 @@ def orbit_samples(model: AbstractModel, params, orbit: PeriodicOrbit, n: int = 1
 
 @filter_jit
 def _samples_outside(model, opts: ShootingOptions, n: int, state, period, params):
-    samples = flow_map(model, params, state, period, fractions=jnp.arange(n) / n, **opts.flow)
+    samples = _samples(model, opts, n, state, period, params)  # inlined into this trace
     return samples, jnp.any(model.outside_domain(samples.T, params))
 
 
