@@ -128,6 +128,14 @@ def _aval(x) -> tuple:
     return x.shape, jax.dtypes.canonicalize_dtype(x.dtype).name, False
 
 
+def _memo_aval(x) -> tuple:
+    """What tells programs apart in a process's memo: `_aval` without its dtype canonicalisation
+    (a finer key, never a coarser one), in a fraction of its time."""
+    if isinstance(x, jax.Array):
+        return x.shape, x.dtype, x.weak_type
+    return x.shape, x.dtype, None
+
+
 def _single_device(x) -> bool:
     return not isinstance(x, jax.Array) or len(x.sharding.device_set) == 1
 
@@ -205,18 +213,30 @@ def filter_jit(fun):
     def call(*args, **kwargs):
         if jax.config.jax_disable_jit or not _available() or (directory := _directory()) is None:
             return plain(*args, **kwargs)
-        dynamic, static = eqx.partition((args, kwargs), eqx.is_array)
-        leaves, dynamic_tree = jax.tree.flatten(dynamic)
-        if not all(not isinstance(x, jax.core.Tracer) and _single_device(x) for x in leaves):
-            return plain(*args, **kwargs)
-        static_leaves, static_tree = jax.tree.flatten(static)
-        avals = tuple(_aval(x) for x in leaves)
+        # one flatten and a key of cheap parts: a call that finds its program in `memo` costs
+        # tens of microseconds here, where equinox's partition and the file key's avals took
+        # ~300 (docs/performance.md, "Calls into compiled code")
+        flat_args, treedef = jax.tree.flatten((args, kwargs))
+        arrays, statics, signature = [], [], []
+        for x in flat_args:
+            if eqx.is_array(x):
+                if isinstance(x, jax.core.Tracer) or not _single_device(x):
+                    return plain(*args, **kwargs)
+                arrays.append(x)
+                signature.append(_memo_aval(x))
+            else:
+                statics.append(x)
+                signature.append(None)
         try:
-            key = (static_tree, tuple((type(v), v) for v in static_leaves), dynamic_tree, avals)
+            key = (treedef, tuple((type(v), v) for v in statics), tuple(signature))
             compiled = memo.get(key, False)
         except TypeError:  # an unhashable static argument: equinox would refuse it too
             return plain(*args, **kwargs)
         if compiled is False:
+            dynamic, static = eqx.partition((args, kwargs), eqx.is_array)
+            leaves, dynamic_tree = jax.tree.flatten(dynamic)
+            static_leaves, static_tree = jax.tree.flatten(static)
+            avals = tuple(_aval(x) for x in leaves)
             text = _file_key(name, static_leaves, static_tree, dynamic_tree, avals)
             exported = None
             if text is not None:
@@ -225,6 +245,6 @@ def filter_jit(fun):
             compiled = memo[key] = None if exported is None else jax.jit(exported.call)
         if compiled is None:
             return plain(*args, **kwargs)
-        return compiled(*leaves)
+        return compiled(*arrays)
 
     return call

@@ -12,6 +12,8 @@ oriented along t_prev.
 
 from __future__ import annotations
 
+import functools
+
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import equinox as eqx
 import jax
@@ -24,8 +26,25 @@ from .shooting import ShootingOptions, return_residual
 
 
 def with_value(params, field: str, value):
-    """params with one field set to a traced value (eqx.tree_at keeps the pytree)."""
-    return eqx.tree_at(lambda p: getattr(p, field), params, value)
+    """params with one field set to a (traced) value, the rest of the pytree kept.
+
+    The field's leaf is replaced in the flattened parameters (its index found once per
+    pytree structure): a few microseconds where `eqx.tree_at` takes ~150, and curves and
+    branches call this tens of thousands of times (docs/performance.md)."""
+    leaves, treedef = jax.tree.flatten(params)
+    index = _leaf_index(treedef, type(params), field)
+    if index is None:  # not a leaf of its own (a None field, a nested pytree): the general route
+        return eqx.tree_at(lambda p: getattr(p, field), params, value)
+    leaves[index] = value
+    return jax.tree.unflatten(treedef, leaves)
+
+
+@functools.cache
+def _leaf_index(treedef, cls, field: str) -> int | None:
+    """The index among `treedef`'s leaves of attribute `field` of the root, or None."""
+    marked = jax.tree.unflatten(treedef, list(range(treedef.num_leaves)))
+    value = getattr(marked, field, None)
+    return value if isinstance(value, int) and not isinstance(value, bool) else None
 
 
 def _residual(model, opts, field, X, params, shift, ref, ref_direction):
@@ -58,7 +77,9 @@ def correct(model, opts: ShootingOptions, field: str, X_pred, tangent, params, s
     solver = optx.Newton(rtol=opts.newton_tol, atol=opts.newton_tol)
     args = (params, shift, ref, ref_direction)
     sol = optx.root_find(fn, solver, X_pred, args, max_steps=opts.max_newton, throw=False)
-    residual = jnp.max(jnp.abs(fn(sol.value, args)))
+    # the residual the termination test saw, at the iterate before the last step: evaluating
+    # fn once more at the result would cost a tenth of the correction, and no caller needs it
+    residual = jnp.max(jnp.abs(sol.state.f))
     ok = (sol.result == optx.RESULTS.successful) & jnp.all(jnp.isfinite(sol.value))
     return sol.value, ok, residual, sol.stats["num_steps"]
 

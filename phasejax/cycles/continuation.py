@@ -50,7 +50,7 @@ from .shooting import (
     ShootingOptions,
     amplitude,
     angle_shift,
-    jax_params,
+    device_params,
     orbit_samples_outside,
     pack,
 )
@@ -148,7 +148,7 @@ class _Stepper:
 
     def __init__(self, model, params, orbit: PeriodicOrbit, field: str, opts: ContinuationOptions):
         self.model, self.field, self.opts, self.sh = model, field, opts, opts.shooting
-        self.params = jax_params(params)
+        self.params = device_params(params)
         self.winding = orbit.winding
         self.shift = angle_shift(model, orbit.winding)
         self.dim = model.dim

@@ -60,7 +60,7 @@ from ..models import AbstractModel, ParameterError
 from . import _extended as ext
 from .continuation import Branch, ContinuationOptions, _Stepper, continue_orbit
 from .floquet import multipliers_of
-from .shooting import (PeriodicOrbit, ShootingOptions, angle_shift, jax_params, orbit_samples,
+from .shooting import (PeriodicOrbit, ShootingOptions, angle_shift, device_params, orbit_sampled_velocity,
                        orbit_samples_outside, return_residual, vector_field_at)
 from .special import SpecialPoint, _is_torus
 
@@ -294,7 +294,9 @@ def _correct(kind, model, opts, fields, chord: bool, Z_pred, tangent, args):
         solver = optx.Newton(rtol=opts.newton_tol, atol=opts.newton_tol)
         max_steps = opts.max_newton
     sol = optx.root_find(fn, solver, Z_pred, args, max_steps=max_steps, throw=False)
-    residual = jnp.max(jnp.abs(fn(sol.value, args)))
+    # the residual the termination test saw, at the iterate before the last step: evaluating
+    # fn once more at the result would cost a tenth of the correction, and no caller needs it
+    residual = jnp.max(jnp.abs(sol.state.f))
     ok = (sol.result == optx.RESULTS.successful) & jnp.all(jnp.isfinite(sol.value))
     return sol.value, ok, residual, sol.stats["num_steps"]
 
@@ -306,7 +308,7 @@ class _Curve:
 
     def __init__(self, model, params, kind, fields, winding, Z0, T_fixed, opts: CurveOptions):
         self.model, self.kind, self.fields, self.opts, self.sh = model, kind, fields, opts, opts.shooting
-        self.params = jax_params(params)
+        self.params = device_params(params)
         self.shift = angle_shift(model, winding)
         self.T_fixed = jnp.asarray(T_fixed, dtype=jnp.float64)
         self.pick = jnp.asarray([0, 3])
@@ -331,8 +333,9 @@ class _Curve:
 
     def params_at(self, Z):
         lam = Z[-3:-1] if self.kind in _TRAILING else Z[-2:]
-        return ext.with_value(ext.with_value(self.params, self.fields[0], jnp.asarray(float(lam[0]))),
-                              self.fields[1], jnp.asarray(float(lam[1])))
+        # numpy scalars: `jnp.asarray` of a float costs ~50 µs, and this runs at every evaluation
+        return ext.with_value(ext.with_value(self.params, self.fields[0], np.asarray(float(lam[0]))),
+                              self.fields[1], np.asarray(float(lam[1])))
 
     def lam(self, Z):
         return (Z[-3:-1] if self.kind in _TRAILING else Z[-2:]).astype(float)
@@ -618,8 +621,7 @@ def blowup_points(branch: Branch) -> list[SpecialPoint]:
 def _margin(model, params, state, period: float, sign: float, shooting: ShootingOptions, n: int):
     """min over n samples of one period of sign · v_b, and the time of that minimum after `state`."""
     orbit = PeriodicOrbit(np.asarray(state), float(period), 0, np.asarray(state)[None], True, 0.0, 0, params)
-    samples = orbit_samples(model, params, orbit, n, shooting)
-    v = sign * np.asarray(model.velocity(jnp.asarray(samples), jax_params(params)))
+    v = sign * orbit_sampled_velocity(model, params, orbit, n, shooting)
     i = int(np.argmin(v))
     return float(v[i]), i * float(period) / n
 

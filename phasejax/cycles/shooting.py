@@ -142,9 +142,20 @@ def return_residual(model: AbstractModel, opts: ShootingOptions, u, params, shif
 
 
 def jax_params(params):
-    """Parameter leaves as jax arrays, so that jitted solvers trace rather than
-    specialise on them (one compilation serves a whole branch)."""
-    return jax.tree_util.tree_map(jnp.asarray, params)
+    """Parameter leaves as arrays, so that jitted solvers trace rather than
+    specialise on them (one compilation serves a whole branch).
+
+    Arrays, numpy ones included (traced like jax arrays), pass as they are;
+    other leaves become jax arrays. This runs at every Floquet verdict and orbit
+    sample, and `jnp.asarray` costs ~10 µs on a jax array and ~50 µs on a float
+    (docs/performance.md, "Calls into compiled code")."""
+    return jax.tree_util.tree_map(lambda v: v if isinstance(v, (jax.Array, np.ndarray)) else jnp.asarray(v), params)
+
+
+def device_params(params):
+    """Every parameter leaf a jax array: for parameters that a branch or curve passes to
+    thousands of compiled calls, where a numpy leaf would be transferred at each (~8 µs)."""
+    return jax.tree_util.tree_map(lambda v: v if isinstance(v, jax.Array) else jnp.asarray(v), params)
 
 
 def _newton_solve(model, opts: ShootingOptions, u0, params, shift, ref, ref_direction):
@@ -286,6 +297,19 @@ def orbit_samples_outside(model: AbstractModel, params, orbit: PeriodicOrbit, n:
     samples, outside = _samples_outside(model, options, n, jnp.asarray(orbit.state), jnp.asarray(orbit.period),
                                         jax_params(params))
     return np.asarray(samples), bool(outside)
+
+
+@filter_jit
+def _sampled_velocity(model, opts: ShootingOptions, n: int, state, period, params):
+    return model.velocity(_samples(model, opts, n, state, period, params), params)
+
+
+def orbit_sampled_velocity(model: AbstractModel, params, orbit: PeriodicOrbit, n: int = 128,
+                           options: ShootingOptions = DEFAULT_SHOOTING) -> np.ndarray:
+    """The rolling velocity v_b at `orbit_samples`' n states, (n,), in one compiled call
+    (evaluated eagerly, `model.velocity` dispatches each of its operations separately)."""
+    return np.asarray(_sampled_velocity(model, options, n, jnp.asarray(orbit.state), jnp.asarray(orbit.period),
+                                        jax_params(params)))
 
 
 @filter_jit
