@@ -44,7 +44,7 @@ import numpy as np
 from .._display import html_table, text_table
 from ..models import AbstractModel, ParameterError
 from . import _extended as ext
-from .floquet import floquet
+from .floquet import floquet, monodromy_from_jacobian, multipliers_of
 from .shooting import (
     PeriodicOrbit,
     ShootingOptions,
@@ -152,6 +152,7 @@ class _Stepper:
         self.winding = orbit.winding
         self.shift = angle_shift(model, orbit.winding)
         self.dim = model.dim
+        self._jacobian_at = (None, None)  # (X, DF(X)) of the last tangent
 
     def _reference(self, X):
         return ext.reference(self.model, self.field, jnp.asarray(X), self.params)
@@ -166,6 +167,7 @@ class _Stepper:
         ref, ref_direction = self._reference(X)
         J = np.asarray(ext.jacobian(self.model, self.sh, self.field, jnp.asarray(X), self.params, self.shift,
                                     ref, ref_direction))
+        self._jacobian_at = (X, J)  # `point` takes the monodromy from it
         return ext.tangent_from(J, previous)
 
     def point(self, X, tangent_and_det) -> BranchPoint:
@@ -174,7 +176,11 @@ class _Stepper:
         params = ext.with_value(self.params, self.field, jnp.asarray(value))
         segments, T = np.asarray(X[:-2]).reshape(-1, self.dim), float(X[-2])
         orbit = PeriodicOrbit(segments[0], T, self.winding, segments, True, 0.0, 0, params)
-        fl = floquet(self.model, params, orbit, self.sh)
+        at, J = self._jacobian_at
+        if at is X:  # the monodromy is in DF(X), which the tangent at X needed: not integrated again
+            fl = multipliers_of(self.model, params, orbit.state, monodromy_from_jacobian(J[:, :-1], self.dim))
+        else:
+            fl = floquet(self.model, params, orbit, self.sh)
         samples, outside = orbit_samples_outside(self.model, params, orbit, 64, self.sh)
         bp = BranchPoint(value=value, state=segments[0], period=T, mean_velocity=orbit.mean_velocity(self.model),
                          amplitude=amplitude(self.model, samples) if not outside else math.nan,

@@ -59,7 +59,7 @@ from ..flow import flow_map
 from ..models import AbstractModel, ParameterError
 from . import _extended as ext
 from .continuation import Branch, ContinuationOptions, _Stepper, continue_orbit
-from .floquet import multipliers_of
+from .floquet import monodromy_from_jacobian, multipliers_of
 from .shooting import (PeriodicOrbit, ShootingOptions, angle_shift, device_params, orbit_sampled_velocity,
                        orbit_samples_outside, return_residual, vector_field_at)
 from .special import SpecialPoint, _is_torus
@@ -160,10 +160,7 @@ def _matrices(kind, model, opts, fields, Z, args):
     d = model.dim
     m = (u.shape[0] - 1) // d
     eye = jnp.eye(d)
-    M = eye
-    for i in range(m):
-        J = Fu[i * d:(i + 1) * d, i * d:(i + 1) * d] + (eye if m == 1 else 0.0)
-        M = J @ M
+    M = monodromy_from_jacobian(Fu, d)
     if kind == "fold":
         A = Fu
     elif kind == "period_doubling":

@@ -129,6 +129,19 @@ def monodromy(model, params, orbit: PeriodicOrbit, options: ShootingOptions = DE
     return out
 
 
+def monodromy_from_jacobian(Fu, dim: int):
+    """M = J_{m−1} ⋯ J_0 from the Jacobian F_u of the shooting residual with m segments
+    (`shooting.return_residual`): its diagonal blocks are the segments' J_i, except that a
+    single segment's block is M − I (its closure subtracts y_0). numpy or jax arrays."""
+    m = (Fu.shape[1] - 1) // dim
+    if m == 1:
+        return Fu[:dim, :dim] + np.eye(dim)
+    M = Fu[:dim, :dim]
+    for i in range(1, m):
+        M = Fu[i * dim:(i + 1) * dim, i * dim:(i + 1) * dim] @ M
+    return M
+
+
 def multipliers_of(model, params, state, M: np.ndarray) -> Floquet:
     """Multipliers, trivial one and verdict from a monodromy matrix M at `state`."""
     return multipliers_from(M, np.asarray(vector_field_at(model, jnp.asarray(state), jax_params(params)),
