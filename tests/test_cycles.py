@@ -68,6 +68,45 @@ def barrel_catalogue(barrel1):
     return catalogue(barrel1, barrel1.default_params(), n_ic=128, seed=0)
 
 
+def test_monodromy_from_the_shooting_jacobian_is_the_integrated_one():
+    """The continuation takes M from the diagonal blocks of DF; `monodromy` integrates the
+    variational equations segment by segment: the same M, and the exact multiplier."""
+    import jax
+
+    from phasejax.cycles.floquet import monodromy, monodromy_from_jacobian
+    from phasejax.cycles.shooting import angle_shift, jax_params, pack, return_residual, vector_field_at
+
+    model = StuartLandau()
+    p = model.default_params().replace(mu=0.7, omega=2.0)
+    for segments in (1, 3):
+        opts = ShootingOptions(n_segments=segments)
+        orbit = shoot(model, p, [1.0, 0.2], 3.0, options=opts)
+        jp = jax_params(p)
+        f = vector_field_at(model, jnp.asarray(orbit.state), jp)
+        Fu = jax.jacfwd(lambda u: return_residual(model, opts, u, jp, angle_shift(model, 0), jnp.asarray(orbit.state),
+                                                  f / jnp.linalg.norm(f)))(pack(orbit.segments, orbit.period))
+        M = np.asarray(monodromy_from_jacobian(np.asarray(Fu), model.dim))
+        assert np.max(np.abs(M - monodromy(model, p, orbit, opts))) < 1e-12
+        mu = np.sort(np.abs(np.linalg.eigvals(M)))
+        assert mu[0] == pytest.approx(math.exp(-2 * 0.7 * math.pi), rel=1e-7) and mu[1] == pytest.approx(1.0, abs=1e-9)
+
+
+def test_with_value_replaces_one_field_as_tree_at_does():
+    import equinox as eqx
+
+    from phasejax.cycles._extended import with_value
+
+    model = StuartLandau()
+    p = model.default_params().replace(mu=0.7, omega=2.0)
+    for field in p.field_names():
+        ours, reference = with_value(p, field, jnp.asarray(-3.0)), eqx.tree_at(lambda q: getattr(q, field), p,
+                                                                               jnp.asarray(-3.0))
+        assert type(ours) is type(reference)
+        assert {k: float(getattr(ours, k)) for k in p.field_names()} == \
+            {k: float(getattr(reference, k)) for k in p.field_names()}
+        assert float(getattr(ours, field)) == -3.0
+
+
 @pytest.fixture(scope="module")
 def rolling11(barrel1, barrel_catalogue):
     return seed_orbit(barrel1, barrel1.default_params(), "1:1", cat=barrel_catalogue)

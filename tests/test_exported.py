@@ -1,5 +1,6 @@
 """phasejax/_exported.py: `filter_jit` keeps traced programs across processes (`jax.export`)."""
 
+import math
 import os
 import subprocess
 import sys
@@ -66,6 +67,20 @@ def test_each_shape_dtype_and_static_value_has_its_own_file(exports, fixed_rod):
     out, total = f(fixed_rod, jnp.ones(4, dtype=jnp.float32), 2)
     assert out.dtype == jnp.float32 and float(total) == 4.0
 
+
+
+def test_the_memo_tells_weak_types_and_static_values_apart(exports, fixed_rod):
+    """A call that finds its program in the wrapper's memo (its fast path) runs the program
+    of its own arguments: a weakly typed scalar, a numpy one and another static value each
+    have theirs; a new value of the same kind does not trace again."""
+    f = filter_jit(_scaled)
+    traces.clear()
+    weak, strong = f(fixed_rod, jnp.asarray(0.5), 2), f(fixed_rod, np.asarray(0.5), 2)
+    cubed, again = f(fixed_rod, jnp.asarray(0.5), 3), f(fixed_rod, jnp.asarray(0.7), 2)
+    assert traces == [2, 2, 3] and len(list(exports.iterdir())) == 3
+    assert weak[0].weak_type and not strong[0].weak_type
+    for out, x, power in ((weak, 0.5, 2), (strong, 0.5, 2), (cubed, 0.5, 3), (again, 0.7, 2)):
+        assert float(out[0]) == pytest.approx(3.0 * math.sin(x) ** power, rel=1e-15)
 
 def test_untrusted_arguments_and_tracers_take_equinox_path(exports):
     f = filter_jit(_scaled)

@@ -29,7 +29,7 @@ def with_value(params, field: str, value):
     """params with one field set to a (traced) value, the rest of the pytree kept.
 
     The field's leaf is replaced in the flattened parameters (its index found once per
-    pytree structure): a few microseconds where `eqx.tree_at` takes ~150, and curves and
+    pytree structure): ~20 µs where `eqx.tree_at` takes ~150, and curves and
     branches call this tens of thousands of times (docs/performance.md)."""
     leaves, treedef = jax.tree.flatten(params)
     index = _leaf_index(treedef, type(params), field)
