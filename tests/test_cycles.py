@@ -106,6 +106,16 @@ def test_with_value_replaces_one_field_as_tree_at_does():
             {k: float(getattr(reference, k)) for k in p.field_names()}
         assert float(getattr(ours, field)) == -3.0
 
+    class WithStatic(eqx.Module):  # a static field is no leaf: it is not mistaken for one
+        x: float
+        y: float
+        n: int = eqx.field(static=True, default=1)
+
+    q = with_value(WithStatic(0.5, 2.0), "y", jnp.asarray(7.0))
+    assert (float(q.x), float(q.y), q.n) == (0.5, 7.0, 1)
+    with pytest.raises(Exception):  # noqa: B017  (as eqx.tree_at: a static field cannot be replaced)
+        with_value(WithStatic(0.5, 2.0), "n", jnp.asarray(7.0))
+
 
 @pytest.fixture(scope="module")
 def rolling11(barrel1, barrel_catalogue):

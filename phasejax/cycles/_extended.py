@@ -39,12 +39,22 @@ def with_value(params, field: str, value):
     return jax.tree.unflatten(treedef, leaves)
 
 
+class _Mark:
+    """A placeholder leaf that knows its index (no static field can hold one)."""
+
+    def __init__(self, index: int):
+        self.index = index
+
+
 @functools.cache
 def _leaf_index(treedef, cls, field: str) -> int | None:
-    """The index among `treedef`'s leaves of attribute `field` of the root, or None."""
-    marked = jax.tree.unflatten(treedef, list(range(treedef.num_leaves)))
-    value = getattr(marked, field, None)
-    return value if isinstance(value, int) and not isinstance(value, bool) else None
+    """The index among `treedef`'s leaves of attribute `field` of the root, or None (a static
+    field, a nested pytree, or a pytree class that will not unflatten placeholders)."""
+    try:
+        value = getattr(jax.tree.unflatten(treedef, [_Mark(i) for i in range(treedef.num_leaves)]), field, None)
+    except Exception:  # noqa: BLE001  (a user's pytree that checks its leaves: the general route)
+        return None
+    return value.index if isinstance(value, _Mark) else None
 
 
 def _residual(model, opts, field, X, params, shift, ref, ref_direction):
