@@ -32,7 +32,7 @@ def with_value(params, field: str, value):
     pytree structure): ~20 µs where `eqx.tree_at` takes ~150, and curves and
     branches call this tens of thousands of times (docs/performance.md)."""
     leaves, treedef = jax.tree.flatten(params)
-    index = _leaf_index(treedef, type(params), field)
+    index = _leaf_index(treedef, field)
     if index is None:  # not a leaf of its own (a None field, a nested pytree): the general route
         return eqx.tree_at(lambda p: getattr(p, field), params, value)
     leaves[index] = value
@@ -47,7 +47,7 @@ class _Mark:
 
 
 @functools.cache
-def _leaf_index(treedef, cls, field: str) -> int | None:
+def _leaf_index(treedef, field: str) -> int | None:
     """The index among `treedef`'s leaves of attribute `field` of the root, or None (a static
     field, a nested pytree, or a pytree class that will not unflatten placeholders)."""
     try:
