@@ -20,7 +20,7 @@ RK4_RATE = {"fixed_rod": 30e6, "barrel1": 20e6, "barrel2": 10e6}
 ADAPTIVE_SLOWDOWN = 20.0   # vmapped diffrax Tsit5 ran ~25x slower than RK4 (docs/performance.md)
 ADAPTIVE_DT = 0.01         # assumed mean step of an adaptive solver (s)
 CERTIFY_S_PER_CELL = 0.1   # fig2: ~150 s of certification over 2 500 cells
-BORDERS_S_PER_BRANCH = 90.0  # measured 25-37 s a branch (fig2 364 s for 12; quick 75-82 s for 3), kept
+BORDERS_S_PER_BRANCH = 90.0  # measured 21-22 s a branch (fig2 256 s for 12; quick 65 s for 3), kept
 
 
 def estimate(job) -> dict:
