@@ -291,8 +291,10 @@ def run_benchmark(quick: bool = False, n_scipy: int | None = None, log=print, si
 def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1_size: tuple | None = None,
                                 directory=None) -> dict:
     """A phase-diagram job's wall time over the wall time of W1's ``numba_rk4`` row, both
-    measured in this process one after the other (issue 13's target is this ratio: the
-    machine's speed cancels).
+    measured in this process (issue 13's target is this ratio: the machine's speed
+    cancels). numba's W1 is timed once before the job and once after it, and the ratio
+    uses the mean of the two: between processes W1 alone moved by 10-20 %, and a drift
+    of the machine's speed during the job then meets both sides.
 
     `rows` None: the job as shipped (its Hopf line, certification and borders, compiles
     included; the persistent compilation cache as it is), its wall time from
@@ -318,8 +320,8 @@ def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1
     y0 = sample_box(model, default_box(model, params, scaled=False), n, seed=0)
     log("bench: numba_rk4 (W1) ...")
     numba_natural, _ = _numba_kernels()
-    _, steps, numba_wall, numba_compile, _ = _numba(numba_natural, params, y0, t1)
-    log(f"bench: numba_rk4: {numba_wall:.2f} s")
+    _, steps, numba_before, numba_compile, _ = _numba(numba_natural, params, y0, t1)
+    log(f"bench: numba_rk4: {numba_before:.2f} s")
 
     spec = yaml.safe_load(open(job_path).read())
     if spec.get("kind") != "phase_diagram":
@@ -353,6 +355,10 @@ def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1
         start = time.perf_counter()
         _, summary = run_job(job, folder, log=lambda _: None)
         wall = time.perf_counter() - start
+    log("bench: numba_rk4 (W1) again ...")
+    _, _, numba_after, _, _ = _numba(numba_natural, params, y0, t1)
+    log(f"bench: numba_rk4: {numba_after:.2f} s")
+    numba_wall = 0.5 * (numba_before + numba_after)
     scale = len(axis) / measured_rows
     estimate = wall * scale
     borders = summary["borders_s"]
@@ -364,8 +370,9 @@ def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1
         "borders_s": borders,
         "ratio_without_borders": None if borders is None else round((wall - borders) / numba_wall, 3),
         # four significant figures, not three decimals: a small W1 runs in well under a millisecond
-        "numba_rk4": {"wall_s": float(f"{numba_wall:.4g}"), "compile_s": round(numba_compile, 3), "steps": steps,
-                      "n_trajectories": n, "t1": t1},
+        "numba_rk4": {"wall_s": float(f"{numba_wall:.4g}"),
+                      "runs_s": [float(f"{w:.4g}") for w in (numba_before, numba_after)],
+                      "compile_s": round(numba_compile, 3), "steps": steps, "n_trajectories": n, "t1": t1},
         "ratio": round(estimate / numba_wall, 3),
         "machine": _machine(),
     }

@@ -73,6 +73,9 @@ def test_phase_diagram_workload_reports_the_job_over_numba_ratio(tmp_path):
     assert 16 <= out["trajectories_measured"] <= 16 + 2
     assert out["borders_s"] is None and out["ratio_without_borders"] is None  # rows: no borders
     assert out["numba_rk4"]["steps"] == 16 * 100  # W1's numba loop at dt = 0.01 to t = 1
+    # W1 timed before and after the job; the ratio's denominator is their mean
+    before, after = out["numba_rk4"]["runs_s"]
+    assert out["numba_rk4"]["wall_s"] == pytest.approx(0.5 * (before + after), rel=2e-3)
     json.dumps(out)
     with pytest.raises(ValueError, match="rows = 3"):
         run_phase_diagram_benchmark(path, rows=3, log=lambda _: None, w1_size=(16, 1.0))
@@ -85,7 +88,7 @@ def test_bench_phase_diagram_option_prints_the_ratio(capsys, monkeypatch, tmp_pa
     seen = {}
     canned = {"job": "fig2", "rows": 50, "rows_measured": 5, "whole_job": False, "phase_diagram_wall_s": 20.0,
               "phase_diagram_wall_extrapolated_s": 200.0, "trajectories_measured": 17000,
-              "numba_rk4": {"wall_s": 25.0}, "ratio": 8.0}
+              "numba_rk4": {"wall_s": 25.0, "runs_s": [24.0, 26.0]}, "ratio": 8.0}
     monkeypatch.setattr(phasejax.bench, "run_phase_diagram_benchmark",
                         lambda path, rows, log: seen.update(path=path, rows=rows) or canned)
     job = tmp_path / "job.yaml"
@@ -93,7 +96,9 @@ def test_bench_phase_diagram_option_prints_the_ratio(capsys, monkeypatch, tmp_pa
     with pytest.raises(SystemExit) as done:
         main(["bench", "--phase-diagram", str(job), "--rows", "5"])
     assert done.value.code == 0 and seen == {"path": str(job), "rows": 5}
-    assert "5 of 50 rows, extrapolated to 200.0 s" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "5 of 50 rows, extrapolated to 200.0 s" in printed
+    assert "25.00 s (mean of 24.00 s before and 26.00 s after)" in printed
     with pytest.raises(SystemExit) as done:
         main(["bench", "--rows", "5"])
     assert done.value.code != 0

@@ -81,5 +81,7 @@ def _phase_diagram_ratio(path, rows, quick, json_output, quiet):
     estimate = out["phase_diagram_wall_extrapolated_s"]
     what = "the whole job" if out["whole_job"] else \
         f"{out['rows_measured']} of {out['rows']} rows, extrapolated to {estimate:.1f} s"
+    before, after = out["numba_rk4"]["runs_s"]
     print(f"{out['job']}: {out['phase_diagram_wall_s']:.2f} s ({what}, {out['trajectories_measured']} trajectories); "
-          f"numba_rk4 on W1: {out['numba_rk4']['wall_s']:.2f} s; ratio {out['ratio']:.2f}")
+          f"numba_rk4 on W1: {out['numba_rk4']['wall_s']:.2f} s (mean of {before:.2f} s before and {after:.2f} s "
+          f"after); ratio {out['ratio']:.2f}")
