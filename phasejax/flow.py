@@ -629,6 +629,19 @@ def check_run(model: AbstractModel, y0, t0: float, t1: float, window: float | No
 MIN_CHUNK = 256
 
 
+def padded_size(n: int) -> int:
+    """n rounded up to a power of two, at least 64: the batch sizes the compiled helpers
+    of the attractor search see, so that a process compiles few shapes (a new size is a
+    new compile, ~50 ms each even for a few eager operations)."""
+    return max(64, 1 << (n - 1).bit_length())
+
+
+def padded_take(n: int) -> np.ndarray:
+    """Indices 0 … n−1 padded with n−1 to `padded_size(n)`: x[padded_take(len(x))] pads
+    any batch by repeating its last row, and out[:n] drops the padding again."""
+    return np.minimum(np.arange(padded_size(n)), n - 1)
+
+
 def chunk_spans(n: int, chunk_size: int) -> list[tuple[int, int, int]]:
     """How `integrate` cuts a batch of n: (start, stop, compiled size) per call.
 
@@ -648,7 +661,7 @@ def chunk_spans(n: int, chunk_size: int) -> list[tuple[int, int, int]]:
         spans.append((start, start + size, size))
         start += size
     if start < n:
-        spans.append((start, n, min(chunk_size, max(64, 1 << (n - start - 1).bit_length()))))
+        spans.append((start, n, min(chunk_size, padded_size(n - start))))
     return spans
 
 

@@ -153,3 +153,23 @@ def test_no_cycle_converging_gives_not_converged_not_an_error(barrel1):
     jobs = [_Job(cell=0, entry=0, state=np.array([0.0, 3.0, 0.1, 0.0, 0.0]), period=100.0, winding=1, q=1)]
     certs = _cycle_certificates(barrel1, params, jobs, CertifyOptions(max_period=60.0))
     assert [c.verdict for c in certs] == [NOT_CONVERGED]
+
+
+def test_domain_check_of_a_padded_batch_matches_the_rods_ends(barrel1):
+    """`_inside` (one compiled call on a batch padded to a power of two) says a cell's
+    states are inside exactly when all are finite with |x| <= R at that cell's R."""
+    import numpy as np
+
+    from phasejax.attractors.certify import _inside
+
+    rng = np.random.default_rng(3)
+    K, n = 7, 11  # 77 rows, padded to 128
+    R = np.linspace(0.3, 0.6, K)
+    params = type(barrel1.default_params())(**dict(barrel1.default_params().as_dict(), R=R))
+    states = rng.normal(size=(K, n, 5)) * 0.05
+    states[2, 4, 2] = R[2] * 1.01  # one ball just past its rod's end
+    states[5, 0, 2] = -R[5] * 0.99  # just inside
+    states[6, 3, 1] = np.nan  # not finite
+    expected = np.all(np.abs(states[:, :, 2]) <= R[:, None], axis=1) & np.all(np.isfinite(states), axis=(1, 2))
+    assert list(expected) == [True, True, False, True, True, True, False]
+    assert list(_inside(barrel1, params, states)) == list(expected)

@@ -390,3 +390,11 @@ def test_chunk_spans_cover_the_batch_in_few_shapes_with_little_padding():
         assert all(e - s <= size <= chunk_size for s, e, size in spans)
         assert sum(sizes) - n < MIN_CHUNK
     assert chunk_spans(3600, 4096) == [(0, 2048, 2048), (2048, 3072, 1024), (3072, 3584, 512), (3584, 3600, 64)]
+
+
+def test_padded_take_pads_to_a_power_of_two_by_repeating_the_last_row():
+    from phasejax.flow import padded_size, padded_take
+
+    assert [padded_size(n) for n in (1, 63, 64, 65, 1000, 1024, 1025)] == [64, 64, 64, 128, 1024, 1024, 2048]
+    take = padded_take(70)
+    assert len(take) == 128 and list(take[:70]) == list(range(70)) and set(take[70:]) == {69}

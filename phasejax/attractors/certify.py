@@ -62,7 +62,7 @@ import numpy as np
 from ..bifurcations.equilibria import find_equilibria
 from ..cycles.floquet import floquet_batch, stacked_params
 from ..cycles.shooting import PeriodicOrbit, ShootingOptions, angle_shift, jax_params, shoot_batch
-from ..flow import flow_map
+from ..flow import flow_map, padded_take
 from ..models import AbstractModel, ParameterError
 from .detect import embed
 from .kinds import Kind
@@ -162,10 +162,19 @@ def _inside(model, params, states: np.ndarray) -> np.ndarray:
     K, n = states.shape[:2]
     if K == 0:
         return np.zeros(0, dtype=bool)
-    point = jax_params(jax.tree_util.tree_map(lambda leaf: np.repeat(np.asarray(leaf), n), params))
-    rows = states.reshape(K * n, -1)
-    outside = np.asarray(model.outside_domain(jnp.asarray(np.nan_to_num(rows).T), point)).reshape(K, n)
+    # one compiled call on a padded batch: evaluated eagerly on K·n rows, every new K·n
+    # compiled each of the domain test's operations again (~0.4 s a fig2 row)
+    take = padded_take(K * n)
+    point = jax_params(jax.tree_util.tree_map(lambda leaf: np.repeat(np.broadcast_to(leaf, (K,)), n)[take], params))
+    rows = np.nan_to_num(states.reshape(K * n, -1))[take]
+    outside = np.asarray(_outside_rows(model, jnp.asarray(rows), point))[:K * n].reshape(K, n)
     return np.all(np.isfinite(states), axis=(1, 2)) & ~outside.any(axis=1)
+
+
+@eqx.filter_jit
+def _outside_rows(model, states, params):
+    """`model.outside_domain` at states (m, dim), params leaves (m,)."""
+    return model.outside_domain(states.T, params)
 
 
 @eqx.filter_jit

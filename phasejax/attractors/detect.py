@@ -53,6 +53,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..flow import padded_take
 from ..models import AbstractModel
 
 # |v_b| below this (m/s) is "not moving" when deciding whether v_b changes sign.
@@ -132,8 +133,7 @@ def zigzag_reversals(x, hysteresis, lead, start, stop):
     idx = np.arange(T)
     inside = (idx >= lead[:, None]) & (idx <= stop[:, None])
     delta = hysteresis * (np.where(inside, x, -np.inf).max(axis=1) - np.where(inside, x, np.inf).min(axis=1))
-    # rows padded to a power of two (at least 64), so that few shapes are compiled
-    take = np.minimum(np.arange(max(64, 1 << (n - 1).bit_length())), n - 1)
+    take = padded_take(n)  # few compiled shapes
     counts = _zigzag_scan(x[take].T, delta[take], lead[take], start[take], stop[take])
     return np.asarray(counts)[:n].astype(int)
 

@@ -22,7 +22,7 @@ import equinox as eqx
 import jax
 import numpy as np
 
-from ..flow import AbstractEngine, RungeKutta, Status, integrate
+from ..flow import AbstractEngine, RungeKutta, Status, integrate, padded_take
 from ..models import AbstractModel, ParameterError
 from .classify import Outcome, classify_settled, classify_unsettled, from_status
 from .detect import Features, describe_windows
@@ -109,9 +109,8 @@ def _field_of(model, params):
     """`describe_windows`' field(rows, states): f at states of the trajectories `rows`,
     padded to a power of two (at least 64) so that few shapes are compiled."""
     def field(rows, states):
-        m = len(rows)
-        take = np.minimum(np.arange(max(64, 1 << (m - 1).bit_length())), m - 1)
-        return np.asarray(_vector_field_rows(model, _take(params, rows[take]), states[take]))[:m]
+        take = padded_take(len(rows))
+        return np.asarray(_vector_field_rows(model, _take(params, rows[take]), states[take]))[:len(rows)]
     return field
 
 
