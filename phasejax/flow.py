@@ -632,7 +632,9 @@ MIN_CHUNK = 256
 def padded_size(n: int) -> int:
     """n rounded up to a power of two, at least 64: the batch sizes the compiled helpers
     of the attractor search see, so that a process compiles few shapes (a new size is a
-    new compile, ~50 ms each even for a few eager operations)."""
+    new compile, or at least a load from the persistent cache: tens of ms)."""
+    if n < 1:
+        raise ValueError(f"padded_size: n = {n}; at least one row is needed")
     return max(64, 1 << (n - 1).bit_length())
 
 

@@ -173,3 +173,4 @@ def test_domain_check_of_a_padded_batch_matches_the_rods_ends(barrel1):
     expected = np.all(np.abs(states[:, :, 2]) <= R[:, None], axis=1) & np.all(np.isfinite(states), axis=(1, 2))
     assert list(expected) == [True, True, False, True, True, True, False]
     assert list(_inside(barrel1, params, states)) == list(expected)
+    assert list(_inside(barrel1, params, states[:, :0])) == [True] * K  # no states: none outside

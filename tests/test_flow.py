@@ -398,3 +398,5 @@ def test_padded_take_pads_to_a_power_of_two_by_repeating_the_last_row():
     assert [padded_size(n) for n in (1, 63, 64, 65, 1000, 1024, 1025)] == [64, 64, 64, 128, 1024, 1024, 2048]
     take = padded_take(70)
     assert len(take) == 128 and list(take[:70]) == list(range(70)) and set(take[70:]) == {69}
+    with pytest.raises(ValueError, match="n = 0"):
+        padded_take(0)

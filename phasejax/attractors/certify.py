@@ -160,10 +160,11 @@ def _inside(model, params, states: np.ndarray) -> np.ndarray:
     """Whether every state states[k, j] (finite) lies in the model's domain at
     parameter point k (`params` leaves of shape (K,)), one batched call."""
     K, n = states.shape[:2]
-    if K == 0:
-        return np.zeros(0, dtype=bool)
+    if K * n == 0:
+        return np.ones(K, dtype=bool)  # no states: none outside
     # one compiled call on a padded batch: evaluated eagerly on K·n rows, every new K·n
-    # compiled each of the domain test's operations again (~0.4 s a fig2 row)
+    # compiled each of the domain test's operations again (a few shapes now; no wall-time
+    # gain was measurable, docs/performance.md)
     take = padded_take(K * n)
     point = jax_params(jax.tree_util.tree_map(lambda leaf: np.repeat(np.broadcast_to(leaf, (K,)), n)[take], params))
     rows = np.nan_to_num(states.reshape(K * n, -1))[take]
