@@ -166,7 +166,7 @@ def _inside(model, params, states: np.ndarray) -> np.ndarray:
     # compiled each of the domain test's operations again (a few shapes now; no wall-time
     # gain was measurable, docs/performance.md)
     take = padded_take(K * n)
-    point = jax_params(jax.tree_util.tree_map(lambda leaf: np.repeat(np.broadcast_to(leaf, (K,)), n)[take], params))
+    point = jax_params(_take(params.broadcast((K,)), take // n))  # row r is a state of cell r // n
     rows = np.nan_to_num(states.reshape(K * n, -1))[take]
     outside = np.asarray(_outside_rows(model, jnp.asarray(rows), point))[:K * n].reshape(K, n)
     return np.all(np.isfinite(states), axis=(1, 2)) & ~outside.any(axis=1)
