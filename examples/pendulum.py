@@ -41,7 +41,7 @@ from typing import ClassVar
 
 import jax.numpy as jnp
 
-from phasejax.models import AbstractModel, AbstractParams
+from phasejax.models import AbstractModel, AbstractParams, Quantity
 
 
 class PendulumParams(AbstractParams):
@@ -62,6 +62,7 @@ class DrivenPendulum(AbstractModel):
 
     name: ClassVar[str] = "driven_pendulum"
     rolls: ClassVar[bool] = True  # it has a rotation observable: ω, and ⟨ω⟩ from the unwrapped θ
+    velocity_quantity: ClassVar[Quantity] = Quantity("angular velocity", "ω", "rad/s")
 
     @property
     def state_names(self):
@@ -70,6 +71,10 @@ class DrivenPendulum(AbstractModel):
     @property
     def angle_indices(self):
         return (0,)
+
+    @property
+    def state_units(self):
+        return ("rad", "rad/s", "", "")  # the drive's (c, s) is a point on the unit circle
 
     def default_params(self) -> PendulumParams:
         return PendulumParams()

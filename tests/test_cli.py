@@ -71,7 +71,8 @@ def test_console_script_runs():
                           "--y0", "0,1,0.1,0,0,0,0,0", "--t1", "2", "--window", "1"],
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    assert "status ok" in out.stdout and "mean velocity" in out.stdout
+    assert "status ok" in out.stdout and "mean barrel velocity" in out.stdout and "<v_b> = " in out.stdout
+    assert out.stdout.rstrip().endswith("m/s")
 
 
 def test_attractors_json(capsys):

@@ -1,5 +1,7 @@
 """What result objects show in a terminal (repr) and in Jupyter (_repr_html_, a table)."""
 
+import dataclasses
+
 import numpy as np
 
 import phasejax
@@ -8,6 +10,8 @@ from phasejax.cycles.continuation import Branch, BranchPoint
 from phasejax.cycles.floquet import Floquet
 from phasejax.cycles.shooting import PeriodicOrbit
 from phasejax.cycles.special import SpecialPoint
+from phasejax.models import Barrel, Quantity
+from phasejax.models._base import GENERIC_VELOCITY
 
 
 def test_flow_result_status_names_and_repr(barrel1):
@@ -36,7 +40,8 @@ def test_catalogue_repr_is_a_table():
                     attractors=[_attractor(), _attractor(direction=-1, mean_velocity=-3.3203),
                                 _attractor(kind="cycle", label="0:1", direction=0, mean_velocity=0.0,
                                            symmetry_class=1, certified="unstable", max_multiplier=1.2)],
-                    labels=np.zeros(256, dtype=int), stats={}, certified=True, n_r_sampled=2)
+                    labels=np.zeros(256, dtype=int), stats={}, certified=True, n_r_sampled=2,
+                    velocity=Barrel.velocity_quantity, amplitude_units=Barrel().amplitude_units)
     text = repr(cat)
     first, header, *rows = text.splitlines()
     assert first.startswith("Catalogue(barrel1 at a = 1.9, eps = 0.25: 256 initial conditions, seed 0, certified;")
@@ -45,6 +50,10 @@ def test_catalogue_repr_is_a_table():
     assert rows[1].split()[:5] == ["0", "rolling", "1:1", "-1", "-3.3203"]
     html = cat._repr_html_()
     assert html.count("<tr>") == 4 and "<td>unstable</td>" in html and "&lt;v_b&gt; m/s" in html
+    assert "ampl m" in header and cat.as_dict()["units"] == {"mean_velocity": "m/s", "period": "s", "amplitude": "m"}
+    # a catalogue that was not told its model's velocity says so, in no units
+    plain = dataclasses.replace(cat, velocity=GENERIC_VELOCITY, amplitude_units="")
+    assert "&lt;v&gt;</th>" in plain._repr_html_() and "m/s" not in repr(plain).splitlines()[1]
 
 
 def test_orbit_floquet_and_branch_repr():
@@ -68,8 +77,10 @@ def test_orbit_floquet_and_branch_repr():
     fold = SpecialPoint(type="fold", value=0.975487, state=np.zeros(5), period=1.0433, mean_velocity=6.0224,
                         multipliers=mu, max_multiplier=0.999999, amplitude=0.5, tolerance=5e-14, test_value=0.0)
     branch = Branch(param="eps", label="1:1", points=[point(v) for v in (0.25, 0.5, 0.97)],
-                    special_points=[fold], stop_reason="step_limit")
+                    special_points=[fold], stop_reason="step_limit",
+                    velocity=Quantity("angular velocity", "ω", "rad/s"))
     first, header, row = repr(branch).splitlines()
+    assert "<ω> rad/s" in header and branch.as_dict()["units"]["mean_velocity"] == "rad/s"
     assert first == ("Branch(branch 1:1 in eps: 3 points (2 stable), eps 0.25 .. 0.97; 1 special points; "
                      "stop: step_limit)")
     assert row.split()[:2] == ["fold", "0.975487"]

@@ -104,6 +104,8 @@ def test_catalogue_finds_the_fixpoint_and_the_rotation(toy_catalogue):
     assert rotation.period == pytest.approx(period, rel=1e-6)
     assert rotation.mean_velocity == pytest.approx(2 * math.pi / period, rel=1e-6)
     assert sum(a.basin_fraction for a in toy_catalogue.attractors) == pytest.approx(1.0)
+    header = repr(toy_catalogue).splitlines()[1]  # named by the model's hooks
+    assert "<ω> rad/s" in header and "ampl rad/s" in header and "m/s" not in header
 
 
 def test_cycle_multipliers_against_the_divergence(capsys):
@@ -119,6 +121,8 @@ def test_cycle_multipliers_against_the_divergence(capsys):
     assert moduli[0] == pytest.approx(math.exp(-DAMPING * period), rel=1e-6)
     assert moduli[1] == pytest.approx(1.0, abs=1e-6)
     assert result["mean_velocity"] == pytest.approx(2 * math.pi / period, rel=1e-9)
+    # the model's own velocity and units, not the barrel's
+    assert result["units"] == {"mean_velocity": "rad/s", "period": "s", "state": ["rad", "rad/s"]}
 
 
 def test_yaml_phase_diagram_job_of_a_file_model(tmp_path):
@@ -141,6 +145,8 @@ output: {{figures: false}}
     assert ds["n_nonrolling"].values.tolist() == [1, 0]  # the fixpoint, only below F = 1
     periods = ds["attractor_period"].sel(torque=1.2).values
     assert np.nanmax(periods) == pytest.approx(rotation_period(1.2), rel=1e-5)
+    assert ds["attractor_velocity"].attrs["units"] == ds["mean_speed"].attrs["units"] == "rad/s"
+    assert ds["attractor_velocity"].attrs["long_name"] == "mean angular velocity <ω>"
 
 
 def test_the_documented_example_and_its_job_validate(monkeypatch):

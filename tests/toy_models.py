@@ -5,7 +5,7 @@ from typing import ClassVar
 
 import jax.numpy as jnp
 
-from phasejax.models import AbstractModel, AbstractParams
+from phasejax.models import AbstractModel, AbstractParams, Quantity
 
 
 class OscillatorParams(AbstractParams):
@@ -216,6 +216,11 @@ class TorquedPendulum(DrivenPendulum):
 
     name: ClassVar[str] = "torqued_pendulum"
     rolls: ClassVar[bool] = True
+    velocity_quantity: ClassVar[Quantity] = Quantity("angular velocity", "ω", "rad/s")
+
+    @property
+    def state_units(self):
+        return ("rad", "rad/s")
 
     def default_params(self):
         return TorquedParams()

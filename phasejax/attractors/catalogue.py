@@ -12,6 +12,7 @@ import numpy as np
 
 from .._display import html_table, text_table, value_text
 from ..models import AbstractModel, ParameterError
+from ..models._base import GENERIC_VELOCITY, Quantity
 from .classify import Outcome
 from .group import group_outcomes, same_motion_group, symmetry_classes
 from .kinds import Kind
@@ -63,6 +64,8 @@ class Catalogue:
     certified: bool = False  # entries refined by Newton (`certify`), merged where one orbit
     n_r_sampled: int | None = None  # n_r before certification (None: not certified, then n_r)
     statuses: np.ndarray | None = None  # how each initial condition's integration ended (flow.Status codes)
+    velocity: Quantity = GENERIC_VELOCITY  # what the model's mean velocity is (the model's `velocity_quantity`)
+    amplitude_units: str = ""  # the model's `amplitude_units`
 
     def _classes(self, counted) -> int:
         """Symmetry classes of the kinds `counted(kind)` holds for; once certified, of certified stable
@@ -87,8 +90,9 @@ class Catalogue:
     def _count(self, kind) -> int:
         return sum(a.count for a in self.attractors if a.kind == kind)
 
-    _COLUMNS = ("class", "kind", "label", "dir", "<v_b> m/s", "period s", "ampl m", "basin", "± se", "certified",
-                "max|mu|")
+    def _columns(self) -> tuple[str, ...]:
+        return ("class", "kind", "label", "dir", self.velocity.heading(), "period s",
+                f"ampl {self.amplitude_units}".rstrip(), "basin", "± se", "certified", "max|mu|")
 
     def _rows(self):
         return [(a.symmetry_class, a.kind, a.label, a.direction, a.mean_velocity, a.period, a.amplitude,
@@ -106,10 +110,10 @@ class Catalogue:
                   f"diverged = {self._count(Kind.DIVERGED)}")
 
     def __repr__(self) -> str:
-        return f"Catalogue({self._title()})\n" + text_table(self._COLUMNS, self._rows())
+        return f"Catalogue({self._title()})\n" + text_table(self._columns(), self._rows())
 
     def _repr_html_(self) -> str:
-        return html_table(self._COLUMNS, self._rows(), caption=self._title())
+        return html_table(self._columns(), self._rows(), caption=self._title())
 
     def as_dict(self) -> dict:
         return {
@@ -118,6 +122,7 @@ class Catalogue:
             "certified": self.certified, "n_backforth": self.n_backforth, "n_nonrolling": self.n_nonrolling,
             "n_unresolved": self._count(Kind.UNRESOLVED), "n_diverged": self._count(Kind.DIVERGED),
             "attractors": [a.as_dict() for a in self.attractors], "stats": self.stats,
+            "units": {"mean_velocity": self.velocity.units, "period": "s", "amplitude": self.amplitude_units},
         }
 
 
@@ -164,7 +169,8 @@ def _assemble(model: AbstractModel, params_dict: dict, outcomes: list[Outcome], 
     for a in attractors:  # classes numbered in order of appearance in the sorted list
         a.symmetry_class = class_ids.setdefault(a.symmetry_class, len(class_ids))
     statuses = np.array([o.status for o in outcomes], dtype=np.int8)
-    return Catalogue(model.name, params_dict, n, seed, attractors, labels, stats, statuses=statuses)
+    return Catalogue(model.name, params_dict, n, seed, attractors, labels, stats, statuses=statuses,
+                     velocity=model.velocity_quantity, amplitude_units=model.amplitude_units)
 
 
 def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes: dict, options,
@@ -223,8 +229,8 @@ def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes
     for a in merged:
         a.symmetry_class = class_ids.setdefault(a.symmetry_class, len(class_ids))
     stats = dict(cat.stats, certify_wall_s=round(wall, 3), merged_entries=len(atts) - len(keep))
-    return Catalogue(cat.model, cat.params, cat.n_ic, cat.seed, merged, labels, stats, certified=True,
-                     n_r_sampled=cat.n_r, statuses=cat.statuses)
+    return dataclasses.replace(cat, attractors=merged, labels=labels, stats=stats, certified=True,
+                               n_r_sampled=cat.n_r)
 
 
 def _stats(mapped, wall: float) -> dict:

@@ -75,7 +75,9 @@ def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, b
     sampled = f" (sampled: {out['n_r_sampled']})" if cat.certified and out["n_r_sampled"] != out["n_r"] else ""
     print(f"n_r = {out['n_r']}{sampled}  n_backforth = {out['n_backforth']}  n_nonrolling = {out['n_nonrolling']}  "
           f"unresolved = {out['n_unresolved']}  diverged = {out['n_diverged']}")
-    print(f"{'class':>5} {'kind':<21} {'label':>6} {'dir':>4} {'<v_b> m/s':>10} {'period s':>9} {'ampl m':>7} "
+    ampl = f"ampl {m.amplitude_units}".rstrip()
+    print(f"{'class':>5} {'kind':<21} {'label':>6} {'dir':>4} {m.velocity_quantity.heading():>10} {'period s':>9} "
+          f"{ampl:>7} "
           f"{'basin':>14}  {'certified':<13} {'max|mu|':>7}")
     fmt = lambda v, spec: "-" if v is None else format(v, spec)
     for att in out["attractors"]:

@@ -82,7 +82,8 @@ def cycle(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_outpu
            "period": orbit.period, "mean_velocity": orbit.mean_velocity(m), "state": orbit.state.tolist(),
            "multipliers": fl.as_pairs(), "trivial_multiplier_error": fl.trivial_error, "stable": fl.stable,
            "max_multiplier": fl.max_multiplier, "converged": orbit.converged, "residual": orbit.residual,
-           "state_names": list(m.state_names)}
+           "state_names": list(m.state_names),
+           "units": {"mean_velocity": m.velocity_quantity.units, "period": "s", "state": list(m.state_units)}}
     if not orbit.converged:
         print(f"shooting did not converge (residual {orbit.residual:.2e})", file=sys.stderr)
     if json_output:
@@ -90,7 +91,7 @@ def cycle(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_outpu
     else:
         v = out["mean_velocity"]
         print(f"{model} {orbit.label} at {params_text(params)}: period {orbit.period:.6f} s"
-              + ("" if v is None else f", <v_b> = {v:.6f} m/s"))
+              + ("" if v is None else ", " + m.velocity_quantity.mean_text(f"{v:.6f}")))
         print("state " + ", ".join(f"{n} = {x:.6f}" for n, x in zip(m.state_names, orbit.state)))
         print("multipliers " + ", ".join(f"{z:.6g}" for z in fl.multipliers))
         print(f"trivial multiplier error {fl.trivial_error:.2e}; max nontrivial |mu| = {fl.max_multiplier:.6f}: "
@@ -184,8 +185,8 @@ def continue_(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_o
     print(f"{param} from {min(p.value for p in branch.points):.6g} to {max(p.value for p in branch.points):.6g}")
     for sp in branch.special_points:
         v = "-" if sp.mean_velocity is None else f"{sp.mean_velocity:.6f}"
-        print(f"{sp.type:<16} {param} = {sp.value:.8f} (± {sp.tolerance:.1e})  <v_b> = {v} m/s  "
-              f"period = {sp.period:.6f} s")
+        print(f"{sp.type:<16} {param} = {sp.value:.8f} (± {sp.tolerance:.1e})  "
+              f"{m.velocity_quantity.mean_text(v)}  period = {sp.period:.6f} s")
     for c in curves or []:
         print(f"{c.type:<16} curve from {param} = {c.origin.value:.6f}: {len(c.period)} points, "
               f"{param} {np.nanmin(c.values[param]):.6g} .. {np.nanmax(c.values[param]):.6g}, "

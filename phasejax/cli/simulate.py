@@ -59,11 +59,12 @@ def simulate(model, y0, a, eps, t1, window, save_dt, rtol, atol, set_, plot, jso
         "window": window,
         "t_final": float(result.t_final),
         "state_names": list(m.state_names),
+        "units": {"mean_velocity": m.velocity_quantity.units if m.rolls else None, "state": list(m.state_units)},
     }
     if plot is not None:
         title = f"{model}: {params_text(params)}, window [{t1 - window:g}, {t1:g}] s"
         if mean_velocity is not None:
-            title += f", ⟨v_b⟩ = {mean_velocity:.4f} m/s"
+            title += ", " + m.velocity_quantity.mean_text(f"{mean_velocity:.4f}")
         plot_window(m, params, result.window_t, result.window, title=title, path=plot)
         print(f"wrote {plot}", file=sys.stderr)
     if json_output:
@@ -72,4 +73,5 @@ def simulate(model, y0, a, eps, t1, window, save_dt, rtol, atol, set_, plot, jso
         print(f"model {model}, status {status}, t_final {out['t_final']:g}")
         print("final state: " + ", ".join(f"{n}={v:.6g}" for n, v in zip(m.state_names, out["final_state"])))
         if mean_velocity is not None:
-            print(f"mean velocity over the last {window:g} s: {mean_velocity:.6g} m/s")
+            print(f"mean {m.velocity_quantity.name} over the last {window:g} s: "
+                  + m.velocity_quantity.mean_text(f"{mean_velocity:.6g}"))

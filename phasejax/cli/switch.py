@@ -115,7 +115,7 @@ def switch(model, a, eps_before, eps_after, t_switch, sweep, y0, settle, set_, p
     start = result.start
     print(f"{model} a = {float(params.a):g}: settled {settle:g} s at eps = {eps_before:g} on {start.kind} "
           f"{start.label or ''}" + ("" if start.period is None else f" (period {start.period:.4f} s)"))
-    print(f"{'t_switch s':>10} {'kind':<21} {'label':>6} {'dir':>4} {'<v_b> m/s':>10}"
+    print(f"{'t_switch s':>10} {'kind':<21} {'label':>6} {'dir':>4} {m.velocity_quantity.heading():>10}"
           + (f" {'phase':>6}" if sweep is not None else ""))
     for run in result.runs:
         v = "-" if run.mean_velocity is None else f"{run.mean_velocity:.4f}"

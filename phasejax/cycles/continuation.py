@@ -43,6 +43,7 @@ import numpy as np
 
 from .._display import html_table, text_table
 from ..models import AbstractModel, ParameterError
+from ..models._base import GENERIC_VELOCITY, Quantity
 from . import _extended as ext
 from .floquet import floquet, monodromy_from_jacobian, multipliers_of
 from .shooting import (
@@ -104,11 +105,14 @@ class Branch:
     stop_reason: str
     stop_reasons: dict[str, str] = dataclasses.field(default_factory=dict)
     winding: int | None = None  # p of the branch's orbits (None: not recorded)
+    velocity: Quantity = GENERIC_VELOCITY  # what the points' mean velocity is (the model's `velocity_quantity`)
+    amplitude_units: str = ""  # the model's `amplitude_units`
 
     def column(self, name: str) -> np.ndarray:
         return np.array([getattr(p, name) for p in self.points])
 
-    _COLUMNS = ("type", "value", "± tol", "<v_b> m/s", "period s", "max|mu|")
+    def _columns(self) -> tuple[str, ...]:
+        return ("type", "value", "± tol", self.velocity.heading(), "period s", "max|mu|")
 
     def _rows(self):
         return [(sp.type, sp.value, sp.tolerance, sp.mean_velocity, sp.period, sp.max_multiplier)
@@ -122,11 +126,11 @@ class Branch:
                 f"{len(self.special_points)} special points; stop: {self.stop_reason}")
 
     def __repr__(self) -> str:
-        table = text_table(self._COLUMNS, self._rows()) if self.special_points else "(no special points)"
+        table = text_table(self._columns(), self._rows()) if self.special_points else "(no special points)"
         return f"Branch({self._title()})\n{table}"
 
     def _repr_html_(self) -> str:
-        return html_table(self._COLUMNS, self._rows(), caption=self._title())
+        return html_table(self._columns(), self._rows(), caption=self._title())
 
     def as_dict(self) -> dict:
         velocity = [p.mean_velocity for p in self.points]
@@ -139,6 +143,7 @@ class Branch:
                        "trivial_multiplier_error": self.column("trivial_error").tolist()},
             "special_points": [s.as_dict(self.param) for s in self.special_points],
             "stop_reason": self.stop_reason, "stop_reasons": self.stop_reasons,
+            "units": {"mean_velocity": self.velocity.units, "period": "s", "amplitude": self.amplitude_units},
         }
 
 
@@ -331,4 +336,5 @@ def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: st
     reason = "; ".join(f"{name}: {why}" for name, why in reasons.items()) if len(reasons) > 1 else \
         next(iter(reasons.values()))
     return Branch(param, label if label is not None else orbit.label, points, specials,
-                  reason, reasons, winding=orbit.winding)
+                  reason, reasons, winding=orbit.winding, velocity=model.velocity_quantity,
+                  amplitude_units=model.amplitude_units)

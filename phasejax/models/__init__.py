@@ -19,8 +19,8 @@ import math
 from . import spec
 from .spec import MODEL_NAMES, ParameterError
 
-_LAZY = {"AbstractModel": "._base", "AbstractParams": "._base", "Barrel": ".barrel", "BarrelParams": ".barrel",
-         "FixedRod": ".fixed_rod", "FixedRodParams": ".fixed_rod"}
+_LAZY = {"AbstractModel": "._base", "AbstractParams": "._base", "Quantity": "._base", "Barrel": ".barrel",
+         "BarrelParams": ".barrel", "FixedRod": ".fixed_rod", "FixedRodParams": ".fixed_rod"}
 
 
 def __getattr__(name: str):

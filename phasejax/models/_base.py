@@ -38,6 +38,29 @@ from .spec import ParameterError, check_value
 StateMap = Callable[[jnp.ndarray], jnp.ndarray]
 
 
+@dataclasses.dataclass(frozen=True)
+class Quantity:
+    """How tables, figures and stores name an observable: ``Quantity("barrel velocity",
+    "v_b", "m/s")`` is printed as ``<v_b> m/s`` in a table's heading and
+    ``<v_b> = 1.6 m/s`` in a line of text (docs/models.md)."""
+
+    name: str  # in words, for long names of stored variables and axis labels
+    symbol: str  # plain text, no markup
+    units: str = ""
+
+    def heading(self) -> str:
+        """The heading of a column of its means: ``<v_b> m/s``."""
+        return f"<{self.symbol}> {self.units}".rstrip()
+
+    def mean_text(self, value: str) -> str:
+        """``<v_b> = {value} m/s`` for an already formatted value."""
+        return f"<{self.symbol}> = {value} {self.units}".rstrip()
+
+
+#: What a model that does not name its velocity (`AbstractModel.velocity_quantity`) prints.
+GENERIC_VELOCITY = Quantity("velocity", "v")
+
+
 class AbstractParams(eqx.Module):
     """Parameters as a pytree of scalars (or broadcastable arrays, for batches).
 
@@ -117,6 +140,9 @@ class AbstractModel(eqx.Module):
     Rotation observable (a model with `rolls = True`; detect, cycles, plotting)
       `velocity(y, params)`: the velocity whose sign is the direction of motion.
       `mean_velocity(y_start, y_end, duration, params)`: ⟨v⟩ from the winding angle.
+    Units and names (tables, figures, stores)
+      `velocity_quantity`: name, symbol and units of `velocity` (a `Quantity`).
+      `state_units`: the units of each coordinate; `amplitude_units`: of the amplitude.
     Bifurcations (bifurcations/)
       `equilibrium_guess(params)`: where Newton starts for the reference equilibrium.
       `log_scaled_params`: parameters continued in log (positive, spanning decades).
@@ -127,6 +153,8 @@ class AbstractModel(eqx.Module):
     rolls: ClassVar[bool] = False
     #: Parameters that are naturally log-scaled: the Hopf curve is continued in log of them.
     log_scaled_params: ClassVar[tuple[str, ...]] = ()
+    #: Name, symbol and units of `velocity` and `mean_velocity`, as tables and figures print them.
+    velocity_quantity: ClassVar[Quantity] = GENERIC_VELOCITY
 
     @property
     @abc.abstractmethod
@@ -141,6 +169,17 @@ class AbstractModel(eqx.Module):
     def angle_indices(self) -> tuple[int, ...]:
         """Indices of state coordinates that are angles (mod 2π)."""
         return ()
+
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """The units of each coordinate, in the order of `state_names` ("" where
+        unknown or dimensionless: the default)."""
+        return ("",) * self.dim
+
+    @property
+    def amplitude_units(self) -> str:
+        """The units of an orbit's amplitude: those of the first actuator coordinate."""
+        return self.state_units[self.actuator_indices[0]] if self.actuator_indices else ""
 
     @abc.abstractmethod
     def default_params(self) -> AbstractParams:

@@ -35,7 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import neuron, spec
-from ._base import AbstractModel, AbstractParams
+from ._base import AbstractModel, AbstractParams, Quantity
 from .fixed_rod import G
 
 
@@ -71,6 +71,7 @@ class Barrel(AbstractModel):
 
     rolls: ClassVar[bool] = True
     log_scaled_params: ClassVar[tuple[str, ...]] = ("eps",)
+    velocity_quantity: ClassVar[Quantity] = Quantity("barrel velocity", "v_b", "m/s")
 
     @property
     def name(self) -> str:
@@ -96,6 +97,11 @@ class Barrel(AbstractModel):
     @property
     def angle_indices(self):
         return (0,)
+
+    @property
+    def state_units(self):
+        """φ in rad, φ' in rad/s; per rod x_k and b_k in m, x_k' in m/s."""
+        return ("rad", "rad/s") + ("m", "m/s", "m") * self.n_rods
 
     def default_params(self) -> BarrelParams:
         return BarrelParams()

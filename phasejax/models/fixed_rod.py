@@ -50,6 +50,10 @@ class FixedRod(AbstractModel):
     def state_names(self):
         return ("x", "v", "b")
 
+    @property
+    def state_units(self):
+        return ("m", "m/s", "m")
+
     def default_params(self) -> FixedRodParams:
         return FixedRodParams()
 

@@ -10,6 +10,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
+from .timeseries import quantity_label, with_units
+
 PARAM_LABELS = {"eps": r"adaption rate $\varepsilon$ (m²/s)", "a": r"neuron gain $a$ (1/m)"}
 MARKERS = {"fold": ("o", "fold (saddle-node of cycles)"), "branch_point": ("^", "branch point (pitchfork)"),
            "period_doubling": ("s", "period doubling"), "torus": ("D", "torus (Neimark–Sacker)")}
@@ -56,12 +58,13 @@ def legend_handles(special_types=("fold", "branch_point", "period_doubling", "to
 
 
 def plot_branch(branch, path=None, *, title: str = ""):
-    """⟨v_b⟩ along one branch (the amplitude for a model that does not roll), for
-    `phasejax continue --plot`."""
+    """⟨v⟩ along one branch (the amplitude for a model that does not roll), for
+    `phasejax continue --plot`; named and in the units the branch's model gave
+    (`Branch.velocity`, `Branch.amplitude_units`)."""
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     rolls = any(v is not None for v in branch.column("mean_velocity"))
-    y, ylabel = ("mean_velocity", r"mean velocity $\langle v_b\rangle$ (m/s)") if rolls else \
-        ("amplitude", "amplitude of the ball position (m)")
+    y, ylabel = ("mean_velocity", quantity_label(branch.velocity, mean=True)) if rolls else \
+        ("amplitude", with_units("amplitude of the actuator", branch.amplitude_units))
     draw_branch(ax, branch, color="C0", label=f"{branch.label or 'cycle'} branch", y=y)
     types = sorted({sp.type for sp in branch.special_points if sp.type in MARKERS})
     ax.set(xlabel=PARAM_LABELS.get(branch.param, branch.param), ylabel=ylabel,

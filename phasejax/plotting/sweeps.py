@@ -208,10 +208,13 @@ def plot_basins(ds, path: str | Path) -> Path:
     ax.set_xlabel(_axis_label(ds, xdim))
     ax.set_ylabel(_axis_label(ds, ydim))
     velocity = ds["class_mean_velocity"].values if "class_mean_velocity" in ds else [np.nan] * len(names)
+    attrs = ds["class_mean_velocity"].attrs if "class_mean_velocity" in ds else {}
+    symbol = attrs.get("symbol", "<v>").replace("<", "⟨").replace(">", "⟩")
+    units = attrs.get("units", "")
     handles = []
     for k, name in enumerate(names):
         text = f"{name} ({100 * float(ds['basin_fraction'].values[k]):.1f} %"
-        text += f", ⟨v_b⟩ = {velocity[k]:+.3f} m/s)" if np.isfinite(velocity[k]) else ")"
+        text += f", {symbol} = {velocity[k]:+.3f} {units}".rstrip() + ")" if np.isfinite(velocity[k]) else ")"
         handles.append(Patch(color=colours[k], label=text))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1), fontsize=8, title="attractor reached")
     ax.set_title(f"basins of {ds.attrs.get('model', '')} at {ds.attrs.get('parameter_point', '')}".strip())

@@ -34,32 +34,50 @@ def _coordinate_label(name: str) -> str:
     return f"${stem}_{{{name[len(stem):]}}}$" if stem != name else f"${name}$"
 
 
+def with_units(text: str, units: str) -> str:
+    """An axis label: ``text (units)``, or the text alone for a dimensionless quantity."""
+    return f"{text} ({units})" if units else text
+
+
+def quantity_label(q, *, mean: bool = False) -> str:
+    """An axis label for a `models.Quantity`: ``barrel velocity $v_b$ (m/s)``, or with
+    `mean` ``mean barrel velocity $\\langle v_b\\rangle$ (m/s)``."""
+    if mean:
+        return with_units(rf"mean {q.name} $\langle {q.symbol}\rangle$", q.units)
+    return with_units(f"{q.name} ${q.symbol}$", q.units)
+
+
 def plot_window(model: AbstractModel, params, t, ys, *, title: str = "", path=None):
     """Three panels from a window `ys` of shape (n, dim) sampled at times `t`:
-    the actuator coordinate(s) (`model.actuator_indices`: the ball positions)
-    against time, the velocity against time, and the phase plane (actuator,
-    velocity). For a rolling model the velocity is `model.velocity` (the
-    barrel's v_b = R φ'); otherwise the first actuator's rate (the fixed rod's dx/dt)."""
+    the actuator coordinate(s) (`model.actuator_indices`: the barrels' ball
+    positions) against time, the velocity against time, and the phase plane
+    (actuator, velocity). For a rolling model the velocity is `model.velocity`
+    (the barrel's v_b = R φ'), named by `model.velocity_quantity`; otherwise the
+    first actuator's rate (the fixed rod's dx/dt). Units from `model.state_units`."""
     t = np.asarray(t)
     ys = np.asarray(ys)
     rods = list(model.actuator_indices)
+    units = model.state_units
     if model.rolls:
         velocity = np.asarray(model.velocity(ys, params))
-        v_label = r"barrel velocity $v_b = R\,\dot\varphi$ (m/s)"
+        v_label = quantity_label(model.velocity_quantity)
     else:
         velocity = _rates(model, params, ys, rods[0])
-        v_label = r"ball velocity $\dot x$ (m/s)"
+        rate_units = f"{units[rods[0]]}/s" if units[rods[0]] else "1/s"
+        v_label = with_units(f"rate of {_coordinate_label(model.state_names[rods[0]])}", rate_units)
+    names = ", ".join(_coordinate_label(model.state_names[i]) for i in rods)
+    x_label = with_units(f"actuator {names}", units[rods[0]])
 
     fig, (ax_x, ax_v, ax_phase) = plt.subplots(1, 3, figsize=(14, 4.2), constrained_layout=True)
     for i in rods:
         label = _coordinate_label(model.state_names[i])
         ax_x.plot(t, ys[:, i], lw=1.0, label=label)
         ax_phase.plot(ys[:, i], velocity, lw=0.8, label=label)
-    ax_x.set(xlabel="time t (s)", ylabel="ball position on rod x (m)", title="ball position")
+    ax_x.set(xlabel="time t (s)", ylabel=x_label, title="actuator")
     ax_v.plot(t, velocity, lw=1.0, color="C3")
     ax_v.axhline(0.0, color="0.6", lw=0.6)
     ax_v.set(xlabel="time t (s)", ylabel=v_label, title="velocity")
-    ax_phase.set(xlabel="ball position on rod x (m)", ylabel=v_label, title="phase plane")
+    ax_phase.set(xlabel=x_label, ylabel=v_label, title="phase plane")
     if len(rods) > 1:
         ax_x.legend(title="rod", loc="upper right")
         ax_phase.legend(title="rod", loc="upper right")

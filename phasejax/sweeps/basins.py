@@ -41,11 +41,13 @@ def _template(job, model, params) -> xr.Dataset:
                     "description": "index into the class coordinate"}),
          "status": ((ydim, xdim), np.zeros((len(ys), len(xs)), np.int8),
                     {"long_name": "how each initial condition's integration ended", "description": STATUS_DOC})},
-        coords={dim: (dim, values, {"long_name": f"initial {_symbol(name)}", "units": _unit(name)})
+        coords={dim: (dim, values, {"long_name": f"initial {_symbol(name)}",
+                                    "units": model.state_units[model.state_names.index(name)]})
                 for dim, values, name in ((ydim, ys, ic.y.coordinate), (xdim, xs, ic.x.coordinate))})
     ds.attrs.update(provenance(job), kind="basins", title=f"basins of {job.model}",
                     params=json.dumps(params.as_dict()), fixed=json.dumps(_fixed(job, model)), grid_dims=[ydim, xdim],
-                    parameter_point=f"a = {float(params.a):g}, ε = {float(params.eps):g}")
+                    parameter_point=", ".join(f"{k} = {float(v):g}" for k, v in params.as_dict().items()
+                                              if k in job.params) or "the model's default parameters")
     return ds
 
 
@@ -53,11 +55,6 @@ def _symbol(coordinate: str) -> str:
     name, index = coordinate.rstrip("0123456789"), coordinate[len(coordinate.rstrip("0123456789")):]
     symbol = {"phi": "φ", "dphi": "φ'", "x": "x", "dx": "x'", "v": "v", "b": "b"}.get(name, name)
     return symbol.replace("'", f"{index}'") if index and "'" in symbol else symbol + index
-
-
-def _unit(coordinate: str) -> str:
-    name = coordinate.rstrip("0123456789")
-    return {"phi": "rad", "dphi": "rad/s", "x": "m", "dx": "m/s", "v": "m/s", "b": "m"}.get(name, "")
 
 
 def _fixed(job, model) -> dict:
@@ -104,7 +101,7 @@ class BasinSweep(TiledSweep):
         return {"label": labels, "status": statuses}, labels.size
 
     def finish(self, stored, registry, log):
-        return _derived(stored, registry)
+        return _derived(stored, registry, self.model)
 
     def tile_line(self, tile, cells_done, total, computed_now, rate, eta):
         return (f"[{self.job.name}] tile {tile + 1}/{len(self.tiles)}: {computed_now} pixels now, {rate:,.0f} "
@@ -124,7 +121,7 @@ def run_basins(job, directory, *, log=print, progress=None) -> tuple[xr.Dataset,
                             for n, f in zip(ds["class"].values, ds["basin_fraction"].values)}}
 
 
-def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
+def _derived(ds: xr.Dataset, registry: ClassRegistry, model) -> xr.Dataset:
     label = ds["label"].values
     n_class = len(registry.names)
     velocity = [math.nan if f[0] is None else float(f[0]) for f in registry.features]
@@ -133,7 +130,9 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
         "basin_fraction": ("class", np.array([(label == k).mean() for k in range(n_class)]),
                            {"long_name": "fraction of the slice's pixels in each basin", "units": "1"}),
         "class_mean_velocity": ("class", np.array(velocity),
-                                {"long_name": "<v_b> of each class's first attractor", "units": "m/s",
+                                {"long_name": f"<{model.velocity_quantity.symbol}> of each class's first "
+                                              "attractor", "units": model.velocity_quantity.units,
+                                 "symbol": f"<{model.velocity_quantity.symbol}>",
                                  "description": "NaN: not a motion with a mean velocity"}),
         "class_period": ("class", np.array(period), {"long_name": "period", "units": "s",
                                                      "description": "NaN: not periodic"}),

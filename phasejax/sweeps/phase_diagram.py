@@ -91,6 +91,7 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
     n_ic, n_seed = job.initial_conditions.count, job.initial_conditions.seed_from_neighbours
     dims = tuple(grid.names)
     cell_shape = grid.shape
+    velocity = model.velocity_quantity
 
     def full(extra_shape, fill, dtype):
         return np.full(cell_shape + extra_shape, fill, dtype=dtype)
@@ -124,11 +125,12 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
         "attractor_class": (dims + ("slot",), full((MAX_SLOTS,), NO_CLASS, np.int32),
                             {"long_name": "class of each attractor found in the cell", "description": "-1: empty"}),
         "attractor_direction": (dims + ("slot",), full((MAX_SLOTS,), 0, np.int8),
-                                {"long_name": "rolling direction (sign of mean v_b)", "units": "1"}),
+                                {"long_name": f"rolling direction (sign of <{velocity.symbol}>)", "units": "1"}),
         "attractor_fraction": (dims + ("slot",), full((MAX_SLOTS,), 0.0, float),
                                {"long_name": "basin fraction (random initial conditions)", "units": "1"}),
         "attractor_velocity": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
-                               {"long_name": "mean barrel velocity <v_b>", "units": "m/s",
+                               {"long_name": f"mean {velocity.name} <{velocity.symbol}>", "units": velocity.units,
+                                "symbol": f"<{velocity.symbol}>",
                                 "description": "NaN: empty slot or not a motion with a mean velocity"}),
         "attractor_period": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
                              {"long_name": "period", "units": "s", "description": "NaN: empty slot or not periodic"}),
@@ -295,7 +297,8 @@ def _seed_source(cls, direction, state, certified, grid: _Grid) -> dict:
 
 
 def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
-    """Per-class basin fractions, mean speeds and presence from the stored cells."""
+    """Per-class basin fractions, mean speeds and presence from the stored cells (the speed
+    named and in the units of the stored `attractor_velocity`)."""
     dims = ds["n_r"].dims
     n_class = len(registry.names)
     label = ds["label"].values
@@ -305,6 +308,7 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
     cls = np.where((verdict == CODES[UNSTABLE]) | (verdict == CODES[NOT_CONVERGED]), NO_CLASS,
                    ds["attractor_class"].values)
     speed = np.abs(ds["attractor_velocity"].values)
+    symbol = ds["attractor_velocity"].attrs.get("symbol", "<v>")
     in_class = cls[..., None] == np.arange(n_class)  # (..., slot, class)
     found = in_class.any(axis=-2)
     with_speed = in_class & np.isfinite(speed)[..., None]
@@ -320,7 +324,8 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
                                                             "not counting entries certified unstable or not "
                                                             "converged"}),
         "mean_speed": (dims + ("class",), mean_speed,
-                       {"long_name": "|<v_b>| of the class's attractors in the cell", "units": "m/s",
+                       {"long_name": f"|{symbol}| of the class's attractors in the cell",
+                        "units": ds["attractor_velocity"].attrs.get("units", ""),
                         "description": "NaN: the class is absent, or has no mean velocity (chaos, unresolved)"}),
     }, coords={"class": ("class", list(registry.names), {"long_name": "attractor class (mode family)"})})
 
