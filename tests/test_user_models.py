@@ -149,6 +149,30 @@ output: {{figures: false}}
     assert ds["attractor_velocity"].attrs["long_name"] == "mean angular velocity <ω>"
 
 
+def test_basin_map_of_a_file_model_is_named_by_its_hooks(tmp_path):
+    """A basin slice of the toy pendulum in (θ, ω): its axes carry the model's units, its
+    title the job's parameters (the model has no a or ε), its per-class ⟨ω⟩ rad/s; at
+    F = 0.85 starts at rest near θ = arcsin F = 1.016 stay at the fixpoint, fast ones rotate."""
+    from phasejax.plotting.sweeps import plot_dataset
+
+    job = parse_job({"kind": "basins", "name": "slice", "model": FILE_SPEC, "params": {"torque": TORQUE},
+                     "initial_conditions": {"x": {"coordinate": "theta", "linspace": [0.9, 1.1, 2]},
+                                            "y": {"coordinate": "dtheta", "linspace": [0.0, 3.5, 2]}},
+                     "mapping": {"t_transient": 50, "window": 30, "max_time": 300}, "output": {"figures": False}})
+    ds, _ = run_job(job, tmp_path / "out", log=lambda _: None)
+    assert ds["theta_0"].attrs["units"] == "rad" and ds["dtheta_0"].attrs["units"] == "rad/s"
+    assert ds.attrs["parameter_point"] == "torque = 0.85"
+    names = [str(n) for n in ds["class"].values]
+    reached = [names[k] for k in ds["label"].values[:, 0]]
+    assert reached[0].startswith("fixpoint") and reached[1].startswith("rolling")
+    assert ds["class_mean_velocity"].attrs["units"] == "rad/s"
+    rolling = names.index(reached[1])
+    assert ds["class_mean_velocity"].values[rolling] == pytest.approx(2 * math.pi / rotation_period(TORQUE),
+                                                                      rel=1e-6)
+    (png,) = plot_dataset(ds, tmp_path / "slice.png")
+    assert png.exists()
+
+
 def test_the_documented_example_and_its_job_validate(monkeypatch):
     """docs/models.md's pendulum and configs/pendulum_quick.yaml, with the spec read relative
     to the repository root as the doc runs it (no integration: the doc shows the measured runs)."""
