@@ -7,6 +7,12 @@ import html
 import numpy as np
 
 
+def with_units(text: str, units: str) -> str:
+    """A label with its units: ``text (units)``, or the text alone where the units are
+    unknown ("") or it is a pure number ("1")."""
+    return f"{text} ({units})" if units and units != "1" else text
+
+
 def value_text(value, digits: int = 6) -> str:
     """A number as text; a small array as its values, a larger one as its shape and range."""
     if value is None:

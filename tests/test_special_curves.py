@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from toy_models import FlipCycle2, FoldOfCycles, SnicCycle, SurgingRoller, TorusCycle2
+from toy_models import FlipCycle2, FoldOfCycles, FoldParams, SnicCycle, SurgingRoller, TorusCycle2
 
 from phasejax.cli import main
 from phasejax.cycles import (
@@ -75,6 +75,38 @@ def test_fold_curve_of_the_normal_form_is_mu_equals_minus_beta_squared_over_four
     out = c.as_dict()
     json.dumps(out, allow_nan=False)
     assert set(out) >= {"type", "label", "mu", "beta", "period", "stop_reason", "bounds_stability"}
+
+
+class _NamedFoldParams(FoldParams):
+    units = {"beta": "1/s"}
+    long_names = {"beta": "cubic coefficient β", "mu": "growth rate μ"}
+
+
+class _NamedFold(FoldOfCycles):
+    log_scaled_params = ("beta",)
+
+    def default_params(self):
+        return _NamedFoldParams()
+
+
+def test_curve_and_branch_figures_name_their_axes_by_the_model(fold_curve):
+    """The parameter axes take the model's long names and units (`AbstractParams.label`),
+    a log-scaled parameter (`log_scaled_params`) goes on a log x axis; without a model,
+    the bare field names on linear axes."""
+    import matplotlib.pyplot as plt
+
+    from phasejax.plotting.branches import plot_branch
+    from phasejax.plotting.curves import plot_curves
+
+    _, _, branch, curve = fold_curve
+    assert curve.params == ("mu", "beta")
+    named = plot_curves([curve], model=_NamedFold()).axes[0]
+    assert (named.get_xlabel(), named.get_ylabel(), named.get_xscale()) == \
+        ("cubic coefficient β (1/s)", "growth rate μ", "log")
+    plain = plot_curves([curve]).axes[0]
+    assert (plain.get_xlabel(), plain.get_ylabel(), plain.get_xscale()) == ("mu", "beta", "linear")
+    assert plot_branch(branch, model=_NamedFold()).axes[0].get_xlabel() == "growth rate μ"
+    plt.close("all")
 
 
 def test_fold_curve_reverified_by_one_parameter_continuation(fold_curve):

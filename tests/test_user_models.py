@@ -147,6 +147,7 @@ output: {{figures: false}}
     assert np.nanmax(periods) == pytest.approx(rotation_period(1.2), rel=1e-5)
     assert ds["attractor_velocity"].attrs["units"] == ds["mean_speed"].attrs["units"] == "rad/s"
     assert ds["attractor_velocity"].attrs["long_name"] == "mean angular velocity <ω>"
+    assert ds["torque"].attrs == {"long_name": "torque", "units": "1/s²"}  # TorquedParams' own units
 
 
 def test_basin_map_of_a_file_model_is_named_by_its_hooks(tmp_path):

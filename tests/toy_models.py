@@ -206,6 +206,7 @@ class TorquedParams(AbstractParams):
     torque: float = 0.85
 
     constraints: ClassVar[dict[str, str]] = {"damping": ">=0", "torque": ">=0"}
+    units: ClassVar[dict[str, str]] = {"damping": "1/s", "torque": "1/s²"}  # θ'' + γθ' + sin θ = F
 
 
 class TorquedPendulum(DrivenPendulum):

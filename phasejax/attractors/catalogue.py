@@ -100,7 +100,9 @@ class Catalogue:
                 for a in self.attractors]
 
     def _title(self) -> str:
-        where = ", ".join(f"{k} = {value_text(self.params[k])}" for k in ("a", "eps") if k in self.params)
+        # the barrels' plane (a, ε) when the model has it, else every parameter
+        shown = [k for k in ("a", "eps") if k in self.params] or list(self.params)
+        where = ", ".join(f"{k} = {value_text(self.params[k])}" for k in shown)
         sampled = ("" if not self.certified or self.n_r_sampled in (None, self.n_r)
                    else f" (sampled: {self.n_r_sampled})")
         return (f"{self.model} at {where}: {self.n_ic} initial conditions, seed {self.seed}"

@@ -172,12 +172,12 @@ def continue_(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_o
         from ..plotting.curves import plot_curves
 
         plot_curves(curves, plot, title=f"{model}: special points of the {orbit.label} branch (from "
-                    f"{params_text(params)}) continued in ({param}, {second})")
+                    f"{params_text(params)}) continued in ({param}, {second})", model=m)
     elif plot is not None:
         from ..plotting.branches import plot_branch
 
         plot_branch(branch, plot, title=f"{model}: {orbit.label} branch from {params_text(params)}\n"
-                    f"stop: {branch.stop_reason}")
+                    f"stop: {branch.stop_reason}", model=m)
     if json_output:
         print(json.dumps(out))
         return

@@ -32,7 +32,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._display import html_table, value_text
+from .._display import html_table, value_text, with_units
 from .spec import ParameterError, check_value
 
 StateMap = Callable[[jnp.ndarray], jnp.ndarray]
@@ -65,10 +65,20 @@ class AbstractParams(eqx.Module):
     """Parameters as a pytree of scalars (or broadcastable arrays, for batches).
 
     Subclasses declare `constraints`: for each field, ``">0"``, ``">=0"`` or
-    ``"any"``; every field must also be finite.
+    ``"any"``; every field must also be finite. They may declare `units` and
+    `long_names` (field -> text) for tables, figures and stores (`label`).
     """
 
     constraints: ClassVar[dict[str, str]] = {}
+    #: field -> its units ("1/m"); absent: unknown or dimensionless.
+    units: ClassVar[dict[str, str]] = {}
+    #: field -> what it is, in words ("neuron gain a"); absent: the field's name.
+    long_names: ClassVar[dict[str, str]] = {}
+
+    @classmethod
+    def label(cls, name: str) -> str:
+        """An axis label for field `name`: ``neuron gain a (1/m)``, or the bare name."""
+        return with_units(cls.long_names.get(name, name), cls.units.get(name, ""))
 
     def replace(self, **changes) -> "AbstractParams":
         unknown = set(changes) - set(self.field_names())

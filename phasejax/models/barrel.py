@@ -58,6 +58,8 @@ class BarrelParams(AbstractParams):
     g: float = G
 
     constraints: ClassVar[dict[str, str]] = spec.BARREL_CONSTRAINTS
+    units: ClassVar[dict[str, str]] = spec.BARREL_UNITS
+    long_names: ClassVar[dict[str, str]] = spec.LONG_NAMES
 
 
 def _mod_2pi_close(angle: float, target: float) -> bool:

@@ -38,6 +38,8 @@ class FixedRodParams(AbstractParams):
     g: float = G
 
     constraints: ClassVar[dict[str, str]] = spec.FIXED_ROD_CONSTRAINTS
+    units: ClassVar[dict[str, str]] = spec.FIXED_ROD_UNITS
+    long_names: ClassVar[dict[str, str]] = spec.LONG_NAMES
 
 
 class FixedRod(AbstractModel):

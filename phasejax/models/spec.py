@@ -45,6 +45,17 @@ BARREL_DEFAULTS = {"a": 1.9, "eps": 0.25, "omega2": 200.0, "gamma": 2.0 * 200.0*
 BARREL_CONSTRAINTS = {"a": ">0", "eps": ">=0", "omega2": ">0", "gamma": ">=0", "m": ">0", "M": ">0",
                       "R": ">0", "psi": ">=0", "inertia_factor": ">=0", "g": ">=0"}
 
+#: Units and names in words of the parameters (tables, figures, stores). The neuron's
+#: y = σ(a (x − b)) makes a an inverse length; db/dt = ε a (2y − 1) makes ε m²/s.
+FIXED_ROD_UNITS = {"a": "1/m", "eps": "m²/s", "omega2": "1/s²", "gamma": "1/s", "R": "m", "phi0": "rad",
+                   "g": "m/s²"}
+BARREL_UNITS = {"a": "1/m", "eps": "m²/s", "omega2": "1/s²", "gamma": "1/s", "m": "kg", "M": "kg", "R": "m",
+                "psi": "N·m·s", "inertia_factor": "1", "g": "m/s²"}
+LONG_NAMES = {"a": "neuron gain a", "eps": "adaption rate ε", "omega2": "actuator stiffness Ω²",
+              "gamma": "actuator damping Γ", "m": "ball mass m", "M": "barrel mass M", "R": "barrel radius R",
+              "psi": "rolling friction Ψ", "inertia_factor": "inertia factor I_B/(M R²)", "g": "gravity g",
+              "phi0": "rod angle φ0"}
+
 #: name -> (parameter defaults, constraints, state names), in the order of `MODEL_NAMES`.
 MODELS = {
     "fixed_rod": (FIXED_ROD_DEFAULTS, FIXED_ROD_CONSTRAINTS, ("x", "v", "b")),

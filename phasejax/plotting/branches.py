@@ -10,9 +10,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
-from .timeseries import quantity_label, with_units
+from .._display import with_units
+from .timeseries import quantity_label
 
-PARAM_LABELS = {"eps": r"adaption rate $\varepsilon$ (m²/s)", "a": r"neuron gain $a$ (1/m)"}
+
+
+def param_label(model, name: str) -> str:
+    """The axis label of parameter `name`: the model's (`AbstractParams.label`), else the name."""
+    return type(model.default_params()).label(name) if model is not None else name
+
 MARKERS = {"fold": ("o", "fold (saddle-node of cycles)"), "branch_point": ("^", "branch point (pitchfork)"),
            "period_doubling": ("s", "period doubling"), "torus": ("D", "torus (Neimark–Sacker)")}
 
@@ -57,17 +63,18 @@ def legend_handles(special_types=("fold", "branch_point", "period_doubling", "to
     return handles
 
 
-def plot_branch(branch, path=None, *, title: str = ""):
+def plot_branch(branch, path=None, *, title: str = "", model=None):
     """⟨v⟩ along one branch (the amplitude for a model that does not roll), for
     `phasejax continue --plot`; named and in the units the branch's model gave
-    (`Branch.velocity`, `Branch.amplitude_units`)."""
+    (`Branch.velocity`, `Branch.amplitude_units`), the parameter axis by `model`'s
+    parameters if given."""
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     rolls = any(v is not None for v in branch.column("mean_velocity"))
     y, ylabel = ("mean_velocity", quantity_label(branch.velocity, mean=True)) if rolls else \
         ("amplitude", with_units("amplitude of the actuator", branch.amplitude_units))
     draw_branch(ax, branch, color="C0", label=f"{branch.label or 'cycle'} branch", y=y)
     types = sorted({sp.type for sp in branch.special_points if sp.type in MARKERS})
-    ax.set(xlabel=PARAM_LABELS.get(branch.param, branch.param), ylabel=ylabel,
+    ax.set(xlabel=param_label(model, branch.param), ylabel=ylabel,
            title=title or f"{branch.label or 'cycle'} branch\nstop: {branch.stop_reason}")
     ax.title.set_fontsize(10)
     ax.legend(handles=ax.get_legend_handles_labels()[0] + legend_handles(types), fontsize=8)

@@ -1,5 +1,6 @@
-"""Two-parameter curves of special points of cycle branches (`SpecialCurve`s) in
-the (ε, a) plane: ε on x, log-scaled, a on y — the phase-diagram convention."""
+"""Two-parameter curves of special points of cycle branches (`SpecialCurve`s) in a
+parameter plane: a log-scaled parameter of the model (the barrels' ε) on x, on a
+log axis, the other on y — the phase-diagram convention."""
 
 from __future__ import annotations
 
@@ -10,16 +11,17 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
-from .branches import PARAM_LABELS
+from .branches import param_label
 
 STYLES = {"fold": ("C0", "fold of cycles"), "period_doubling": ("C3", "period doubling"),
           "torus": ("C2", "torus (Neimark–Sacker)"), "period_blowup": ("C4", "fixed large period (homoclinic)"),
-          "branch_point": ("C7", "branch point"), "reversal": ("C1", "v_b touches 0 (rolling | back-and-forth)")}
+          "branch_point": ("C7", "branch point"), "reversal": ("C1", "velocity touches 0 (rolling | back-and-forth)")}
 
 
-def _axes_of(curves):
+def _axes_of(curves, log_scaled=()):
+    """(x, y): a log-scaled parameter on x, else the curves' first parameter."""
     first, second = curves[0].params
-    return (first, second) if first == "eps" or second != "eps" else (second, first)
+    return (first, second) if first in log_scaled or second not in log_scaled else (second, first)
 
 
 def draw_curves(ax, curves, *, x=None, y=None):
@@ -44,11 +46,14 @@ def draw_curves(ax, curves, *, x=None, y=None):
             ax.plot(c.origin_values[x], c.origin_values[y], marker="o", mfc="white", mec=color, mew=1.5, ms=6,
                     ls="none", zorder=5)
 
-def plot_curves(curves, path=None, *, title: str = ""):
+def plot_curves(curves, path=None, *, title: str = "", model=None):
+    """The curves in their parameter plane; `model` names the axes (its parameters' labels)
+    and says which are log-scaled (`log_scaled_params`)."""
     fig, ax = plt.subplots(figsize=(7, 5), constrained_layout=True)
-    x, y = _axes_of(curves) if curves else ("eps", "a")
+    log_scaled = model.log_scaled_params if model is not None else ()
+    x, y = _axes_of(curves, log_scaled) if curves else (None, None)
     draw_curves(ax, curves, x=x, y=y)
-    if x == "eps":
+    if x in log_scaled:
         ax.set_xscale("log")
     types = [t for t in STYLES if any(c.type == t for c in curves)]
     handles = [Line2D([], [], color=STYLES[t][0], lw=1.8, label=STYLES[t][1]) for t in types]
@@ -57,7 +62,9 @@ def plot_curves(curves, path=None, *, title: str = ""):
                 Line2D([], [], marker="o", mfc="white", mec="0.3", ls="none", label="one-parameter point"),
                 Line2D([], [], marker="x", color="0.3", mew=2, ls="none", label="cusp")]
     ax.legend(handles=handles, fontsize=8)
-    ax.set(xlabel=PARAM_LABELS.get(x, x), ylabel=PARAM_LABELS.get(y, y), title=title)
+    if curves:
+        ax.set(xlabel=param_label(model, x), ylabel=param_label(model, y))
+    ax.set_title(title)
     ax.title.set_fontsize(10)
     ax.grid(alpha=0.3, which="both")
     if path is not None:

@@ -17,15 +17,12 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 from matplotlib.ticker import NullFormatter
 
-_UNITS = {"a": "1/m", "eps": "m²/s", "psi": "N·m·s", "omega2": "1/s²", "gamma": "1/s", "m": "kg", "M": "kg",
-          "R": "m", "g": "m/s²"}
-_SYMBOL = {"a": "gain a", "eps": "adaption rate ε", "psi": "rolling friction Ψ", "omega2": "Ω²", "gamma": "Γ"}
-
+from .._display import with_units
 
 def _axis_label(ds, dim: str) -> str:
-    units = ds[dim].attrs.get("units", _UNITS.get(dim, ""))
-    name = ds[dim].attrs.get("long_name", _SYMBOL.get(dim, dim))
-    return f"{name} ({units})" if units else name
+    """From the store's own attributes (the model's `AbstractParams.units` and `long_names`,
+    `state_units` for a basin map's axes)."""
+    return with_units(ds[dim].attrs.get("long_name", dim), ds[dim].attrs.get("units", ""))
 
 
 def _is_log(values: np.ndarray) -> bool:

@@ -9,6 +9,7 @@ matplotlib.use("Agg")  # figures go to files; no display is needed or assumed
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .._display import with_units  # noqa: E402
 from ..models import AbstractModel  # noqa: E402
 
 
@@ -32,11 +33,6 @@ def _coordinate_label(name: str) -> str:
     """x1 -> $x_{1}$, x -> $x$: a state name as a math label."""
     stem = name.rstrip("0123456789")
     return f"${stem}_{{{name[len(stem):]}}}$" if stem != name else f"${name}$"
-
-
-def with_units(text: str, units: str) -> str:
-    """An axis label: ``text (units)``, or the text alone for a dimensionless quantity."""
-    return f"{text} ({units})" if units else text
 
 
 def quantity_label(q, *, mean: bool = False) -> str:

@@ -150,13 +150,12 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
         "attractors_truncated": (dims, full((), False, bool),
                                  {"long_name": f"more than {MAX_SLOTS} attractors: the smallest basins not stored"}),
     }
-    coords = {name: (name, axis, {"long_name": name}) for name, axis in zip(grid.names, grid.axes)}
+    params = type(model.default_params())  # the units and names its parameters declare
+    coords = {name: (name, axis, {"long_name": params.long_names.get(name, name),
+                                  **({"units": params.units[name]} if name in params.units else {})})
+              for name, axis in zip(grid.names, grid.axes)}
     coords.update(ic=np.arange(n_ic), seed=np.arange(n_seed), slot=np.arange(MAX_SLOTS),
                   coordinate=list(model.state_names))
-    for name in ("a", "eps"):
-        if name in coords:
-            coords[name][2].update(units="1/m" if name == "a" else "m²/s",
-                                   long_name="neuron gain a" if name == "a" else "adaption rate ε")
     ds = xr.Dataset(data, coords=coords)
     if hopf is not None:
         ds["hopf_a"] = ("hopf_point", hopf[0], {"long_name": "Hopf line of model A (fixed rod): gain a",
