@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html
+import textwrap
 
 import numpy as np
 
@@ -11,6 +12,12 @@ def with_units(text: str, units: str) -> str:
     """A label with its units: ``text (units)``, or the text alone where the units are
     unknown ("") or it is a pure number ("1")."""
     return f"{text} ({units})" if units and units != "1" else text
+
+
+def wrapped(text: str, width: int = 80) -> str:
+    """`text` with each of its lines broken at spaces to at most `width` characters (a
+    figure title naming a model file and all its parameters runs past the figure's edge)."""
+    return "\n".join(textwrap.fill(line, width) if line else line for line in text.split("\n"))
 
 
 def value_text(value, digits: int = 6) -> str:

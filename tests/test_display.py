@@ -81,6 +81,15 @@ def test_orbit_floquet_and_branch_repr():
                     velocity=Quantity("angular velocity", "ω", "rad/s"))
     first, header, row = repr(branch).splitlines()
     assert "<ω> rad/s" in header and branch.as_dict()["units"]["mean_velocity"] == "rad/s"
+    # its <ω> is 3.3 at every point: drawn flat, not its round-off stretched over the axis
+    import matplotlib.pyplot as plt
+
+    from phasejax.plotting.branches import plot_branch
+
+    ax = plot_branch(branch).axes[0]
+    assert np.allclose(ax.get_ylim(), (3.3 - 0.165, 3.3 + 0.165)) and ax.get_ylabel() == \
+        r"mean angular velocity $\langle ω\rangle$ (rad/s)"
+    plt.close("all")
     assert first == ("Branch(branch 1:1 in eps: 3 points (2 stable), eps 0.25 .. 0.97; 1 special points; "
                      "stop: step_limit)")
     assert row.split()[:2] == ["fold", "0.975487"]

@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
-from .._display import with_units
+from .._display import with_units, wrapped
 from .timeseries import quantity_label
 
 
@@ -63,6 +63,19 @@ def legend_handles(special_types=("fold", "branch_point", "period_doubling", "to
     return handles
 
 
+def _flat_axis(ax, values: np.ndarray) -> None:
+    """A quantity constant along the branch to round-off (⟨ω⟩ = Ω on a locked step) is drawn
+    as the flat line it is: matplotlib would stretch its 1e-12 wiggles over the whole axis,
+    labelled with an offset."""
+    if values.size == 0:
+        return
+    scale = max(1.0, float(np.max(np.abs(values))))
+    if np.ptp(values) <= 1e-9 * scale:
+        mid = float(np.mean(values))
+        ax.set_ylim(mid - 0.05 * scale, mid + 0.05 * scale)
+        ax.ticklabel_format(axis="y", useOffset=False)
+
+
 def plot_branch(branch, path=None, *, title: str = "", model=None):
     """⟨v⟩ along one branch (the amplitude for a model that does not roll), for
     `phasejax continue --plot`; named and in the units the branch's model gave
@@ -75,8 +88,10 @@ def plot_branch(branch, path=None, *, title: str = "", model=None):
     draw_branch(ax, branch, color="C0", label=f"{branch.label or 'cycle'} branch", y=y)
     types = sorted({sp.type for sp in branch.special_points if sp.type in MARKERS})
     ax.set(xlabel=param_label(model, branch.param), ylabel=ylabel,
-           title=title or f"{branch.label or 'cycle'} branch\nstop: {branch.stop_reason}")
+           title=wrapped(title or f"{branch.label or 'cycle'} branch\nstop: {branch.stop_reason}", 70))
     ax.title.set_fontsize(10)
+    values = np.array([np.nan if v is None else v for v in branch.column(y)], dtype=float)
+    _flat_axis(ax, values[np.isfinite(values)])
     ax.legend(handles=ax.get_legend_handles_labels()[0] + legend_handles(types), fontsize=8)
     ax.grid(alpha=0.3)
     if path is not None:

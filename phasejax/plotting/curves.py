@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
+from .._display import wrapped
 from .branches import param_label
 
 STYLES = {"fold": ("C0", "fold of cycles"), "period_doubling": ("C3", "period doubling"),
@@ -64,7 +65,7 @@ def plot_curves(curves, path=None, *, title: str = "", model=None):
     ax.legend(handles=handles, fontsize=8)
     if curves:
         ax.set(xlabel=param_label(model, x), ylabel=param_label(model, y))
-    ax.set_title(title)
+    ax.set_title(wrapped(title, 70))
     ax.title.set_fontsize(10)
     ax.grid(alpha=0.3, which="both")
     if path is not None:

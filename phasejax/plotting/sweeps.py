@@ -17,7 +17,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 from matplotlib.ticker import NullFormatter
 
-from .._display import with_units
+from .._display import with_units, wrapped
 
 def _axis_label(ds, dim: str) -> str:
     """From the store's own attributes (the model's `AbstractParams.units` and `long_names`,
@@ -108,9 +108,9 @@ def plot_phase_diagram(ds, path: str | Path) -> Path:
         if handles:  # below the axes, outside the data
             fig.legend(handles=handles, loc="outside lower center", ncol=2, fontsize=8, markerscale=1.0)
     cfg = ds.attrs.get("job_name", "")
-    # two lines: on one, a job name longer than fig2's ran the title off the figure's left edge
-    ax.set_title(f"{ds.attrs.get('model', '')} phase diagram ({cfg})\n{ds.sizes.get('ic', 0)} random initial "
-                 "conditions per cell")
+    # two lines at least: on one, a job name longer than fig2's ran the title off the figure's left edge
+    ax.set_title(wrapped(f"{ds.attrs.get('model', '')} phase diagram ({cfg})\n{ds.sizes.get('ic', 0)} random "
+                         "initial conditions per cell", 60))
     path = Path(path)
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -214,7 +214,9 @@ def plot_basins(ds, path: str | Path) -> Path:
         text += f", {symbol} = {velocity[k]:+.3f} {units}".rstrip() + ")" if np.isfinite(velocity[k]) else ")"
         handles.append(Patch(color=colours[k], label=text))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1), fontsize=8, title="attractor reached")
-    ax.set_title(f"basins of {ds.attrs.get('model', '')} at {ds.attrs.get('parameter_point', '')}".strip())
+    # from the axes' left edge: centred over the axes, a long title ran off the figure's left edge
+    ax.set_title(wrapped(f"basins of {ds.attrs.get('model', '')} at {ds.attrs.get('parameter_point', '')}".strip(),
+                         70), loc="left")
     path = Path(path)
     fig.savefig(path, dpi=130)
     plt.close(fig)
