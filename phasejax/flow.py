@@ -289,8 +289,8 @@ class RungeKutta(AbstractEngine):
     def compiled(self, model, n_window: int, n_devices: int):
         """The jitted kernel over `n_devices` host devices (cached): run(params, y0 (dim, n), dt,
         n_pre, save_every) → final (n, dim), status (n,), steps (n,), window (n, n_window, dim) or None,
-        after n_pre steps and then n_window − 1 samples `save_every` steps apart (benchmarks and tests
-        call it directly)."""
+        after n_pre steps and then n_window − 1 samples `save_every` steps apart, NaN where a
+        trajectory had stopped before the sample (benchmarks and tests call it directly)."""
         return _rk_compiled(model, self.tableau, n_window, self.divergence_bound, self.renorm_every, n_devices)
 
     def _solve_chunk(self, model, n_window, grid, params, y0):
@@ -302,12 +302,6 @@ class RungeKutta(AbstractEngine):
         final, status, steps, window = jax.device_get(
             run(params, jnp.asarray(y0.T), dt_traced, jnp.int32(n_pre), jnp.int32(save_every)))
         t_final = (t0 + steps * dt).astype(final.dtype)
-        stopped = np.nonzero(window_t[-1] > t_final + 0.5 * dt)[0] if n_window else ()
-        if len(stopped):  # samples after a trajectory was stopped are not states
-            window = np.array(window)  # (a copy only then: a window is ~40 kB a trajectory)
-            rows = window[stopped]
-            rows[window_t[None, :] > t_final[stopped, None] + 0.5 * dt] = np.nan
-            window[stopped] = rows
         return final, t_final, status, steps, window
 
     def flow_map(self, model, params, y0, T, fractions=None):
@@ -477,7 +471,8 @@ def host_devices() -> list:
 def _rk_kernel(model: AbstractModel, tableau: ButcherTableau, n_window: int, bound: float, renorm_every: int,
                params, y0, dt, n_pre, save_every):
     """`tableau`'s steps on one device's share: y0 (dim, n), params leaves (n,). Returns
-    the final state (dim, n), status (n,), accepted steps (n,), window (n_window, dim, n).
+    the final state (dim, n), status (n,), accepted steps (n,), window (n_window, dim, n),
+    NaN at the samples after a trajectory stopped.
 
     The state is carried as a tuple of rows, one (n,) array per coordinate
     (structure of arrays), which XLA fuses far better than a stacked array."""
@@ -514,17 +509,23 @@ def _rk_kernel(model: AbstractModel, tableau: ButcherTableau, n_window: int, bou
     def state(u):
         return model.from_integration(jnp.stack(u))
 
+    def recorded(carry, count):
+        # a trajectory that stopped before its `count`-th step has no state there: NaN (masked
+        # here, not in numpy afterwards, where it copied every window of a batch with a stop)
+        u, _, steps = carry
+        return jnp.where(steps < count, jnp.nan, state(u))
+
     n = y0.shape[1]
     carry = (u, jnp.zeros(n, dtype=jnp.int8), jnp.zeros(n, dtype=jnp.int32))
     carry = advance(carry, n_pre)
     window = None
     if n_window:
-        window = jnp.zeros((n_window,) + y0.shape, dtype=y0.dtype).at[0].set(state(carry[0]))
+        window = jnp.zeros((n_window,) + y0.shape, dtype=y0.dtype).at[0].set(recorded(carry, n_pre))
 
         def sample(j, saved):
             carry, window = saved
             carry = advance(carry, save_every)
-            return carry, window.at[j].set(state(carry[0]))
+            return carry, window.at[j].set(recorded(carry, n_pre + j * save_every))
 
         carry, window = jax.lax.fori_loop(1, n_window, sample, (carry, window))
     u, status, steps = carry

@@ -146,6 +146,21 @@ def test_statuses_blowup_off_rod_ok(barrel1, solver, time_tol):
 
 
 
+@pytest.mark.parametrize("solver", [Solver(), Solver(method="tsit5")], ids=["rk4", "tsit5"])
+def test_window_of_a_trajectory_stopped_inside_it(solver):
+    """y' = y², y(0) = 1 blows up at t = 1, inside the window [0.5, 2]: the samples up to
+    the stop are the states 1/(1 − t), every later one NaN, the other trajectory's all finite."""
+    result = integrate(_Blowup(), _BlowupParams(c=np.array([1.0, -1.0])), np.array([1.0]), t1=2.0, window=1.5,
+                       save_dt=0.25, solver=solver)
+    t, w = result.window_t, result.window[0, :, 0]
+    before = t <= result.t_final[0]
+    # 0.5, 0.75 and 1.0: the discrete solution overshoots the bound just after t = 1, so the
+    # sample at 1.0 is still a (large) state, and the next one is not
+    assert result.status[0] == Status.NON_FINITE and before.sum() == 3 and 1.0 <= result.t_final[0] < 1.25
+    np.testing.assert_allclose(w[before][:2], 1.0 / (1.0 - t[before][:2]), rtol=1e-6)
+    assert np.all(np.isnan(w[~before])) and np.all(np.isfinite(result.window[1]))
+
+
 def test_adaptive_solver_reports_max_steps(barrel1):
     short = integrate(barrel1, barrel1.default_params(), np.array([0.0, 1.0, 0.1, 0.0, 0.0]), t1=5.0,
                       solver=Solver(method="tsit5", max_steps=10))
