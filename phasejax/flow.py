@@ -294,7 +294,7 @@ class RungeKutta(AbstractEngine):
         return _rk_compiled(model, self.tableau, n_window, self.divergence_bound, self.renorm_every, n_devices)
 
     def _solve_chunk(self, model, n_window, grid, params, y0):
-        t0, dt, dt_traced, n_pre, save_every, window_t = grid
+        t0, dt, dt_traced, n_pre, save_every, _ = grid
         n_devices = min(len(host_devices()), y0.shape[0])
         while y0.shape[0] % n_devices:
             n_devices -= 1

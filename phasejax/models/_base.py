@@ -45,7 +45,7 @@ class Quantity:
     ``<v_b> = 1.6 m/s`` in a line of text (docs/models.md)."""
 
     name: str  # in words, for long names of stored variables and axis labels
-    symbol: str  # plain text, no markup
+    symbol: str  # plain text in tables; figures set it in $…$, so "v_b" is v with a subscript b
     units: str = ""
 
     def heading(self) -> str:

@@ -13,14 +13,13 @@ from matplotlib.lines import Line2D
 from .._display import with_units, wrapped
 from .timeseries import quantity_label
 
+MARKERS = {"fold": ("o", "fold (saddle-node of cycles)"), "branch_point": ("^", "branch point (pitchfork)"),
+           "period_doubling": ("s", "period doubling"), "torus": ("D", "torus (Neimark–Sacker)")}
 
 
 def param_label(model, name: str) -> str:
     """The axis label of parameter `name`: the model's (`AbstractParams.label`), else the name."""
     return type(model.default_params()).label(name) if model is not None else name
-
-MARKERS = {"fold": ("o", "fold (saddle-node of cycles)"), "branch_point": ("^", "branch point (pitchfork)"),
-           "period_doubling": ("s", "period doubling"), "torus": ("D", "torus (Neimark–Sacker)")}
 
 
 def _runs(stable: np.ndarray):

@@ -19,6 +19,7 @@ from matplotlib.ticker import NullFormatter
 
 from .._display import with_units, wrapped
 
+
 def _axis_label(ds, dim: str) -> str:
     """From the store's own attributes (the model's `AbstractParams.units` and `long_names`,
     `state_units` for a basin map's axes)."""

@@ -295,9 +295,9 @@ def _seed_source(cls, direction, state, certified, grid: _Grid) -> dict:
             "seedable": np.isfinite(state).all(axis=-1) & (certified != CODES[UNSTABLE])}
 
 
-def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
-    """Per-class basin fractions, mean speeds and presence from the stored cells (the speed
-    named and in the units of the stored `attractor_velocity`)."""
+def _derived(ds: xr.Dataset, registry: ClassRegistry, model) -> xr.Dataset:
+    """Per-class basin fractions, mean speeds (named by `model.velocity_quantity`) and
+    presence from the stored cells."""
     dims = ds["n_r"].dims
     n_class = len(registry.names)
     label = ds["label"].values
@@ -307,7 +307,7 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
     cls = np.where((verdict == CODES[UNSTABLE]) | (verdict == CODES[NOT_CONVERGED]), NO_CLASS,
                    ds["attractor_class"].values)
     speed = np.abs(ds["attractor_velocity"].values)
-    symbol = ds["attractor_velocity"].attrs.get("symbol", "<v>")
+    velocity = model.velocity_quantity
     in_class = cls[..., None] == np.arange(n_class)  # (..., slot, class)
     found = in_class.any(axis=-2)
     with_speed = in_class & np.isfinite(speed)[..., None]
@@ -323,8 +323,8 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
                                                             "not counting entries certified unstable or not "
                                                             "converged"}),
         "mean_speed": (dims + ("class",), mean_speed,
-                       {"long_name": f"|{symbol}| of the class's attractors in the cell",
-                        "units": ds["attractor_velocity"].attrs.get("units", ""),
+                       {"long_name": f"|<{velocity.symbol}>| of the class's attractors in the cell",
+                        "units": velocity.units,
                         "description": "NaN: the class is absent, or has no mean velocity (chaos, unresolved)"}),
     }, coords={"class": ("class", list(registry.names), {"long_name": "attractor class (mode family)"})})
 
@@ -332,7 +332,7 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry) -> xr.Dataset:
 def _finished(job, model, stored: xr.Dataset, registry: ClassRegistry, log) -> tuple[xr.Dataset, float | None]:
     """What is added to the store once every tile is in: per-class variables, and the borders if
     asked for; and the borders' wall time in s (None without borders)."""
-    derived = _derived(stored, registry)
+    derived = _derived(stored, registry, model)
     if job.borders is None:
         return derived, None
     from .borders import borders_dataset
