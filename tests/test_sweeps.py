@@ -138,7 +138,8 @@ def test_sigkill_half_way_then_rerun_equals_uninterrupted(phase, tmp_path):
 def test_basin_map(tmp_path):
     ds, summary = run_job(parse_job(BASINS), tmp_path, log=lambda _: None)
     assert ds["label"].dims == ("x_0", "dphi_0") and ds["label"].shape == (5, 6)
-    assert ds["dphi_0"].attrs["units"] == "rad/s" and ds["x_0"].attrs["units"] == "m"
+    assert ds["dphi_0"].attrs == {"long_name": "initial φ'", "units": "rad/s"}  # the model's state_symbols/units
+    assert ds["x_0"].attrs == {"long_name": "initial x", "units": "m"}
     assert summary["tiles"] == 3
     np.testing.assert_allclose(ds["basin_fraction"].sum(), 1.0)
     names = list(ds["class"].values)

@@ -161,7 +161,8 @@ def test_basin_map_of_a_file_model_is_named_by_its_hooks(tmp_path):
                                             "y": {"coordinate": "dtheta", "linspace": [0.0, 3.5, 2]}},
                      "mapping": {"t_transient": 50, "window": 30, "max_time": 300}, "output": {"figures": False}})
     ds, _ = run_job(job, tmp_path / "out", log=lambda _: None)
-    assert ds["theta_0"].attrs["units"] == "rad" and ds["dtheta_0"].attrs["units"] == "rad/s"
+    assert ds["theta_0"].attrs == {"long_name": "initial theta", "units": "rad"}  # state_symbols' default: names
+    assert ds["dtheta_0"].attrs["units"] == "rad/s"
     assert ds.attrs["parameter_point"] == "torque = 0.85"
     names = [str(n) for n in ds["class"].values]
     reached = [names[k] for k in ds["label"].values[:, 0]]

@@ -152,7 +152,8 @@ class AbstractModel(eqx.Module):
       `mean_velocity(y_start, y_end, duration, params)`: ⟨v⟩ from the winding angle.
     Units and names (tables, figures, stores)
       `velocity_quantity`: name, symbol and units of `velocity` (a `Quantity`).
-      `state_units`: the units of each coordinate; `amplitude_units`: of the amplitude.
+      `state_symbols`, `state_units`: how each coordinate is written, and its units;
+      `amplitude_units`: the units of an orbit's amplitude.
     Bifurcations (bifurcations/)
       `equilibrium_guess(params)`: where Newton starts for the reference equilibrium.
       `log_scaled_params`: parameters continued in log (positive, spanning decades).
@@ -179,6 +180,11 @@ class AbstractModel(eqx.Module):
     def angle_indices(self) -> tuple[int, ...]:
         """Indices of state coordinates that are angles (mod 2π)."""
         return ()
+
+    @property
+    def state_symbols(self) -> tuple[str, ...]:
+        """How figures and stores write each coordinate (plain text: "φ'"); default its name."""
+        return tuple(self.state_names)
 
     @property
     def state_units(self) -> tuple[str, ...]:

@@ -101,6 +101,12 @@ class Barrel(AbstractModel):
         return (0,)
 
     @property
+    def state_symbols(self):
+        rods = [("x", "x'", "b")] if self.n_rods == 1 else \
+            [(f"x{k}", f"x{k}'", f"b{k}") for k in range(1, self.n_rods + 1)]
+        return ("φ", "φ'") + sum(rods, ())
+
+    @property
     def state_units(self):
         """φ in rad, φ' in rad/s; per rod x_k and b_k in m, x_k' in m/s."""
         return ("rad", "rad/s") + ("m", "m/s", "m") * self.n_rods

@@ -41,7 +41,7 @@ def _template(job, model, params) -> xr.Dataset:
                     "description": "index into the class coordinate"}),
          "status": ((ydim, xdim), np.zeros((len(ys), len(xs)), np.int8),
                     {"long_name": "how each initial condition's integration ended", "description": STATUS_DOC})},
-        coords={dim: (dim, values, {"long_name": f"initial {_symbol(name)}",
+        coords={dim: (dim, values, {"long_name": f"initial {model.state_symbols[model.state_names.index(name)]}",
                                     "units": model.state_units[model.state_names.index(name)]})
                 for dim, values, name in ((ydim, ys, ic.y.coordinate), (xdim, xs, ic.x.coordinate))})
     ds.attrs.update(provenance(job), kind="basins", title=f"basins of {job.model}",
@@ -49,12 +49,6 @@ def _template(job, model, params) -> xr.Dataset:
                     parameter_point=", ".join(f"{k} = {float(v):g}" for k, v in params.as_dict().items()
                                               if k in job.params) or "the model's default parameters")
     return ds
-
-
-def _symbol(coordinate: str) -> str:
-    name, index = coordinate.rstrip("0123456789"), coordinate[len(coordinate.rstrip("0123456789")):]
-    symbol = {"phi": "φ", "dphi": "φ'", "x": "x", "dx": "x'", "v": "v", "b": "b"}.get(name, name)
-    return symbol.replace("'", f"{index}'") if index and "'" in symbol else symbol + index
 
 
 def _fixed(job, model) -> dict:
