@@ -284,7 +284,7 @@ class RungeKutta(AbstractEngine):
         if n_pre < 0:
             raise ParameterError("window", window, f"<= t1 - t0 = {t1 - t0} at save_dt = {save_every * dt}")
         window_t = t1 - dt * save_every * np.arange(n_window - 1, -1, -1) if n_window else None
-        return window_t, (t0, dt, jnp.asarray(dt, dtype=dtype), n_pre, save_every, window_t)
+        return window_t, (t0, dt, jnp.asarray(dt, dtype=dtype), n_pre, save_every)
 
     def compiled(self, model, n_window: int, n_devices: int):
         """The jitted kernel over `n_devices` host devices (cached): run(params, y0 (dim, n), dt,
@@ -294,7 +294,7 @@ class RungeKutta(AbstractEngine):
         return _rk_compiled(model, self.tableau, n_window, self.divergence_bound, self.renorm_every, n_devices)
 
     def _solve_chunk(self, model, n_window, grid, params, y0):
-        t0, dt, dt_traced, n_pre, save_every, _ = grid
+        t0, dt, dt_traced, n_pre, save_every = grid
         n_devices = min(len(host_devices()), y0.shape[0])
         while y0.shape[0] % n_devices:
             n_devices -= 1

@@ -207,7 +207,7 @@ def plot_basins(ds, path: str | Path) -> Path:
     ax.set_ylabel(_axis_label(ds, ydim))
     velocity = ds["class_mean_velocity"].values if "class_mean_velocity" in ds else [np.nan] * len(names)
     attrs = ds["class_mean_velocity"].attrs if "class_mean_velocity" in ds else {}
-    symbol = attrs.get("symbol", "<v>").replace("<", "⟨").replace(">", "⟩")
+    symbol = f"⟨{attrs.get('symbol', 'v')}⟩"
     units = attrs.get("units", "")
     handles = []
     for k, name in enumerate(names):

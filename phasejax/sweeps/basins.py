@@ -126,7 +126,7 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry, model) -> xr.Dataset:
         "class_mean_velocity": ("class", np.array(velocity),
                                 {"long_name": f"<{model.velocity_quantity.symbol}> of each class's first "
                                               "attractor", "units": model.velocity_quantity.units,
-                                 "symbol": f"<{model.velocity_quantity.symbol}>",
+                                 "symbol": model.velocity_quantity.symbol,
                                  "description": "NaN: not a motion with a mean velocity"}),
         "class_period": ("class", np.array(period), {"long_name": "period", "units": "s",
                                                      "description": "NaN: not periodic"}),

@@ -130,7 +130,6 @@ def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
                                {"long_name": "basin fraction (random initial conditions)", "units": "1"}),
         "attractor_velocity": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
                                {"long_name": f"mean {velocity.name} <{velocity.symbol}>", "units": velocity.units,
-                                "symbol": f"<{velocity.symbol}>",
                                 "description": "NaN: empty slot or not a motion with a mean velocity"}),
         "attractor_period": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
                              {"long_name": "period", "units": "s", "description": "NaN: empty slot or not periodic"}),
