@@ -168,15 +168,19 @@ def _scaled_step(h, scale):
     return scale * h
 
 
-def _rk_step(f, y, h, tableau: ButcherTableau, rows: bool):
+def _rk_step(f, y, h, tableau: ButcherTableau, rows: bool, k1=None):
     """One explicit Runge–Kutta step of `tableau` from y, unrolled over its static
     coefficients; `f` gives the rates at a state. `rows`: the state is a tuple
-    of (n,) rows (the batched kernel's structure of arrays), else one array."""
+    of (n,) rows (the batched kernel's structure of arrays), else one array.
+    `k1`: f(y), where the caller has it already (the streaming search carries it)."""
     def axpy(y, c, k):  # y + c·k on the state's layout
         return tuple(yi + c * ki for yi, ki in zip(y, k)) if rows else y + c * k
 
     ks = []
     for row in tableau.a:
+        if not ks and k1 is not None:
+            ks.append(k1)
+            continue
         point = y
         for a_ij, k in zip(row, ks):
             if a_ij != 0:

@@ -10,7 +10,7 @@ import pytest
 from phasejax.attractors import Attractor, GroupingOptions, Kind
 from phasejax.attractors.classify import Outcome
 from phasejax.attractors.detect import Features
-from phasejax.attractors.group import group_outcomes, symmetry_classes
+from phasejax.attractors.group import _feature_clusters, symmetry_classes
 from phasejax.models import ParameterError, get_model
 from phasejax.sweeps.classes import AttractorClass, ClassRegistry
 
@@ -95,11 +95,14 @@ def _outcome(kind, v, amplitude=0.5):
 def test_grouping_tolerances_come_from_the_options():
     model = get_model("barrel1")
     # quasi-periodic outcomes 4 % apart in <v_b> are one attractor at the default 5 %, two at 3 %
-    pair = [_outcome(Kind.QUASIPERIODIC, 2.0), _outcome(Kind.QUASIPERIODIC, 2.08)]
-    clusters, _ = group_outcomes(model, pair)
-    assert clusters == [[0, 1]]
-    clusters, _ = group_outcomes(model, pair, GroupingOptions(irregular_tol=0.03))
-    assert clusters == [[0], [1]]
+    kinds = np.array([Kind.QUASIPERIODIC, Kind.QUASIPERIODIC], dtype=object)
+    labels, directions = np.array([None, None], dtype=object), np.array([1, 1])
+    features = np.array([[2.0, 0.0, 0.5], [2.08, 0.0, 0.5]])  # <v_b>, period, amplitude
+    rows = np.arange(2)
+    clusters = _feature_clusters(kinds, labels, directions, features, rows, GroupingOptions())
+    assert [list(c) for c in clusters] == [[0, 1]]
+    clusters = _feature_clusters(kinds, labels, directions, features, rows, GroupingOptions(irregular_tol=0.03))
+    assert [list(c) for c in clusters] == [[0], [1]]
     with pytest.raises(ParameterError):
         GroupingOptions(orbit_tol=0.0)
 

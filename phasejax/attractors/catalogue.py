@@ -14,9 +14,9 @@ from .._display import html_table, text_table, value_text
 from ..models import AbstractModel, ParameterError
 from ..models._base import GENERIC_VELOCITY, Quantity
 from .classify import Outcome
-from .group import group_outcomes, same_motion_group, symmetry_classes
+from .group import group_records, same_motion_group, symmetry_classes
 from .kinds import Kind
-from .mapping import GroupingOptions, MappingOptions, map_initial_conditions
+from .mapping import GroupingOptions, MappingOptions, MappingResult, map_initial_conditions, orbit_sampler
 from .sampling import default_box, sample_box
 
 
@@ -154,15 +154,15 @@ def _attractor(model, rep: Outcome, count: int, n: int, symmetry_class: int) -> 
     )
 
 
-def _assemble(model: AbstractModel, params_dict: dict, outcomes: list[Outcome], seed, stats: dict,
-              grouping: GroupingOptions) -> Catalogue:
-    """Group one parameter point's outcomes into a catalogue."""
-    clusters, reps = group_outcomes(model, outcomes, grouping)
+def _assemble(model: AbstractModel, params_dict: dict, mapped: MappingResult, rows: np.ndarray, clusters, reps,
+              seed, stats: dict, grouping: GroupingOptions) -> Catalogue:
+    """One parameter point's catalogue from its trajectories `rows` of `mapped`, grouped
+    into `clusters` (positions within `rows`) with representatives `reps` (`group_records`)."""
     classes = symmetry_classes(model, reps, grouping)
     class_size = {k: sum(len(clusters[c]) for c in range(len(reps)) if classes[c] == k) for k in set(classes)}
     order = sorted(range(len(reps)), key=lambda c: (not reps[c].kind.is_attractor,
                                                      -class_size[classes[c]], classes[c], -reps[c].direction))
-    n = len(outcomes)
+    n = len(rows)
     attractors, labels = [], np.empty(n, dtype=int)
     for new, c in enumerate(order):
         attractors.append(_attractor(model, reps[c], len(clusters[c]), n, classes[c]))
@@ -170,9 +170,18 @@ def _assemble(model: AbstractModel, params_dict: dict, outcomes: list[Outcome], 
     class_ids: dict[int, int] = {}
     for a in attractors:  # classes numbered in order of appearance in the sorted list
         a.symmetry_class = class_ids.setdefault(a.symmetry_class, len(class_ids))
-    statuses = np.array([o.status for o in outcomes], dtype=np.int8)
+    statuses = np.asarray(mapped.records.status[rows], dtype=np.int8)
     return Catalogue(model.name, params_dict, n, seed, attractors, labels, stats, statuses=statuses,
                      velocity=model.velocity_quantity, amplitude_units=model.amplitude_units)
+
+
+def _catalogues(model, params, mapped: MappingResult, cells: list[np.ndarray], cell_params: list[dict], seed,
+                stats: dict, options: MappingOptions) -> list[Catalogue]:
+    """A catalogue per cell (`cells[c]`: its trajectories), grouped with the orbit samples of
+    all cells' representatives integrated together."""
+    grouped = group_records(model, mapped, cells, orbit_sampler(model, params, mapped, options), options.grouping)
+    return [_assemble(model, p, mapped, rows, clusters, reps, seed, stats, options.grouping)
+            for p, rows, (clusters, reps) in zip(cell_params, cells, grouped)]
 
 
 def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes: dict, options,
@@ -237,7 +246,8 @@ def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes
 
 def _stats(mapped, wall: float) -> dict:
     return {
-        "wall_s": round(wall, 3), "rounds": mapped.rounds,
+        "wall_s": round(wall, 3), "rounds": mapped.rounds, "settled_time_median": round(float(np.median(
+            mapped.records.time)), 2) if len(mapped) else 0.0,
         "integrated_time": round(mapped.integrated_time, 1), "budget_time": mapped.budget_time,
         "early_stop_saving": round(1 - mapped.integrated_time / mapped.budget_time, 4),
     }
@@ -276,7 +286,8 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
     mapped = map_initial_conditions(model, params, y0, options,
                                     None if progress is None else lambda done, n: progress("integrating", done, n))
     stats = _stats(mapped, 0.0)
-    cat = _assemble(model, params.as_dict(), mapped.outcomes, seed, stats, options.grouping)
+    cat = _catalogues(model, params.broadcast((len(y0),)), mapped, [np.arange(len(y0))], [params.as_dict()], seed,
+                      stats, options)[0]
     if len(y0) > n_sampled:
         cat = _sampled_basins(cat, n_sampled)
     if certify:
@@ -326,8 +337,8 @@ def catalogue_cells(model: AbstractModel, cell_params: list, cell_y0: list[np.nd
     mapped = map_initial_conditions(model, trajectory_params, np.concatenate(cell_y0), options)
     stats = _stats(mapped, 0.0)
     bounds = np.concatenate([[0], np.cumsum(counts)])
-    out = [_assemble(model, p.as_dict(), mapped.outcomes[bounds[c]:bounds[c + 1]], seed, stats, options.grouping)
-           for c, p in enumerate(cell_params)]
+    out = _catalogues(model, trajectory_params, mapped, [np.arange(bounds[c], bounds[c + 1]) for c in range(len(counts))],
+                      [p.as_dict() for p in cell_params], seed, stats, options)
     stats["wall_s"] = round(time.perf_counter() - start, 3)
     if certify:
         out = _certify(model, cell_params, out, certify)

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..models import AbstractModel
 from .classify import Outcome
+from .kinds import Kind
 from .detect import embed
 from .mapping import GroupingOptions
 
@@ -149,37 +150,104 @@ def _same_attractor(model, maps, opts: GroupingOptions, rep: Outcome, rep_images
     return _nearest_image_distance(images, embedded_orbit()) <= opts.orbit_tol + images.spacing
 
 
-def group_outcomes(model: AbstractModel, outcomes: list[Outcome],
-                   options: GroupingOptions = GroupingOptions()) -> tuple[list[list[int]], list[Outcome]]:
-    """Clusters of outcome indices, and a representative (the first member) per cluster."""
+def _feature_clusters(kinds, labels, directions, features: np.ndarray, rows: np.ndarray,
+                      opts: GroupingOptions) -> list[np.ndarray]:
+    """Rows with one (kind, label, direction) whose features (⟨v⟩, period, amplitude: the
+    columns of `features`) agree with their cluster's first row to `feature_tol`
+    (`irregular_tol` for quasi-periodic and chaotic rows); kinds that are no attractor
+    form one cluster per key. Vectorised over rows; a loop over clusters."""
+    clusters = []
+    keys: dict[tuple, list[int]] = {}
+    for position, i in enumerate(rows):
+        keys.setdefault((kinds[i], labels[i], directions[i]), []).append(position)
+    for (kind, _, _), positions in keys.items():
+        members = rows[np.asarray(positions)]
+        if not kind.is_attractor:
+            clusters.append(members)
+            continue
+        rel = opts.irregular_tol if kind.is_irregular else opts.feature_tol
+        floors = np.array([1.0, 1e-9, 1.0])
+        while members.size:
+            lead = features[members[0]]
+            f = features[members]
+            close = np.all(np.abs(f - lead) <= rel * np.maximum(floors, np.maximum(np.abs(f), np.abs(lead))), axis=1)
+            clusters.append(members[close])
+            members = members[~close]
+    return clusters
+
+
+def _near_orbit(model: AbstractModel, images: _OrbitImages, states: np.ndarray, tol: float,
+                batch: int = 2048) -> np.ndarray:
+    """Whether each state (m, dim) lies within `tol` plus the sampling spacing of the orbit
+    whose images (under the same-motion maps) are `images`, on the cylinder."""
+    out = np.empty(len(states), dtype=bool)
+    limit = tol + images.spacing
+    for start in range(0, len(states), batch):
+        z = embed(model, states[start:start + batch])  # (b, D)
+        d = np.max(np.abs(images.stacked[:, :, None, :] - z[None, None, :, :]), axis=-1)  # (G, points, b)
+        out[start:start + batch] = d.min(axis=(0, 1)) <= limit
+    return out
+
+
+def group_records(model: AbstractModel, mapped, cells: list[np.ndarray], orbit_samples,
+                  options: GroupingOptions = GroupingOptions()) -> list[tuple[list[np.ndarray], list[Outcome]]]:
+    """Clusters (arrays of positions within each cell's rows) and a representative
+    `Outcome` per cluster (its first member, with one period of orbit samples), for every
+    cell of `mapped` (a `mapping.MappingResult`); `cells[c]` are the trajectories of cell c.
+
+    Records of one kind, label and direction whose features agree (`_feature_clusters`)
+    are one attractor if the member's state (its last section return, or the fixpoint)
+    lies on the representative's orbit modulo the same-motion maps; those that do not
+    start clusters of their own. `orbit_samples(rows)` integrates one period of the
+    periodic trajectories `rows` (all cells' representatives of a round at once)."""
     maps = same_motion_group(model)
-    clusters: list[list[int]] = []
-    reps: list[Outcome] = []
-    cache: dict[int, _OrbitImages] = {}
-
-    def images_of(c):
-        def images():
-            if c not in cache:
-                cache[c] = _images(model, reps[c].features.orbit, maps)
-            return cache[c]
-        return images
-
-    for i, outcome in enumerate(outcomes):
-        embedded: list[np.ndarray] = []
-
-        def embedded_orbit():  # the outcome's orbit on the cylinder, computed for its first orbit test only
-            if not embedded:
-                embedded.append(embed(model, _thin(outcome.features.orbit)))  # noqa: B023
-            return embedded[0]  # noqa: B023
-
-        match = next((c for c, rep in enumerate(reps)
-                      if _same_attractor(model, maps, options, rep, images_of(c), outcome, embedded_orbit)), None)
-        if match is None:
-            clusters.append([i])
-            reps.append(outcome)
-        else:
-            clusters[match].append(i)
-    return clusters, reps
+    r = mapped.records
+    labels = np.array([None if not k.is_settled else f"{abs(p)}:{q}" for k, p, q in zip(mapped.kinds, r.p, r.q)],
+                      dtype=object)
+    features = np.stack([mapped.mean_velocity, r.period, r.amplitude], axis=1)
+    pending = []  # (cell, members) clusters whose members still need the orbit test
+    done: list[list[np.ndarray]] = [[] for _ in cells]
+    for c, rows in enumerate(cells):
+        for members in _feature_clusters(mapped.kinds, labels, mapped.directions, features, np.asarray(rows),
+                                         options):
+            if mapped.kinds[members[0]].is_settled:
+                pending.append((c, members))
+            else:
+                done[c].append(members)
+    orbits: dict[int, np.ndarray] = {}
+    while pending:
+        leads = np.array([members[0] for _, members in pending])
+        periodic = np.array([mapped.kinds[i].is_periodic for i in leads], dtype=bool)
+        need = [i for i in leads[periodic] if i not in orbits]
+        if need:
+            orbits.update(zip(need, orbit_samples(np.asarray(need))))
+        again = []
+        for (c, members), lead in zip(pending, leads):
+            orbit = orbits[lead] if mapped.kinds[lead].is_periodic else r.state[lead][None]
+            images = _OrbitImages([embed(model, _apply(g, orbit)) for g in maps],
+                                  _spacing(model, orbit) if len(orbit) > 1 else 0.0)
+            inside = np.zeros(len(members), dtype=bool)
+            inside[0] = True
+            if len(members) > 1:
+                inside[1:] = _near_orbit(model, images, r.state[members[1:]], options.orbit_tol)
+            done[c].append(members[inside])
+            if not inside.all():
+                again.append((c, members[~inside]))
+        pending = again
+    out = []
+    for c, rows in enumerate(cells):
+        position = {int(i): k for k, i in enumerate(rows)}
+        clusters = sorted(done[c], key=lambda m: position[int(m[0])])
+        reps = []
+        for members in clusters:
+            rep = mapped.outcome(int(members[0]))
+            if rep.kind.is_periodic:
+                rep.features.orbit = orbits[int(members[0])]
+            elif rep.kind is Kind.FIXPOINT:
+                rep.features.orbit = rep.features.state[None]
+            reps.append(rep)
+        out.append(([np.array([position[int(i)] for i in m], dtype=int) for m in clusters], reps))
+    return out
 
 
 def symmetry_classes(model: AbstractModel, reps: list[Outcome],

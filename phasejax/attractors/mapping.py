@@ -1,15 +1,13 @@
-"""Map initial conditions to outcomes: integrate, look, and keep integrating
-only the trajectories that have not settled.
+"""Map initial conditions to outcomes: the streaming search (`stream.py`) gives
+every initial condition a record, and the records are named here.
 
-Round r integrates every still-active trajectory for `t_transient` and then
-records a `window`; those whose window shows a fixpoint or a periodic orbit
-(`detect.describe_windows`) are done, the rest go on from where they stopped,
-until `max_time` of integration per trajectory is spent (a trajectory that
-misses the settle tolerance only narrowly is first looked at again, finely
-sampled: `_refine`). Trajectories still
-unsettled then get a largest-Lyapunov-exponent estimate (two nearby copies,
-renormalised every `lyapunov_segment` s, Benettin-style) to tell chaos from a
-torus.
+A record says how the trajectory settled (a fixpoint, a periodic orbit with
+its k returns, p, q, period, amplitude and whether the velocity changed sign),
+or that it did not within `max_time`, or how its integration stopped. Kinds
+follow from it (`classify`, vectorised here): periodic orbits by p and the
+velocity's sign; trajectories still unsettled at `max_time` get a
+largest-Lyapunov-exponent estimate (two nearby copies, renormalised every
+`lyapunov_segment` s, Benettin-style) to tell chaos from a torus.
 """
 
 from __future__ import annotations
@@ -20,13 +18,15 @@ import math
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import equinox as eqx
 import jax
+import jax.numpy as jnp
 import numpy as np
 
-from ..flow import AbstractEngine, RungeKutta, Status, integrate, padded_take
+from ..flow import AbstractEngine, RungeKutta, Status, flow_map, integrate, padded_take
 from ..models import AbstractModel, ParameterError
-from .classify import Outcome, classify_settled, classify_unsettled, from_status
-from .detect import Features, describe_windows
+from .classify import Outcome
+from .detect import VELOCITY_TOL, Features, orbit_mean_velocity
 from .kinds import Kind
+from .stream import FIXPOINT, PERIODIC, Records, StreamSettings, stream_search
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,10 +57,20 @@ class GroupingOptions:
 
 @dataclasses.dataclass(frozen=True)
 class MappingOptions:
-    """Time budgets (s) and tolerances of the attractor search; `grouping`:
-    how its outcomes are grouped into attractors (`GroupingOptions`)."""
+    """Time budgets (s) and tolerances of the attractor search (`stream.py`).
 
-    t_transient: float = 300.0
+    `t_transient`: no trajectory is called settled before this time;
+    `window`: a fixpoint stays within `settle_tol` over `window / 2` (the
+    epochs of the search); `max_time`: the budget per trajectory;
+    `settle_tol`, `k_max`, `hysteresis`: the return test, the longest period
+    in returns, the zig-zag filter's depth; `lyapunov_*`: the exponent of
+    trajectories still unsettled at `max_time`; `solver`: a fixed-step
+    `RungeKutta` engine; `lanes`: trajectories integrated side by side per
+    host device; `save_dt`: the spacing of the one-period orbit samples that
+    grouping compares (at most 128 a period); `grouping`: how outcomes are
+    grouped into attractors (`GroupingOptions`)."""
+
+    t_transient: float = 10.0
     window: float = 100.0
     save_dt: float = 0.05
     max_time: float = 1600.0
@@ -70,15 +80,13 @@ class MappingOptions:
     lyapunov_time: float = 200.0
     lyapunov_segment: float = 10.0
     lyapunov_tol: float = 0.02
-    refine_factor: float = 20.0
-    refine_window: float = 30.0
     solver: AbstractEngine = RungeKutta()
-    chunk_size: int = 4096
+    lanes: int = 1024
     grouping: GroupingOptions = GroupingOptions()
 
     def __post_init__(self):
         for name in ("t_transient", "window", "save_dt", "max_time", "settle_tol", "hysteresis",
-                     "lyapunov_time", "lyapunov_segment", "lyapunov_tol", "refine_factor", "refine_window"):
+                     "lyapunov_time", "lyapunov_segment", "lyapunov_tol"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ParameterError(name, value, "a finite number > 0")
@@ -89,121 +97,139 @@ class MappingOptions:
             raise ParameterError("window", self.window, f">= 4 save_dt = {4 * self.save_dt}")
         if not 0 < self.hysteresis < 1:
             raise ParameterError("hysteresis", self.hysteresis, "between 0 and 1")
+        if not (isinstance(self.k_max, int) and 1 <= self.k_max <= 64):
+            raise ParameterError("k_max", self.k_max, "an integer from 1 to 64")
+        if not (isinstance(self.lanes, int) and self.lanes >= 64):
+            raise ParameterError("lanes", self.lanes, "an integer >= 64")
+        if self.solver.adaptive:
+            raise ParameterError("solver", self.solver.method, "a fixed-step Runge-Kutta engine for the search")
+
+    def stream(self) -> StreamSettings:
+        return StreamSettings(engine=self.solver, min_time=self.t_transient, max_time=self.max_time,
+                              epoch=self.window / 2, settle_tol=self.settle_tol, k_max=self.k_max,
+                              hysteresis=self.hysteresis, lanes=self.lanes,
+                              block=max(8, int(round(1.0 / self.solver.dt))))
 
 
 @dataclasses.dataclass
 class MappingResult:
-    outcomes: list[Outcome]
+    """Where each initial condition went: its record (`stream.Records`) and, per
+    trajectory, its kind, direction and mean velocity (arrays of the batch's length)."""
+
+    records: Records
+    kinds: np.ndarray  # Kind per trajectory (an object array)
+    directions: np.ndarray
+    mean_velocity: np.ndarray
     integrated_time: float  # trajectory-seconds actually integrated
     budget_time: float  # what integrating every trajectory to max_time would cost
-    rounds: int
+    rounds: int = 1
+
+    def __len__(self) -> int:
+        return len(self.kinds)
+
+    def outcome(self, i: int) -> Outcome:
+        """The `Outcome` of trajectory i (no orbit samples: grouping adds them to representatives)."""
+        r, kind = self.records, self.kinds[i]
+        settled = kind.is_settled
+        features = Features(
+            "fixpoint" if r.kind[i] == FIXPOINT else "periodic" if r.kind[i] == PERIODIC else "unsettled",
+            period=float(r.period[i]), k_returns=int(r.k_returns[i]), p=int(r.p[i]), q=int(r.q[i]),
+            mean_velocity=float(self.mean_velocity[i]), v_changes_sign=bool(r.v_changes_sign[i]),
+            amplitude=float(r.amplitude[i]), return_error=float(r.return_error[i]),
+            return_error_early=float(r.return_error_early[i]), state=r.state[i])
+        return Outcome(kind, features, p=int(r.p[i]) if settled else None, q=int(r.q[i]) if settled else None,
+                       direction=int(self.directions[i]), status=int(r.status[i]))
+
+    @property
+    def outcomes(self) -> list[Outcome]:
+        return [self.outcome(i) for i in range(len(self))]
 
 
-@eqx.filter_jit
-def _vector_field_rows(model, params, states):
-    """f at states (m, dim), params leaves (m,)."""
-    return model.vector_field(0.0, states.T, params).T
+_KINDS = np.array(list(Kind), dtype=object)
 
 
-def _field_of(model, params):
-    """`describe_windows`' field(rows, states): f at states of the trajectories `rows`,
-    padded to a power of two (at least 64) so that few shapes are compiled."""
-    def field(rows, states):
-        take = padded_take(len(rows))
-        return np.asarray(_vector_field_rows(model, _take(params, rows[take]), states[take]))[:len(rows)]
-    return field
-
-
-def _take(params, index):
-    return jax.tree_util.tree_map(lambda leaf: leaf[index], params)
+def _kinds(model: AbstractModel, params, r: Records, lyapunov: np.ndarray, opts: MappingOptions):
+    """Kind, direction and mean velocity per record (the rules of `classify`, on arrays)."""
+    n = len(r)
+    code = {kind: i for i, kind in enumerate(_KINDS)}
+    kinds = np.full(n, code[Kind.UNRESOLVED])
+    ok = r.status == Status.OK
+    kinds[np.isin(r.status, (Status.NON_FINITE, Status.OFF_ROD))] = code[Kind.DIVERGED]
+    fix = ok & (r.kind == FIXPOINT)
+    per = ok & (r.kind == PERIODIC)
+    kinds[fix] = code[Kind.FIXPOINT]
+    still, rolls = per & (r.p == 0), per & (r.p != 0)
+    kinds[still] = np.where(r.v_changes_sign[still], code[Kind.BACKFORTH_STATIONARY], code[Kind.CYCLE])
+    kinds[rolls] = np.where(r.v_changes_sign[rolls], code[Kind.BACKFORTH_DRIFTING], code[Kind.ROLLING])
+    unsettled = ok & (r.kind != FIXPOINT) & (r.kind != PERIODIC)
+    chaotic = unsettled & np.isfinite(lyapunov) & (lyapunov > opts.lyapunov_tol)
+    torus = unsettled & np.isfinite(lyapunov) & ~chaotic & np.isfinite(r.return_error) \
+        & (r.return_error_early < 2.0 * r.return_error)
+    kinds[chaotic] = code[Kind.CHAOTIC]
+    kinds[torus] = code[Kind.QUASIPERIODIC]
+    kinds = _KINDS[kinds]
+    velocity = np.where(unsettled, r.window_velocity, 0.0)
+    if model.rolls and per.any():
+        rows = np.nonzero(per)[0]
+        velocity[rows] = orbit_mean_velocity(model, jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[rows],
+                                                                           params), r.state[rows], r.p[rows],
+                                             r.period[rows])
+    directions = np.where(per, np.sign(r.p), 0).astype(int)
+    irregular = chaotic | torus
+    directions[irregular] = np.where(np.abs(velocity[irregular]) > VELOCITY_TOL, np.sign(velocity[irregular]), 0)
+    if not model.rolls:
+        velocity[:] = 0.0
+    return kinds, directions, velocity
 
 
 def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: MappingOptions,
                            progress=None) -> MappingResult:
     """Outcomes of the states y0 (n, dim); `params` is one parameter point or
     one per initial condition (fields broadcastable to (n,)). `progress(settled, n)`,
-    if given, is called after every round of integration."""
+    if given, is called after every compiled call of the search."""
     n = len(y0)
     params = params.broadcast((n,))
-    outcomes: list[Outcome | None] = [None] * n
-    state = np.array(y0, dtype=float)
-    elapsed = np.zeros(n)
-    active = np.arange(n)
-    unsettled: list[int] = []
-    round_length = opts.t_transient + opts.window
-    rounds = 0
-    while active.size:
-        rounds += 1
-        active_params = _take(params, active)
-        result = integrate(model, active_params, state[active], round_length, window=opts.window,
-                           save_dt=opts.save_dt, solver=opts.solver, chunk_size=opts.chunk_size)
-        elapsed[active] += result.t_final
-        state[active] = result.final_state
-        ok = result.status == Status.OK
-        # every trajectory still active has run `rounds` whole rounds; the first one's own
-        # elapsed time was used here, and where it had stopped early (off the rod) the whole
-        # batch got another round: results then depended on which cells shared the batch
-        last_round = (rounds + 1) * round_length > opts.max_time + 1e-9
-        features = iter(())
-        if ok.any():
-            ok_params = _take(active_params, ok)
-            described = describe_windows(model, ok_params, result.window_t, result.window[ok],
-                                         _field_of(model, ok_params), settle_tol=opts.settle_tol,
-                                         k_max=opts.k_max, hysteresis=opts.hysteresis)
-            _refine(model, ok_params, active[ok], described, state, elapsed, opts)
-            features = iter(described)
-        still = []
-        for j, i in enumerate(active):
-            if not ok[j]:
-                outcomes[i] = from_status(int(result.status[j]), Features("unsettled", state=result.final_state[j]))
-                continue
-            feature = next(features)
-            if feature.kind != "unsettled":
-                outcomes[i] = classify_settled(feature)
-            elif last_round:
-                outcomes[i] = Outcome(Kind.UNRESOLVED, feature)  # refined below
-                unsettled.append(i)
-            else:
-                still.append(i)
-        active = np.asarray(still, dtype=int)
+    calls = [0]
+
+    def counted(done, total):
+        calls[0] += 1
         if progress is not None:
-            progress(n - active.size, n)
+            progress(done, total)
 
-    if unsettled:
-        exponents = largest_lyapunov(model, _take(params, np.asarray(unsettled)), state[unsettled], opts)
-        for i, lam in zip(unsettled, exponents):
-            outcomes[i] = classify_unsettled(outcomes[i].features, float(lam), opts.lyapunov_tol)
-    return MappingResult(outcomes, float(elapsed.sum()), n * opts.max_time, rounds)
+    records = stream_search(model, params, np.asarray(y0, dtype=float), opts.stream(), progress=counted)
+    lyapunov = np.full(n, np.nan)
+    unsettled = np.nonzero((records.status == Status.OK) & (records.kind != FIXPOINT) & (records.kind != PERIODIC))[0]
+    if unsettled.size:
+        lyapunov[unsettled] = largest_lyapunov(model, _take(params, unsettled), records.state[unsettled], opts)
+    kinds, directions, velocity = _kinds(model, params, records, lyapunov, opts)
+    return MappingResult(records, kinds, directions, velocity, float(records.time.sum()), n * opts.max_time,
+                         calls[0])
 
 
-def _refine(model, params, rows, features: list[Features], state, elapsed, opts: MappingOptions) -> None:
-    """Look again, finely sampled, at trajectories that missed `settle_tol` by
-    less than `refine_factor`: on a sharp orbit the section points interpolated
-    from the window's samples are off by ~h⁴ y⁽⁴⁾, which can exceed the
-    tolerance on a settled cycle (seen at a = 2.3, ε = 0.25: return error
-    2.5e-3 at save_dt = 0.05, 1.5e-5 at 0.01). They are integrated on for
-    `refine_window` with a step of at most 0.005 s sampled every 0.01 s, and
-    take those features if they settle. Updates `features`, `state`, `elapsed`."""
-    near = [j for j, f in enumerate(features)
-            if f.kind == "unsettled" and f.return_error < opts.refine_factor * opts.settle_tol]
-    if not near:
-        return
-    near = np.asarray(near)
-    fine = dataclasses.replace(opts.solver, dt=min(opts.solver.dt, 0.005)) if not opts.solver.adaptive \
-        else opts.solver
-    sub = _take(params, near)
-    result = integrate(model, sub, state[rows[near]], opts.refine_window, window=opts.refine_window, save_dt=0.01,
-                       solver=fine, chunk_size=opts.chunk_size)
-    ok = result.status == Status.OK
-    settled = _take(sub, ok)
-    again = describe_windows(model, settled, result.window_t, result.window[ok], _field_of(model, settled),
-                             settle_tol=opts.settle_tol, k_max=opts.k_max, hysteresis=opts.hysteresis) if ok.any() \
-        else []
-    for j, f in zip(near[ok], again):
-        if f.kind != "unsettled":
-            features[j] = f
-            state[rows[j]] = result.final_state[np.searchsorted(near, j)]
-            elapsed[rows[j]] += opts.refine_window
+ORBIT_POINTS = 128  # samples of one period that grouping compares
+
+
+@eqx.filter_jit
+def _period_samples(model, engine, states, periods, params):
+    fractions = jnp.arange(ORBIT_POINTS) / ORBIT_POINTS
+    return jax.vmap(lambda y, T, p: flow_map(model, p, y, T, fractions=fractions, engine=engine))(states, periods,
+                                                                                                   params)
+
+
+def orbit_sampler(model: AbstractModel, params, mapped: MappingResult, opts: MappingOptions):
+    """samples(rows): `ORBIT_POINTS` states over one period of the periodic trajectories
+    `rows` of `mapped`, from their last section return, by the search's own engine
+    (`params` leaves of the batch's length). Batches are padded to a power of two."""
+    def samples(rows):
+        take = rows[padded_take(len(rows))]
+        ys = _period_samples(model, opts.solver, jnp.asarray(mapped.records.state[take]),
+                             jnp.asarray(mapped.records.period[take]), _take(params, take))
+        return list(np.asarray(ys)[:len(rows)])
+    return samples
+
+
+def _take(params, index):
+    return jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[index], params)
 
 
 def largest_lyapunov(model: AbstractModel, params, states: np.ndarray, opts: MappingOptions,
@@ -233,7 +259,7 @@ def largest_lyapunov(model: AbstractModel, params, states: np.ndarray, opts: Map
     failed = np.zeros(n, dtype=bool)
     for segment in range(n_segments):
         result = integrate(model, params, np.concatenate([base, other]), opts.lyapunov_segment,
-                           solver=opts.solver, chunk_size=opts.chunk_size)
+                           solver=opts.solver)
         failed |= (result.status[:n] != Status.OK) | (result.status[n:] != Status.OK)
         base, moved = result.final_state[:n], result.final_state[n:]
         gap = moved - base

@@ -1,0 +1,735 @@
+"""The attractor search as one compiled loop: lanes that settle inside it, keep no
+window, and take the next initial condition.
+
+A fixed number of *lanes* per host device integrate trajectories side by side
+with a fixed-step Runge–Kutta engine (`flow.RungeKutta`: its tableau, its step,
+the model's integration coordinates, a structure-of-arrays batch). What a
+recorded window was used for is kept in each lane's loop carry instead:
+
+- **Poincaré returns.** Every step checks for an upward crossing of the model's
+  section (`section_index` through `section_level`) between the step's two
+  ends and locates it on the cubic Hermite interpolant of the step (both ends'
+  vector fields are at hand: the step's first stage and the next one's), so a
+  section point is accurate to O(dt⁴). The last `k_max` returns (state, time,
+  winding angle, and what the actuators and the velocity did since the return
+  before) sit in a ring per lane. A section whose level the model leaves open
+  (None) is at the midpoint of the section coordinate's range over the last one
+  to two epochs (below), set when a lane starts and moved (the returns
+  restarted) only when it leaves the central 80 % of that range.
+- **Settling.** After each new return r_m, for every k ≤ k_max, the lane counts
+  how many consecutive returns have matched the one k returns earlier,
+  |r_i − r_{i−k}| < settle_tol on the cylinder, and keeps the largest such
+  difference over each group of k consecutive pairs. It is **periodic** with k
+  returns a period when 2k consecutive pairs matched *and* the orbit has stopped
+  drifting: the last group's difference e is below `floor` × settle_tol, or the
+  ratio ρ = e / e_previous of the last two groups (the return map's contraction
+  over one period) puts the distance still to go, e ρ / (1 − ρ), below
+  settle_tol. A cycle decaying slowly towards a fixpoint (ρ ≈ 1) has returns
+  that repeat to the tolerance period after period while it still moves: it is
+  not periodic until it has stopped (docs/attractors.md, "Settling"). The
+  smallest such k wins and is reduced to its smallest divisor d whose returns
+  repeat to `divisor_tol` (an orbit still settling along a multiplier near −1
+  repeats better every second return).
+- **Fixpoints.** Time is cut into epochs of `epoch` seconds; a lane whose every
+  coordinate (angles unwrapped) varied by less than settle_tol over a whole
+  epoch has reached a **fixpoint**.
+- **Features.** Between returns a lane keeps the extremes of each actuator
+  coordinate and of the velocity, the swings of each actuator deeper than
+  `hysteresis` × its range over the last epoch (a zig-zag filter, two per
+  cycle), and, with several actuators, the signed crossings of (x_1, x_2)
+  through the half-line x_2 = 0 < x_1 (its winding about the origin). Summed
+  over the k intervals of a period they give q, the amplitude and whether the
+  velocity changes sign.
+
+No lane settles before `min_time`. A lane that settles, is stopped (a `Status`
+other than ok) or reaches `max_time` writes a fixed-size record and takes the
+next initial condition of the queue (an index counter; the parameters travel
+with it), so no lane waits for another and memory is lanes × ring plus one
+record per initial condition. When the queue is empty and fewer than a quarter
+of the lanes are busy, the loop hands its lanes back and the driver moves the
+busy ones into a smaller set of lanes (a power of two), so the last few
+trajectories do not keep thousands of idle lanes stepping.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..flow import RungeKutta, Status, _rk_step, host_devices
+from ..models import AbstractModel
+
+# |v| below this is "not moving" when deciding whether the velocity changes sign (as detect.VELOCITY_TOL)
+VELOCITY_TOL = 1e-3
+#: a section level the model leaves open is moved (and the returns restarted) only when it
+#: leaves the central 80 % of the section coordinate's recent range
+LEVEL_SLACK = 0.4
+#: record kinds
+UNSETTLED, FIXPOINT, PERIODIC = 0, 1, 2
+
+
+@dataclasses.dataclass(frozen=True)
+class StreamSettings:
+    """The streaming loop's time budgets and tolerances (from `MappingOptions`), and its
+    static shape: the engine's tableau, `k_max`, `lanes` per device, `block` (steps
+    between the loop's bookkeeping), `slots` (returns a lane may make within a block).
+    Only the shape, the tableau and the model key a compiled loop (`_shape`): the numbers
+    are traced (`knobs`)."""
+
+    engine: RungeKutta
+    min_time: float
+    max_time: float
+    epoch: float
+    settle_tol: float
+    k_max: int
+    hysteresis: float
+    divisor_tol: float = 0.02
+    lanes: int = 1024  # per device
+    block: int = 32  # steps between the loop's bookkeeping
+    slots: int = 3  # section returns a lane may make within one block
+    queue_chunk: int = 65536  # initial conditions handed to one compiled call (per device)
+
+    @property
+    def dt(self) -> float:
+        return self.engine.dt
+
+    def steps(self, seconds: float) -> int:
+        return int(math.ceil(seconds / self.dt - 1e-9))
+
+    @property
+    def epoch_blocks(self) -> int:
+        return max(1, int(round(self.epoch / (self.dt * self.block))))
+
+    def _shape(self, lanes: int) -> "StreamSettings":
+        """What keys a compiled loop: the numbers set to fixed placeholders."""
+        return StreamSettings(engine=RungeKutta(tableau=self.engine.tableau), min_time=0.0, max_time=1.0, epoch=1.0,
+                              settle_tol=1.0, k_max=self.k_max, hysteresis=0.5, lanes=lanes, block=self.block,
+                              slots=self.slots, queue_chunk=self.queue_chunk)
+
+    def knobs(self) -> dict:
+        i32 = lambda v: np.int32(v)  # noqa: E731
+        return dict(dt=np.float64(self.dt), settle_tol=np.float64(self.settle_tol),
+                    hysteresis=np.float64(self.hysteresis), divisor_tol=np.float64(self.divisor_tol),
+                    divergence_bound=np.float64(self.engine.divergence_bound),
+                    min_steps=i32(self.steps(self.min_time)), max_steps=i32(self.steps(self.max_time)),
+                    epoch_blocks=i32(self.epoch_blocks))
+
+
+@dataclasses.dataclass
+class Records:
+    """One fixed-size record per initial condition (numpy arrays, first axis the batch)."""
+
+    kind: np.ndarray  # UNSETTLED, FIXPOINT or PERIODIC
+    status: np.ndarray  # flow.Status code of the integration
+    k_returns: np.ndarray
+    p: np.ndarray  # winding per period
+    q: np.ndarray  # actuator cycles per period
+    v_changes_sign: np.ndarray
+    period: np.ndarray
+    amplitude: np.ndarray
+    return_error: np.ndarray  # the best (over k) difference of returns one period apart, last group
+    return_error_early: np.ndarray  # the same k's group before it
+    window_velocity: np.ndarray  # mean velocity over the last one to two epochs (unsettled lanes)
+    time: np.ndarray  # integration time used (s)
+    state: np.ndarray  # (n, dim): the last section return (periodic), else the last state
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+    def take(self, index) -> "Records":
+        return Records(**{f.name: getattr(self, f.name)[index] for f in dataclasses.fields(self)})
+
+
+_RECORD_FLOATS = ("period", "amplitude", "return_error", "return_error_early", "window_velocity", "time")
+_RECORD_INTS = ("kind", "status", "k_returns", "p", "q", "v_changes_sign")
+
+
+def _wrap(delta):
+    """An angle difference in [−π, π)."""
+    return delta - 2 * math.pi * jnp.floor(delta / (2 * math.pi) + 0.5)
+
+
+def _hermite(y0, y1, f0, f1, h, theta):
+    t2, t3 = theta * theta, theta * theta * theta
+    return ((2 * t3 - 3 * t2 + 1) * y0 + (t3 - 2 * t2 + theta) * h * f0
+            + (-2 * t3 + 3 * t2) * y1 + (t3 - t2) * h * f1)
+
+
+def _hermite_slope(y0, y1, f0, f1, h, theta):
+    t2 = theta * theta
+    return ((6 * t2 - 6 * theta) * y0 + (3 * t2 - 4 * theta + 1) * h * f0
+            + (-6 * t2 + 6 * theta) * y1 + (3 * t2 - 2 * theta) * h * f1)
+
+
+class _Layout:
+    """Where the lane carry's pieces come from in the model (hook values read once)."""
+
+    def __init__(self, model: AbstractModel, settings: StreamSettings):
+        self.model = model
+        self.s = settings
+        self.dim = model.dim
+        self.angles = tuple(model.angle_indices)
+        self.winding = model.winding_index
+        self.actuators = tuple(model.actuator_indices)
+        self.section = model.section_index
+        self.rolls = model.rolls
+        self.K = len(self.actuators)
+        self.L = settings.k_max  # the periods k = 1 … k_max tried
+        self.ring = settings.k_max + 1  # returns kept: r_m back to r_{m − k_max}
+        divides = np.zeros((self.L, self.L), dtype=bool)
+        for k in range(1, self.L + 1):
+            for d in range(1, k + 1):
+                divides[k - 1, d - 1] = k % d == 0
+        self.divides = divides
+
+
+def _fresh_lanes(layout: _Layout, n: int, params_like, dtype):
+    """A carry of n idle lanes."""
+    dim, K, L, R, Lr = layout.dim, layout.K, layout.L, layout.s.slots, layout.ring
+    z = lambda *shape: jnp.zeros(shape + (n,), dtype=dtype)  # noqa: E731
+    zi = lambda *shape: jnp.zeros(shape + (n,), dtype=jnp.int32)  # noqa: E731
+    u_dim = int(jax.eval_shape(lambda y: layout.model.to_integration(y), jax.ShapeDtypeStruct((dim, 1), dtype)).shape[0])
+    return dict(
+        u=z(u_dim), fu=z(u_dim), steps=zi(), traj=zi() - 1, status=jnp.zeros((n,), jnp.int8),
+        params=jax.tree_util.tree_map(lambda leaf: jnp.zeros((n,), dtype=dtype), params_like),
+        level=z(), level_set=jnp.zeros((n,), bool), count=zi(), overflow=jnp.zeros((n,), bool),
+        ring_y=z(Lr, dim), ring_t=z(Lr), ring_w=z(Lr), ring_amin=z(Lr, K), ring_amax=z(Lr, K), ring_vmin=z(Lr),
+        ring_vmax=z(Lr), ring_swing=zi(Lr, K), ring_wind=zi(Lr),
+        amin=z(K), amax=z(K), vmin=z(), vmax=z(), swing=zi(K), wind=zi(),
+        zdir=z(K), zext=z(K), zlow=z(K), zhigh=z(K), delta=z(K),
+        slot_y=z(R, dim), slot_t=z(R), slot_w=z(R), slot_amin=z(R, K), slot_amax=z(R, K), slot_vmin=z(R),
+        slot_vmax=z(R), slot_swing=zi(R, K), slot_wind=zi(R), n_slot=zi(),
+        emin=z(dim), emax=z(dim), prev_range=z(K), prev_sec=z(2), prev_seen=jnp.zeros((n,), bool),
+        ep_start=z(dim), ep_start_t=z(), prev_start=z(dim), prev_start_t=z(),
+        confirm=jnp.zeros((n,), bool), confirm_k=zi(), confirm_strict=zi(), confirm_at=zi(), confirm_from=zi(),
+        ep_dmax=z(L), ep_cnt=zi(L), ep_late=z(L) + jnp.inf, ep_early=z(L) + jnp.inf,
+        run=zi(L), run_div=zi(L), gcnt=zi(L), gmax=z(L), gprev=z(L) + jnp.inf, gprev2=z(L) + jnp.inf,
+    )
+
+
+def _counted_periods(k, k_max: int):
+    """Periods over which q is counted: two where the ring holds them. A swing confirmed
+    within a step of a section return falls on either side of it, so one period's count
+    can be off by one (an odd count: 2q ± 1); over two it rounds to q."""
+    return jnp.where(2 * k <= k_max, 2, 1).astype(jnp.int32)
+
+
+#: the lane carry's entries that a step changes
+_HOT = ("u", "fu", "status", "steps", "slot_y", "slot_t", "slot_w", "slot_amin", "slot_amax", "slot_vmin", "slot_vmax",
+        "slot_swing", "slot_wind", "n_slot", "overflow", "amin", "amax", "vmin", "vmax", "swing", "wind",
+        "zdir", "zext", "zlow", "zhigh", "emin", "emax")
+
+
+def _records_buffer(layout: _Layout, n: int, dtype):
+    out = {name: jnp.zeros((n,), jnp.int32) for name in _RECORD_INTS}
+    out.update({name: jnp.zeros((n,), dtype) for name in _RECORD_FLOATS})
+    out["state"] = jnp.zeros((layout.dim, n), dtype)
+    out["traj"] = jnp.zeros((n,), jnp.int32) - 1
+    return out
+
+
+def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue, out, stop_below, knobs):
+    """Run lanes until the queue is taken and (with an empty queue) fewer than `stop_below`
+    lanes are busy. queue_y (dim, Q), queue_params leaves (Q,), queue_index (Q,) the
+    initial conditions' indices in the whole batch; `out` a record buffer that finished
+    trajectories are appended to; `knobs` the traced numbers of `StreamSettings.knobs`
+    (one compiled loop serves every tolerance and time budget). Returns (carry, out,
+    written, taken)."""
+    model, s = layout.model, layout.s
+    dim, K, L, R = layout.dim, layout.K, layout.L, s.slots
+    dt = knobs["dt"].astype(queue_y.dtype)
+    tol = knobs["settle_tol"]
+    min_steps, max_steps, epoch_steps = knobs["min_steps"], knobs["max_steps"], knobs["epoch_blocks"] * s.block
+    unbounded = [i for i in range(len(carry["u"])) if i not in layout.angles]
+    bound = knobs["divergence_bound"]
+    ks = jnp.arange(1, L + 1, dtype=jnp.int32)[:, None]  # (L, 1)
+
+    def rates(u_rows, params):
+        return model.integration_rates(u_rows, params)
+
+    def velocity(y_rows, params):
+        if not layout.rolls:
+            return jnp.zeros_like(y_rows[0])
+        return model.velocity(jnp.stack(y_rows, axis=-1), params)
+
+    # -- one step of every lane ------------------------------------------------
+
+    def step(_, h, cold):
+        """One step of every lane. `h` holds the hot entries as tuples of (n,) rows (a
+        structure of arrays: XLA fuses rows far better than stacked arrays); `cold` the
+        rest, unchanged within a block."""
+        u, fu, params = h["u"], h["fu"], cold["params"]
+        alive = (h["status"] == Status.OK) & (cold["traj"] >= 0)
+        new = _rk_step(lambda v: rates(v, params), u, dt, s.engine.tableau, rows=True, k1=fu)
+        fnew = rates(new, params)
+        off = model.outside_domain_rows(new, params)
+        largest = functools.reduce(jnp.maximum, [jnp.abs(new[i]) for i in unbounded])
+        bad = ~(largest <= bound)
+        status = jnp.where(alive & off, jnp.int8(Status.OFF_ROD),
+                           jnp.where(alive & bad, jnp.int8(Status.NON_FINITE), h["status"]))
+        moving = alive & (status == Status.OK)
+        keep = lambda a, b: jnp.where(moving, a, b)  # noqa: E731
+        out = dict(status=status, steps=h["steps"] + moving, u=tuple(map(keep, new, u)), fu=tuple(map(keep, fnew, fu)))
+        y = new[:dim]
+
+        # section crossing on the step's Hermite interpolant
+        sec, level = layout.section, cold["level"]
+        s0, s1 = u[sec] - level, new[sec] - level
+        crossed = moving & cold["level_set"] & (s0 < 0) & (s1 >= 0)
+        theta = jnp.clip(s0 / jnp.where(s0 != s1, s0 - s1, 1.0), 0.0, 1.0)
+        for _ in range(2):
+            value = _hermite(u[sec], new[sec], fu[sec], fnew[sec], dt, theta) - level
+            slope = _hermite_slope(u[sec], new[sec], fu[sec], fnew[sec], dt, theta)
+            theta = jnp.clip(theta - value / jnp.where(slope == 0, 1.0, slope), 0.0, 1.0)
+        y_cross = tuple(_hermite(u[i], new[i], fu[i], fnew[i], dt, theta) for i in range(dim))
+        t_cross = (h["steps"] + theta) * dt
+
+        # what happens between returns: extremes, swings, winding of (x_1, x_2)
+        xs = [y[i] for i in layout.actuators]
+        v = velocity(y, params)
+        amin = [jnp.minimum(a, x) for a, x in zip(h["amin"], xs)]
+        amax = [jnp.maximum(a, x) for a, x in zip(h["amax"], xs)]
+        vmin, vmax = jnp.minimum(h["vmin"], v), jnp.maximum(h["vmax"], v)
+        zdir, zext, zlow, zhigh, swing = [], [], [], [], []
+        for a in range(K):
+            x, d, e, lo, hi, delta = xs[a], h["zdir"][a], h["zext"][a], h["zlow"][a], h["zhigh"][a], cold["delta"][a]
+            active = moving & (delta > 0)
+            unknown = active & (d == 0)
+            lo = jnp.where(unknown, jnp.minimum(lo, x), lo)
+            hi = jnp.where(unknown, jnp.maximum(hi, x), hi)
+            up = unknown & (x >= lo + delta)
+            down = unknown & ~up & (x <= hi - delta)
+            known = active & (d != 0)
+            further = known & (d * (x - e) > 0)
+            flip = known & ~further & (d * (e - x) > delta)
+            swing.append(h["swing"][a] + flip)
+            zext.append(jnp.where(further | flip | up | down, x, e))
+            zdir.append(jnp.where(up, 1.0, jnp.where(down, -1.0, jnp.where(flip, -d, d))))
+            zlow.append(lo)
+            zhigh.append(hi)
+        wind = h["wind"]
+        if K >= 2:
+            a0, b0 = u[layout.actuators[0]], u[layout.actuators[1]]
+            a1, b1 = new[layout.actuators[0]], new[layout.actuators[1]]
+            through = moving & ((b0 < 0) != (b1 < 0))
+            frac = b0 / jnp.where(b0 != b1, b0 - b1, 1.0)
+            wind = wind + jnp.where(through & (a0 + frac * (a1 - a0) > 0), jnp.where(b1 >= 0, 1, -1), 0)
+
+        # a return closes the interval: it goes into the next free slot
+        n_slot = h["n_slot"]
+        w_cross = y_cross[layout.winding] if layout.winding is not None else t_cross
+        closing = dict(slot_y=y_cross, slot_t=(t_cross,), slot_w=(w_cross,), slot_amin=amin, slot_amax=amax,
+                       slot_swing=swing, slot_vmin=(vmin,), slot_vmax=(vmax,), slot_wind=(wind,))
+        for name, values in closing.items():
+            rows, width = h[name], len(values)
+            out[name] = tuple(jnp.where(crossed & (n_slot == i // width), values[i % width], rows[i])
+                              for i in range(len(rows)))
+        out["overflow"] = h["overflow"] | (crossed & (n_slot >= R))
+        out["n_slot"] = n_slot + crossed
+        out["amin"] = tuple(jnp.where(crossed, x, a) for x, a in zip(xs, amin))
+        out["amax"] = tuple(jnp.where(crossed, x, a) for x, a in zip(xs, amax))
+        out["vmin"], out["vmax"] = jnp.where(crossed, v, vmin), jnp.where(crossed, v, vmax)
+        out["swing"], out["wind"] = tuple(swing), wind  # running totals: a return keeps them
+        out.update(zdir=tuple(zdir), zext=tuple(zext), zlow=tuple(zlow), zhigh=tuple(zhigh))
+        out["emin"] = tuple(jnp.where(moving, jnp.minimum(e, x), e) for e, x in zip(h["emin"], y))
+        out["emax"] = tuple(jnp.where(moving, jnp.maximum(e, x), e) for e, x in zip(h["emax"], y))
+        return out
+
+    # -- bookkeeping between blocks ----------------------------------------------
+
+    def newest(ring, count, j):
+        """ring entries j = 1 … (the newest first) as gathered along the ring's first axis."""
+        index = jnp.mod(count[None] - j, layout.ring)  # (J, n)
+        extra = ring.ndim - 2
+        return jnp.take_along_axis(ring, index.reshape(index.shape[:1] + (1,) * extra + index.shape[1:]), axis=0)
+
+    def distance(a, b):
+        """max over coordinates of |a − b| on the cylinder; a, b (..., dim, n)."""
+        parts = []
+        for i in range(dim):
+            d = a[..., i, :] - b[..., i, :]
+            parts.append(jnp.abs(_wrap(d)) if i in layout.angles else jnp.abs(d))
+        return functools.reduce(jnp.maximum, parts)
+
+    def add_return(c, r):
+        valid = (r < c["n_slot"]) & ~c["overflow"]
+        count = c["count"]
+        y_new = c["slot_y"][r]
+        prev = newest(c["ring_y"], count, ks)  # (L, dim, n)
+        d = distance(prev, y_new[None])  # (L, n)
+        have = ks <= count[None]
+        match = have & (d < tol)
+        run = jnp.where(valid[None], jnp.where(match, c["run"] + 1, 0), c["run"])
+        run_div = jnp.where(valid[None], jnp.where(have & (d < knobs["divisor_tol"]), c["run_div"] + 1, 0), c["run_div"])
+        counted = valid[None] & have
+        gmax = jnp.where(counted, jnp.maximum(c["gmax"], d), c["gmax"])
+        gcnt = c["gcnt"] + counted
+        full = gcnt >= ks
+        c = dict(c, run=run, run_div=run_div)
+        c["ep_dmax"] = jnp.where(counted, jnp.maximum(c["ep_dmax"], d), c["ep_dmax"])
+        c["ep_cnt"] = c["ep_cnt"] + counted
+        c["gprev2"] = jnp.where(full, c["gprev"], c["gprev2"])
+        c["gprev"] = jnp.where(full, gmax, c["gprev"])
+        c["gmax"] = jnp.where(full, 0.0, gmax)
+        c["gcnt"] = jnp.where(full, 0, gcnt)
+        head = jnp.where(valid, jnp.mod(count, layout.ring), layout.ring)  # beyond the ring: dropped
+        lanes = jnp.arange(count.shape[0])
+        for name in ("y", "t", "w", "amin", "amax", "vmin", "vmax", "swing", "wind"):
+            ring, slot = c["ring_" + name], c["slot_" + name][r]
+            value = slot.T if slot.ndim == 2 else slot
+            c["ring_" + name] = (ring.at[head, :, lanes] if ring.ndim == 3 else ring.at[head, lanes]).set(
+                value, mode="drop")
+        c["count"] = count + valid.astype(jnp.int32)
+        return c
+
+    def reset_returns(c, where):
+        c = dict(c)
+        for name in ("count", "run", "run_div", "gcnt", "ep_cnt"):
+            c[name] = jnp.where(where, 0, c[name])
+        c["gmax"] = jnp.where(where, 0.0, c["gmax"])
+        c["ep_dmax"] = jnp.where(where, 0.0, c["ep_dmax"])
+        c["ep_late"] = jnp.where(where, jnp.inf, c["ep_late"])
+        c["ep_early"] = jnp.where(where, jnp.inf, c["ep_early"])
+        c["gprev"] = jnp.where(where, jnp.inf, c["gprev"])
+        c["gprev2"] = jnp.where(where, jnp.inf, c["gprev2"])
+        return c
+
+    def block_end(state):
+        c, out, written, taken = state
+        c = dict(c)
+        u = tuple(c["u"])
+        c["u"] = jnp.stack(tuple(model.renormalise(c["u"])))
+        busy = (c["traj"] >= 0)
+        alive = busy & (c["status"] == Status.OK)
+        c = jax.lax.fori_loop(0, R, lambda r, c: add_return(c, r), c)
+        c = reset_returns(c, c["overflow"])
+        c["n_slot"] = jnp.zeros_like(c["n_slot"])
+        c["overflow"] = jnp.zeros_like(c["overflow"])
+        steps = c["steps"]
+        y = c["u"][:dim]
+
+        # periodic: the smallest settled k, reduced to a divisor. Besides 2k consecutive
+        # matching pairs, the newest return must match the one J periods back, J periods
+        # spanning an epoch (at least 2, as far as the ring reaches): a cycle still drifting
+        # by δ a period (a slow decay) is J δ off, while round-off and interpolation jitter
+        # stay what they are.
+        t_k = newest(c["ring_t"], c["count"], 1) - newest(c["ring_t"], c["count"], ks + 1)  # (L, n) k returns' time
+        periods = jnp.ceil(epoch_steps * dt / jnp.where(t_k > 0, t_k, 1.0))
+        back = (jnp.clip(periods, 2, jnp.maximum(L // ks, 1)) * ks + 1).astype(jnp.int32)  # (L, n)
+        drift = distance(newest(c["ring_y"], c["count"], back), newest(c["ring_y"], c["count"], 1)[0][None])
+        settled_k = (c["run"] >= 2 * ks) & (c["count"][None] >= back) & (drift < tol) & (t_k > 0)
+        any_k = jnp.any(settled_k, axis=0)
+        k = (jnp.argmax(settled_k, axis=0) + 1).astype(jnp.int32)  # (n,)
+        strict = k
+        divisors = jnp.asarray(layout.divides)[k - 1].T  # (L, n): d | k
+        reduced = divisors & (c["run_div"] >= k[None])
+        k = jnp.where(jnp.any(reduced, axis=0), (jnp.argmax(reduced, axis=0) + 1).astype(jnp.int32), k)
+        old_enough = steps >= min_steps
+        # A settled lane first confirms its orbit for one more period with the zig-zag
+        # filter's depth set from that period's own ranges (before, it was set from the
+        # last epoch's, which a transient can have widened): q is counted then.
+        ck, cs = c["confirm_k"], c["confirm_strict"]
+        still = jnp.take_along_axis(c["run"], jnp.maximum(cs - 1, 0)[None], axis=0)[0] >= 2 * cs
+        lost = c["confirm"] & ((c["count"] < c["confirm_from"]) | ~still)  # returns reset, or no longer repeating
+        confirmed = alive & c["confirm"] & ~lost & (c["count"] >= c["confirm_at"])
+        begin = alive & any_k & old_enough & ~c["confirm"] & ~lost
+        period_ranges = (jnp.max(jnp.where((ks <= k[None])[:, None], newest(c["ring_amax"], c["count"], ks), -jnp.inf),
+                                 axis=0)
+                         - jnp.min(jnp.where((ks <= k[None])[:, None], newest(c["ring_amin"], c["count"], ks), jnp.inf),
+                                   axis=0))  # (K, n) over the last k intervals
+        c["delta"] = jnp.where(begin[None], knobs["hysteresis"] * period_ranges, c["delta"])
+        c["confirm_k"] = jnp.where(begin, k, ck)
+        c["confirm_strict"] = jnp.where(begin, strict, cs)
+        c["confirm_at"] = jnp.where(begin, c["count"] + _counted_periods(k, L) * k + 1, c["confirm_at"])
+        c["confirm_from"] = jnp.where(begin, c["count"], c["confirm_from"])
+        c["confirm"] = (c["confirm"] & ~lost) | begin
+        periodic = confirmed
+        k = jnp.where(confirmed, ck, k)
+
+        # fixpoint at an epoch's end: every coordinate still within settle_tol over it
+        epoch_end = alive & (steps > 0) & (jnp.mod(steps, epoch_steps) == 0)
+        extent = jnp.max(c["emax"] - c["emin"], axis=0)
+        fixpoint = epoch_end & (extent < tol) & old_enough & ~periodic
+
+        out_of_time = alive & (steps >= max_steps) & ~periodic & ~fixpoint
+        stopped = busy & (c["status"] != Status.OK)
+        done = periodic | fixpoint | out_of_time | stopped
+
+        # the record of a lane that is done
+        j = ks  # (L, 1)
+        last = newest(c["ring_y"], c["count"], 1)[0]  # (dim, n)
+        t_now, t_then = newest(c["ring_t"], c["count"], 1)[0], newest(c["ring_t"], c["count"], k[None] + 1)[0]
+        w_now, w_then = newest(c["ring_w"], c["count"], 1)[0], newest(c["ring_w"], c["count"], k[None] + 1)[0]
+        within = (j <= k[None])  # (L, n): the k intervals of the last period
+        amin = jnp.min(jnp.where(within[:, None], newest(c["ring_amin"], c["count"], j), jnp.inf), axis=0)
+        amax = jnp.max(jnp.where(within[:, None], newest(c["ring_amax"], c["count"], j), -jnp.inf), axis=0)
+        vmin = jnp.min(jnp.where(within, newest(c["ring_vmin"], c["count"], j), jnp.inf), axis=0)
+        vmax = jnp.max(jnp.where(within, newest(c["ring_vmax"], c["count"], j), -jnp.inf), axis=0)
+        n_p = _counted_periods(k, L)
+        back = (n_p * k + 1)[None]
+        swings = newest(c["ring_swing"], c["count"], 1)[0] - newest(c["ring_swing"], c["count"], back)[0]  # (K, n)
+        winds = (newest(c["ring_wind"], c["count"], 1)[0] - newest(c["ring_wind"], c["count"], back)[0]) // n_p
+        ranges = amax - amin  # (K, n)
+        p = jnp.round((w_now - w_then) / (2 * math.pi)).astype(jnp.int32) if layout.winding is not None \
+            else jnp.zeros_like(k)
+        widest = jnp.argmax(ranges, axis=0)
+        swing_q = jnp.round(jnp.take_along_axis(swings, widest[None], axis=0)[0] / (2 * n_p)).astype(jnp.int32)
+        q = jnp.where(p != 0, jnp.abs(winds), swing_q) if K >= 2 else swing_q
+        changes = (vmax > VELOCITY_TOL) & (vmin < -VELOCITY_TOL) if layout.rolls else jnp.zeros_like(periodic)
+        # settled: the period's last two groups of return pairs; unsettled: the best k's two
+        # last epochs (a torus recurs about as badly in both, a slow cycle better in the later)
+        both = jnp.isfinite(c["ep_early"])
+        best = jnp.where(jnp.any(both, axis=0), jnp.argmin(jnp.where(both, c["ep_late"], jnp.inf), axis=0),
+                         jnp.argmin(c["ep_late"], axis=0))
+        err = jnp.where(periodic, jnp.take_along_axis(c["gprev"], (k - 1)[None], axis=0)[0],
+                        jnp.take_along_axis(c["ep_late"], best[None], axis=0)[0])
+        err_early = jnp.where(periodic, jnp.take_along_axis(c["gprev2"], (k - 1)[None], axis=0)[0],
+                              jnp.take_along_axis(c["ep_early"], best[None], axis=0)[0])
+        t_then_mean = jnp.where(c["prev_start_t"] < c["ep_start_t"], c["prev_start_t"], c["ep_start_t"])
+        start_state = jnp.where(c["prev_start_t"] < c["ep_start_t"], c["prev_start"], c["ep_start"])
+        elapsed = steps * dt - t_then_mean
+        if layout.rolls:
+            wvel = model.mean_velocity(start_state.T, y.T, jnp.where(elapsed > 0, elapsed, 1.0), c["params"])
+        else:
+            wvel = jnp.zeros_like(elapsed)
+        record = dict(
+            kind=jnp.where(periodic, PERIODIC, jnp.where(fixpoint, FIXPOINT, UNSETTLED)).astype(jnp.int32),
+            status=c["status"].astype(jnp.int32), k_returns=jnp.where(periodic, k, 0), p=jnp.where(periodic, p, 0),
+            q=jnp.where(periodic, q, 0), v_changes_sign=(periodic & changes).astype(jnp.int32),
+            period=jnp.where(periodic, t_now - t_then, 0.0),
+            amplitude=jnp.where(periodic, 0.5 * jnp.max(ranges, axis=0),
+                                jnp.where(fixpoint, 0.0, 0.5 * jnp.max(c["prev_range"], axis=0))),
+            return_error=jnp.where(fixpoint, 0.0, err), return_error_early=jnp.where(fixpoint, 0.0, err_early),
+            window_velocity=wvel, time=steps * dt, state=jnp.where(periodic[None], last, y), traj=c["traj"],
+        )
+        position = written + jnp.cumsum(done, dtype=jnp.int32) - 1
+        target = jnp.where(done, position, out["traj"].shape[0])  # beyond the buffer: dropped
+        out = {name: (value.at[..., target].set(record[name], mode="drop")) for name, value in out.items()}
+        written = written + jnp.sum(done, dtype=jnp.int32)
+
+        # an epoch's end: ranges for the zig-zag filter and the section level, the next epoch
+        ranges_epoch = jnp.stack([c["emax"][i] - c["emin"][i] for i in layout.actuators])
+        c["prev_range"] = jnp.where(epoch_end[None], ranges_epoch, c["prev_range"])
+        c["delta"] = jnp.where(c["confirm"][None], c["delta"], knobs["hysteresis"] * jnp.where(
+            c["prev_seen"][None] | epoch_end[None], c["prev_range"],
+            jnp.stack([c["emax"][i] - c["emin"][i] for i in layout.actuators])))
+        sec = layout.section
+        lo = jnp.where(c["prev_seen"], jnp.minimum(c["prev_sec"][0], c["emin"][sec]), c["emin"][sec])
+        hi = jnp.where(c["prev_seen"], jnp.maximum(c["prev_sec"][1], c["emax"][sec]), c["emax"][sec])
+        fixed = model.section_level(c["params"])
+        if fixed is None:
+            mid = 0.5 * (lo + hi)
+            moved = jnp.abs(mid - c["level"]) > LEVEL_SLACK * (hi - lo)
+            relevel = alive & (~c["level_set"] | moved)
+            c["level"] = jnp.where(relevel, mid, c["level"])
+            c = reset_returns(c, relevel)
+            c["level_set"] = c["level_set"] | relevel
+        else:
+            c["level"] = jnp.broadcast_to(jnp.asarray(fixed, dtype=c["level"].dtype), c["level"].shape)
+            c["level_set"] = jnp.ones_like(c["level_set"])
+        c["prev_sec"] = jnp.where(epoch_end[None], jnp.stack([c["emin"][sec], c["emax"][sec]]), c["prev_sec"])
+        c["ep_early"] = jnp.where(epoch_end[None], c["ep_late"], c["ep_early"])
+        c["ep_late"] = jnp.where(epoch_end[None], jnp.where(c["ep_cnt"] > 0, c["ep_dmax"], jnp.inf), c["ep_late"])
+        c["ep_dmax"] = jnp.where(epoch_end[None], 0.0, c["ep_dmax"])
+        c["ep_cnt"] = jnp.where(epoch_end[None], 0, c["ep_cnt"])
+        c["prev_seen"] = c["prev_seen"] | epoch_end
+        c["prev_start"] = jnp.where(epoch_end[None], c["ep_start"], c["prev_start"])
+        c["prev_start_t"] = jnp.where(epoch_end, c["ep_start_t"], c["prev_start_t"])
+        c["ep_start"] = jnp.where(epoch_end[None], y, c["ep_start"])
+        c["ep_start_t"] = jnp.where(epoch_end, steps * dt, c["ep_start_t"])
+        c["emin"] = jnp.where(epoch_end[None], y, c["emin"])
+        c["emax"] = jnp.where(epoch_end[None], y, c["emax"])
+
+        # refill: a lane that is done (or idle) takes the next initial condition
+        want = done | ~busy
+        order = jnp.cumsum(want, dtype=jnp.int32) - 1
+        source = taken + order
+        take = want & (source < n_queue)
+        source = jnp.where(take, source, 0)
+        y0 = queue_y[:, source]
+        fresh = _fresh_lanes(layout, y0.shape[1], c["params"], y0.dtype)
+        u0 = model.to_integration(y0)
+        lane_params = jax.tree_util.tree_map(lambda q, l: jnp.where(take, q[source], l), queue_params, c["params"])
+        f0 = jnp.stack(tuple(rates(tuple(u0), lane_params)))
+        fresh.update(u=u0, fu=f0, traj=queue_index[source], params=lane_params,
+                     emin=y0, emax=y0, ep_start=y0, prev_start=y0)
+        xs0 = jnp.stack([y0[i] for i in layout.actuators])
+        v0 = velocity(tuple(y0), lane_params)
+        fresh.update(amin=xs0, amax=xs0, vmin=v0, vmax=v0, zext=xs0, zlow=xs0, zhigh=xs0)
+        if fixed is not None:
+            fresh["level"] = jnp.broadcast_to(jnp.asarray(fixed, dtype=y0.dtype), (y0.shape[1],))
+            fresh["level_set"] = jnp.ones((y0.shape[1],), bool)
+        c = jax.tree_util.tree_map(
+            lambda f, o: jnp.where(take.reshape((1,) * (o.ndim - 1) + (-1,)), f, o), fresh, c)
+        idle = want & ~take
+        c["traj"] = jnp.where(idle, -1, c["traj"])
+        del u
+        return c, out, written, taken + jnp.sum(take, dtype=jnp.int32)
+
+    def cond(state):
+        c, _, _, taken = state
+        busy = jnp.sum(c["traj"] >= 0)
+        return (taken < n_queue) | (busy >= jnp.maximum(stop_below, 1))
+
+    def body(state):
+        c, out, written, taken = state
+        # Only what a step changes travels through the steps' loop: the rings and the
+        # per-k counters would be copied at every step.
+        cold = {name: value for name, value in c.items() if name not in _HOT}
+        hot = {name: tuple(c[name].reshape(-1, c[name].shape[-1])) if c[name].ndim > 1 else c[name] for name in _HOT}
+        hot = jax.lax.fori_loop(0, s.block, lambda i, h: step(i, h, cold), hot)
+        hot = {name: jnp.stack(rows).reshape(c[name].shape) if c[name].ndim > 1 else rows
+               for name, rows in hot.items()}
+        return block_end(({**cold, **hot}, out, written, taken))
+
+    zero = jnp.zeros((), jnp.int32)
+    state = jax.lax.while_loop(cond, body, (carry, out, zero, zero))
+    return state
+
+
+# -- the driver: queue chunks, record buffers, shrinking lanes --------------------
+
+MIN_LANES = 64  # below this, idle lanes cost less than compiling a smaller loop
+
+
+@functools.lru_cache(maxsize=16)
+def _compiled(model: AbstractModel, settings: StreamSettings, n_devices: int):
+    layout = _Layout(model, settings)
+    kernel = functools.partial(_kernel, layout)
+    if n_devices == 1:
+        def one(carry, qy, qp, qi, nq, out, stop, knobs):
+            c, o, w, t = kernel(carry, qy, qp, qi, nq[0], out, stop, knobs)
+            return c, o, w[None], t[None]
+        return jax.jit(one, donate_argnums=(0, 5))
+
+    mesh = jax.sharding.Mesh(np.array(host_devices()[:n_devices]), ("batch",))
+
+    def last_axis(tree):
+        return jax.tree_util.tree_map(
+            lambda leaf: jax.sharding.PartitionSpec(*([None] * (leaf.ndim - 1)), "batch"), tree)
+
+    def run(carry, qy, qp, qi, nq, out, stop, knobs):
+        def local(carry, qy, qp, qi, nq, out, stop, knobs):
+            c, o, w, t = kernel(carry, qy, qp, qi, nq[0], out, stop, knobs)
+            return c, o, w[None], t[None]
+
+        batch, scalar = jax.sharding.PartitionSpec("batch"), jax.sharding.PartitionSpec()
+        specs = (last_axis(carry), last_axis(qy), last_axis(qp), batch, batch, last_axis(out), scalar,
+                 jax.tree_util.tree_map(lambda _: scalar, knobs))
+        mapped = jax.shard_map(local, mesh=mesh, in_specs=specs,
+                               out_specs=(last_axis(carry), last_axis(out), batch, batch), check_vma=False)
+        return mapped(carry, qy, qp, qi, nq, out, stop, knobs)
+
+    return jax.jit(run, donate_argnums=(0, 5))
+
+
+def _stacked(per_device: list, axis=-1):
+    return jax.tree_util.tree_map(lambda *leaves: np.concatenate(leaves, axis=axis), *per_device)
+
+
+def _split_lanes(tree, n_devices: int):
+    return [jax.tree_util.tree_map(lambda leaf: np.array_split(leaf, n_devices, axis=-1)[d], tree)
+            for d in range(n_devices)]
+
+
+def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: StreamSettings,
+                  progress=None) -> Records:
+    """Records of the states y0 (n, dim) under `params` (one point, or leaves
+    broadcastable to (n,)). `progress(done, n)`, if given, after every compiled call."""
+    y0 = np.asarray(y0, dtype=float)
+    n = len(y0)
+    dtype = np.float64
+    flat = params.broadcast((n,), dtype)
+    devices = host_devices()
+    n_dev = max(1, min(len(devices), n // MIN_LANES))
+    per_device = -(-n // n_dev)
+    lanes = min(settings.lanes, max(MIN_LANES, 1 << max(0, (per_device - 1).bit_length())))
+    chunk = min(settings.queue_chunk, max(MIN_LANES, 1 << max(0, (per_device - 1).bit_length())))
+    knobs = settings.knobs()
+    layout = _Layout(model, settings)
+    result = {name: np.zeros(n, np.int64 if name in _RECORD_INTS else dtype)
+              for name in _RECORD_INTS + _RECORD_FLOATS}
+    result["state"] = np.zeros((n, model.dim), dtype)
+    seen = np.zeros(n, dtype=bool)
+
+    def fresh_carry(lanes_per_device):
+        one = jax.device_get(_fresh_lanes(layout, lanes_per_device, flat, dtype))
+        return _stacked([one] * n_dev)
+
+    def buffer(lanes_per_device):
+        one = jax.device_get(_records_buffer(layout, chunk + lanes_per_device, dtype))
+        return _stacked([one] * n_dev)
+
+    def collect(out, written):
+        parts = _split_lanes(out, n_dev)
+        for d in range(n_dev):
+            m = int(written[d])
+            traj = parts[d]["traj"][:m]
+            for name in _RECORD_INTS + _RECORD_FLOATS:
+                result[name][traj] = parts[d][name][:m]
+            result["state"][traj] = parts[d]["state"][:, :m].T
+            seen[traj] = True
+
+    def queue(start):
+        """The next chunk of initial conditions, split over the devices (each padded to `chunk`)."""
+        qy, qp, qi, nq = [], [], [], []
+        stop = min(n, start + chunk * n_dev)
+        shares = np.array_split(np.arange(start, stop), n_dev)
+        for share in shares:
+            take = np.concatenate([share, np.zeros(chunk - len(share), dtype=int)]).astype(int) if len(share) \
+                else np.zeros(chunk, dtype=int)
+            qy.append(y0[take].T)
+            qp.append(jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[take], flat))
+            qi.append(take.astype(np.int32))
+            nq.append(len(share))
+        return (np.concatenate(qy, axis=1), _stacked(qp), np.concatenate(qi), np.asarray(nq, np.int32)), stop
+
+    run = _compiled(model, settings._shape(lanes), n_dev)
+    carry = fresh_carry(lanes)
+    start = 0
+    empty = None
+    while start < n:
+        q, start = queue(start)
+        empty = q
+        carry, out, written, _ = run(carry, *q, buffer(lanes), np.int32(lanes + 1), knobs)
+        collect(jax.device_get(out), jax.device_get(written))
+        if progress is not None:
+            progress(int(seen.sum()), n)
+    # drain: no more initial conditions; shrink the lanes as they empty
+    no_queue = (empty[0], empty[1], empty[2], np.zeros(n_dev, np.int32))
+    while True:
+        stop_below = lanes // 4 if lanes > MIN_LANES else 0
+        carry, out, written, _ = run(carry, *no_queue, buffer(lanes), np.int32(stop_below), knobs)
+        collect(jax.device_get(out), jax.device_get(written))
+        if progress is not None:
+            progress(int(seen.sum()), n)
+        carry = jax.tree_util.tree_map(np.asarray, jax.device_get(carry))
+        busy = np.nonzero(carry["traj"] >= 0)[0]
+        if not busy.size:
+            break
+        lanes = max(MIN_LANES, lanes // 4)
+        # the busy lanes spread over the devices, the rest idle
+        position = (np.arange(busy.size) % n_dev) * lanes + np.arange(busy.size) // n_dev
+        small = fresh_carry(lanes)
+
+        def place(f, old):
+            f = np.array(f)
+            f[..., position] = old[..., busy]
+            return f
+
+        carry = jax.tree_util.tree_map(place, small, carry)
+        run = _compiled(model, settings._shape(lanes), n_dev)
+    if not seen.all():
+        raise RuntimeError(f"stream_search: {int((~seen).sum())} of {n} initial conditions got no record")
+    return Records(kind=result["kind"].astype(np.int8), status=result["status"].astype(np.int8),
+                   k_returns=result["k_returns"], p=result["p"], q=result["q"],
+                   v_changes_sign=result["v_changes_sign"].astype(bool), period=result["period"],
+                   amplitude=result["amplitude"], return_error=result["return_error"],
+                   return_error_early=result["return_error_early"], window_velocity=result["window_velocity"],
+                   time=result["time"], state=result["state"])
