@@ -11,7 +11,7 @@ initial_conditions:
   y: {coordinate: x, linspace: [-0.5, 0.5, 80]}       # initial x (m): rows
   fixed: {phi: 0.0, dx: 0.0, b: 0.0}
 mapping:
-  t_transient: 150
+  t_transient: 10
   window: 50
   max_time: 800
   # RK4 at 0.02 s: <v_b> and periods within 1e-5 of Dopri8 at 1e-10, the same basins

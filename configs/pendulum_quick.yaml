@@ -13,6 +13,6 @@ initial_conditions:
   count: 32
   seed: 0
 mapping:
-  t_transient: 100
+  t_transient: 10
   window: 50
   max_time: 600

@@ -16,7 +16,7 @@ initial_conditions:
   box: {dphi: [-7.0, 7.0]}
   seed_from_neighbours: 8
 mapping:
-  t_transient: 150
+  t_transient: 10
   window: 50
   max_time: 800
   # RK4 at 0.02 s: <v_b> and periods within 1e-5 of Dopri8 at 1e-10, the same basins

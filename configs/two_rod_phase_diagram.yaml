@@ -16,7 +16,7 @@ initial_conditions:
   box: {dphi: [-7.0, 7.0]}
   seed_from_neighbours: 8
 mapping:
-  t_transient: 150
+  t_transient: 10
   # slow 1:1 rolling at low a and eps has periods of 15-20 s (17.3 s at a = 1.2,
   # eps = 0.05): a 50 s window holds too few of them and left those cells unresolved
   window: 100

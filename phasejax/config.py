@@ -120,9 +120,12 @@ class SolverConfig(_Strict):
 class MappingConfig(_Strict):
     """Time budgets (s) and tolerances of the attractor search (`attractors.MappingOptions`)."""
 
-    t_transient: Annotated[float, Field(gt=0)] = Field(300.0, description="Integration before each window (s).")
-    window: Annotated[float, Field(gt=0)] = Field(100.0, description="Recorded window per round (s).")
-    save_dt: Annotated[float, Field(ge=1e-4)] = Field(0.05, description="Sampling interval of the window (s).")
+    t_transient: Annotated[float, Field(gt=0)] = Field(10.0, description="No trajectory settles before this time (s).")
+    window: Annotated[float, Field(gt=0)] = Field(
+        100.0, description="Twice the search's epoch (s): a fixpoint stays within settle_tol over window / 2, and a "
+                           "cycle must not drift over it.")
+    save_dt: Annotated[float, Field(ge=1e-4)] = Field(0.05, description="Largest spacing of the orbit samples that "
+                                                                         "grouping compares (s).")
     max_time: Annotated[float, Field(gt=0, le=1e7)] = Field(1600.0,
                                                            description="Integration budget per trajectory (s).")
     settle_tol: Annotated[float, Field(gt=0, lt=1)] = Field(1e-3, description="Relative return tolerance.")
@@ -133,10 +136,13 @@ class MappingConfig(_Strict):
         if self.t_transient + self.window > self.max_time:
             raise ValueError(f"max_time = {self.max_time} must be >= t_transient + window = "
                              f"{self.t_transient + self.window}")
-        steps = (self.t_transient + self.window) / self.solver.dt
-        if steps > 2**31 - 1:  # the RK4 kernel counts a round's steps in a 32-bit integer
-            raise ValueError(f"t_transient = {self.t_transient} must be <= {(2**31 - 1) * self.solver.dt:g} - window "
-                             f"at solver.dt = {self.solver.dt} (2^31 steps a round)")
+        if not self.solver.fixed_step:
+            raise ValueError(f"solver.method = {self.solver.method!r} is not allowed for the attractor search: it needs "
+                             f"one of the fixed-step methods {', '.join(FIXED_STEP_METHODS)}")
+        steps = self.max_time / self.solver.dt
+        if steps > 2**31 - 1:  # the streaming search counts a trajectory's steps in a 32-bit integer
+            raise ValueError(f"max_time = {self.max_time} must be <= {(2**31 - 1) * self.solver.dt:g} "
+                             f"at solver.dt = {self.solver.dt} (2^31 steps a trajectory)")
         if self.window < 4 * self.save_dt:
             raise ValueError(f"window = {self.window} must be >= 4 save_dt = {4 * self.save_dt}")
         return self

@@ -67,6 +67,10 @@ from ..models import AbstractModel
 
 # |v| below this is "not moving" when deciding whether the velocity changes sign (as detect.VELOCITY_TOL)
 VELOCITY_TOL = 1e-3
+#: an orbit whose actuator range is below this fraction of its range J periods earlier is still shrinking
+SHRINK = 0.5
+#: a periodic orbit drifts over J periods by less than this fraction of its actuators' swing
+RELATIVE_DRIFT = 0.05
 #: a section level the model leaves open is moved (and the returns restarted) only when it
 #: leaves the central 80 % of the section coordinate's recent range
 LEVEL_SLACK = 0.4
@@ -438,11 +442,23 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         still = jnp.take_along_axis(c["run"], jnp.maximum(cs - 1, 0)[None], axis=0)[0] >= 2 * cs
         lost = c["confirm"] & ((c["count"] < c["confirm_from"]) | ~still)  # returns reset, or no longer repeating
         confirmed = alive & c["confirm"] & ~lost & (c["count"] >= c["confirm_at"])
-        begin = alive & any_k & old_enough & ~c["confirm"] & ~lost
-        period_ranges = (jnp.max(jnp.where((ks <= k[None])[:, None], newest(c["ring_amax"], c["count"], ks), -jnp.inf),
-                                 axis=0)
-                         - jnp.min(jnp.where((ks <= k[None])[:, None], newest(c["ring_amin"], c["count"], ks), jnp.inf),
-                                   axis=0))  # (K, n) over the last k intervals
+        def ranges_over(first, last):
+            """(K, n): each actuator's range over the intervals first … last back (newest = 1)."""
+            inside = ((ks >= first[None]) & (ks <= last[None]))[:, None]
+            return (jnp.max(jnp.where(inside, newest(c["ring_amax"], c["count"], ks), -jnp.inf), axis=0)
+                    - jnp.min(jnp.where(inside, newest(c["ring_amin"], c["count"], ks), jnp.inf), axis=0))
+
+        period_ranges = ranges_over(jnp.ones_like(k), k)  # over the last period
+        # a spiral into a fixpoint repeats its shrinking returns to the tolerance too: it is
+        # not periodic while its swing is under SHRINK of what it was J periods earlier
+        k_back = jnp.take_along_axis(back, (strict - 1)[None], axis=0)[0] - 1
+        earlier = ranges_over(k_back - strict + 1, k_back)
+        swing = jnp.max(period_ranges, axis=0)
+        shrinking = swing < SHRINK * jnp.max(earlier, axis=0)
+        # ... and its drift over J periods is small beside its swing too (a spiral's is not:
+        # its returns close in on the centre as fast as its swing shrinks)
+        small_drift = jnp.take_along_axis(drift, (strict - 1)[None], axis=0)[0] < RELATIVE_DRIFT * swing
+        begin = alive & any_k & old_enough & ~c["confirm"] & ~lost & ~shrinking & small_drift
         c["delta"] = jnp.where(begin[None], knobs["hysteresis"] * period_ranges, c["delta"])
         c["confirm_k"] = jnp.where(begin, k, ck)
         c["confirm_strict"] = jnp.where(begin, strict, cs)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 
 import click
@@ -19,9 +18,12 @@ from ._progress import Bar, quiet_option
 @click.option("--n-ic", type=int, default=256, show_default=True,
               help="Initial conditions sampled from the box (the model's default box, changed by --box).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the initial-condition sampler.")
-@click.option("--t-transient", type=float, default=300.0, show_default=True,
-              help="Integration time before each recorded window (s).")
-@click.option("--window", type=float, default=100.0, show_default=True, help="Recorded window per round (s).")
+@click.option("--t-transient", type=float, default=10.0, show_default=True,
+              help="No trajectory is called settled before this time (s).")
+@click.option("--window", type=float, default=100.0, show_default=True,
+              help="Twice the search's epoch (s): a fixpoint stays within the tolerance over window/2, a cycle does "
+                   "not drift over it.")
+@click.option("--dt", type=float, default=None, help="Step of the RK4 integrator (s; default 0.01).")
 @click.option("--max-time", type=float, default=1600.0, show_default=True,
               help="Integration budget per trajectory (s); unsettled ones are integrated up to it.")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE", help="Any other parameter (repeatable).")
@@ -35,23 +37,23 @@ from ._progress import Bar, quiet_option
               help="Refine every fixpoint and cycle by Newton and decide its stability.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
 @quiet_option
-def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, box_, seed_states, certify,
+def attractors(model, a, eps, n_ic, seed, t_transient, window, dt, max_time, set_, box_, seed_states, certify,
                json_output, quiet):
     """Catalogue every attractor reached from random initial conditions at one (a, ε)."""
     from ..attractors import MappingOptions, catalogue, default_box
     from ._states import parse_box, parse_states
 
     m, params = model_and_params(model, a, eps, set_)
-    options = MappingOptions(t_transient=t_transient, window=window, max_time=max_time)
+    from ..flow import RungeKutta
+
+    options = MappingOptions(t_transient=t_transient, window=window, max_time=max_time,
+                             **({} if dt is None else {"solver": RungeKutta(dt=dt)}))
     box = default_box(m, params) | parse_box(box_, m)
     seeds = parse_states("--seed-state", seed_states, m)
     with Bar("trajectories settled", n_ic + (0 if seeds is None else len(seeds)), quiet=quiet) as bar:
-        rounds, max_rounds = [0], math.ceil(options.max_time / (options.t_transient + options.window) - 1e-9)
-
         def progress(stage, done, total):
             if stage == "integrating":
-                rounds[0] += 1
-                bar.update(done, f"after round {rounds[0]} of at most {max_rounds}")
+                bar.update(done, "")
             elif done == 0:
                 bar.update(0, f"Newton on {total} entries", total=total, description="entries certified")
             else:
@@ -63,8 +65,8 @@ def attractors(model, a, eps, n_ic, seed, t_transient, window, max_time, set_, b
     out["model"] = model
     out["box"] = {k: list(v) for k, v in box.items()}
     stats = out["stats"]
-    print(f"{stats['rounds']} round(s), {stats['wall_s']:.1f} s; early stopping saved "
-          f"{100 * stats['early_stop_saving']:.0f} % of the integration budget"
+    print(f"{stats['wall_s']:.1f} s; trajectories settled after {stats['settled_time_median']:g} s (median); "
+          f"early stopping saved {100 * stats['early_stop_saving']:.0f} % of the integration budget"
           + (f"; certification {stats['certify_wall_s']:.1f} s, {stats['merged_entries']} entries merged"
              if cat.certified else ""), file=sys.stderr)
     if json_output:
