@@ -377,3 +377,79 @@ def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1
         "ratio": round(estimate / numba_wall, 3),
         "machine": _machine(),
     }
+
+
+# -- the pendulum against pyBasin ---------------------------------------------------
+
+PENDULUM_MODEL = "examples/torqued_pendulum.py:TorquedPendulum"
+PYBASIN_SCRIPT = "scripts/pybasin_pendulum.py"
+
+
+# Runs the command given as its arguments, passes its stdout through and appends the peak
+# resident memory of that command alone (its own children's rusage: the command is its only child).
+_PEAK_WRAPPER = ("import resource, subprocess, sys; r = subprocess.run(sys.argv[1:]); "
+                 "sys.stderr.write(f'\\npeak_kb={resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss}'); "
+                 "sys.exit(r.returncode)")
+
+
+def _run_measured(command: list[str], cwd) -> tuple[str, float, float]:
+    """Run `command`; (its stdout, wall s, peak resident MB of that process alone)."""
+    import subprocess
+    import sys
+
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", _PEAK_WRAPPER, *command], cwd=cwd, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    err, _, peak = done.stderr.rpartition("\npeak_kb=")
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(command[:4])} ... failed ({done.returncode}): {err.strip()[-500:]}")
+    return done.stdout, wall, int(peak) / 1024
+
+
+def run_pendulum_benchmark(n: int = 10_000, peer_python: str | None = None, log=print, dt: float = 0.05,
+                           window: float = 40.0, seed: int = 0) -> dict:
+    """pyBasin's pendulum (`examples/torqued_pendulum.py`) through `phasejax attractors`
+    and through pyBasin (`scripts/pybasin_pendulum.py`, in the interpreter `peer_python`:
+    pyBasin needs its own Python), one after the other, each in a process of its own
+    whose wall time and peak memory are measured. pyBasin is skipped with a reason when
+    no peer interpreter is given (or PHASEJAX_PYBASIN_PYTHON names none)."""
+    import json
+    import math
+    import pathlib
+    import sys
+
+    root = pathlib.Path(__file__).resolve().parents[1]
+    if not (root / PENDULUM_MODEL.split(":")[0]).exists():
+        raise ValueError(f"{PENDULUM_MODEL.split(':')[0]} not found beside the package: run from a checkout")
+    command = [sys.executable, "-m", "phasejax.cli", "attractors", "--model", PENDULUM_MODEL, "--n-ic", str(n),
+               "--seed", str(seed), "--dt", str(dt), "--window", str(window), "--quiet", "--json"]
+    log(f"bench: phasejax attractors on {n} pendulum initial conditions ...")
+    out, wall, peak = _run_measured(command, root)
+    doc = json.loads(out)
+    rest = next(a for a in doc["attractors"] if a["kind"] == "fixpoint")
+    rotation = next(a for a in doc["attractors"] if a["kind"] == "rolling")
+    mine = {"process_wall_s": round(wall, 2), "wall_s": doc["stats"]["wall_s"], "peak_rss_mb": round(peak, 1),
+            "rest_basin": rest["basin_fraction"], "rest_basin_se": rest["basin_fraction_se"],
+            "rest_state": rest["state"], "rotation_period": rotation["period"],
+            "rotation_max_multiplier": rotation["max_multiplier"], "rotation_certified": rotation["certified"],
+            "settled_time_median": doc["stats"]["settled_time_median"], "dt": dt, "window": window}
+    log(f"bench: phasejax: {mine}")
+    peer_python = peer_python or os.environ.get("PHASEJAX_PYBASIN_PYTHON")
+    if not peer_python:
+        peer = {"skipped": "no pyBasin interpreter: --peer-python or PHASEJAX_PYBASIN_PYTHON "
+                           "(docs/performance.md says how to make one)"}
+    else:
+        log(f"bench: pyBasin on {n} pendulum initial conditions ...")
+        out, wall, peak = _run_measured([peer_python, PYBASIN_SCRIPT, "--n", str(n), "--seed", str(seed)], root)
+        result = json.loads(out)
+        peer = dict(result, process_wall_s=round(wall, 2), peak_rss_mb=round(peak, 1))
+        log(f"bench: pyBasin: {peer}")
+    out = {"workload": {"name": "pendulum", "model": PENDULUM_MODEL, "n": n, "seed": seed, "machine": _machine()},
+           "phasejax": mine, "pybasin": peer}
+    if "skipped" not in peer:
+        fp = peer["basin_stability"]["FP"]
+        se = math.sqrt(mine["rest_basin_se"] ** 2 + fp * (1 - fp) / n)
+        out.update(ratio=round(peer["wall_s"] / mine["wall_s"], 2),
+                   process_ratio=round(peer["process_wall_s"] / mine["process_wall_s"], 2),
+                   rest_basin_sigma=round(abs(mine["rest_basin"] - fp) / se, 2))
+    return out

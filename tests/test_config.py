@@ -42,8 +42,10 @@ MISTAKES = [
      "Extra inputs are not permitted"),
     ("box coordinate", lambda d: d["initial_conditions"].update(box={"theta": [0, 1]}),
      "initial_conditions.box.theta", "coordinates are phi, dphi, x, dx, b"),
-    ("budget too small", lambda d: d["mapping"].update(max_time=100), "mapping.max_time = 100.0",
+    ("budget too small", lambda d: d["mapping"].update(max_time=50), "mapping.max_time = 50.0",
      ">= t_transient + window"),
+    ("adaptive search", lambda d: d["mapping"].update(solver={"method": "tsit5"}), "solver.method = 'tsit5'",
+     "fixed-step methods rk4"),
     ("solver", lambda d: d["mapping"].update(solver={"method": "euler"}), "mapping.solver.method = 'euler'",
      "'rk4', 'rk3', 'heun', 'midpoint', 'ralston', 'tsit5', 'dopri5' or 'dopri8'"),
     ("step not a number", lambda d: d["mapping"].update(solver={"dt": "fast"}), "mapping.solver.dt = 'fast'",
@@ -81,7 +83,7 @@ def test_every_shipped_config_validates_and_defaults_fill_in():
 def test_cli_validate_and_run_refuse_a_bad_file(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(changed(BASE, lambda d: (d.update(model="barrel3"),
-                                                          d["mapping"].update(max_time=100)))))
+                                                          d["mapping"].update(max_time=50)))))
     for command in ("validate", "run"):
         with pytest.raises(SystemExit) as exit_info:
             main([command, str(bad), *(["--out", str(tmp_path / "out")] if command == "run" else [])])

@@ -233,18 +233,15 @@ def test_a_grid_where_balls_leave_the_rod_finishes_with_a_status_per_trajectory(
     _no_nan_in_summaries(ds)
 
 
-def test_an_adaptive_solver_out_of_steps_is_recorded_per_trajectory():
-    from phasejax.attractors import MappingOptions, catalogue_cells
-    from phasejax.flow import Solver, Status
-    from phasejax.models import get_model
+def test_the_search_refuses_an_adaptive_engine_by_name():
+    """The streaming search steps with a tableau; an adaptive diffrax engine is refused
+    before any work, naming the field and what is allowed."""
+    from phasejax.attractors import MappingOptions
+    from phasejax.flow import Solver
+    from phasejax.models import ParameterError
 
-    model = get_model("barrel1")
-    options = MappingOptions(t_transient=10, window=5, max_time=15, solver=Solver(method="tsit5", max_steps=16))
-    params = [model.default_params(), model.default_params().replace(a=2.2)]
-    y0 = [np.array([[0.0, 4.0, 0.0, 0.0, 0.0], [0.0, 0.5, 0.1, 0.0, 0.0]])] * 2
-    for cat in catalogue_cells(model, params, y0, options=options, certify=False):
-        assert list(cat.statuses) == [Status.MAX_STEPS] * 2
-        assert [a.kind for a in cat.attractors] == ["unresolved"] and cat.n_r == 0
+    with pytest.raises(ParameterError, match="solver = 'tsit5' is not allowed.*fixed-step"):
+        MappingOptions(solver=Solver(method="tsit5", max_steps=16))
 
 
 def test_same_job_same_arrays_whatever_the_tile_size_and_executor(tmp_path):

@@ -369,7 +369,7 @@ def test_diffrax_engine_takes_any_solver_and_controller():
 def test_method_names_map_onto_engines_as_job_files_name_them():
     import diffrax
 
-    from phasejax.config import ADAPTIVE_METHODS, FIXED_STEP_METHODS, parse_job
+    from phasejax.config import ADAPTIVE_METHODS, FIXED_STEP_METHODS, ConfigError, parse_job
     from phasejax.flow import DIFFRAX_SOLVERS, RK3, TABLEAUS, ButcherTableau, Diffrax, RungeKutta
     from phasejax.sweeps.phase_diagram import mapping_options
 
@@ -382,8 +382,10 @@ def test_method_names_map_onto_engines_as_job_files_name_them():
 
     assert engine({"dt": 0.02}) == RungeKutta(dt=0.02) == Solver(dt=0.02)
     assert engine({"method": "rk3"}) == RungeKutta(tableau=RK3, dt=0.01)
-    assert engine({"method": "dopri8", "rtol": 1e-9, "atol": 1e-7}) == Diffrax(
+    assert Solver("dopri8", rtol=1e-9, atol=1e-7) == Diffrax(
         solver=diffrax.Dopri8(), controller=diffrax.PIDController(rtol=1e-9, atol=1e-7), dt=0.01)
+    with pytest.raises(ConfigError, match="fixed-step"):  # the attractor search steps with a tableau
+        engine({"method": "dopri8"})
     with pytest.raises(ParameterError, match="tableau"):
         ButcherTableau("bad", a=((), (0.5,)), b=(0.5, 0.4), c=(0.0, 0.5), order=2)
     with pytest.raises(ParameterError, match="tableau"):

@@ -45,10 +45,11 @@ No lane settles before `min_time`. A lane that settles, is stopped (a `Status`
 other than ok) or reaches `max_time` writes a fixed-size record and takes the
 next initial condition of the queue (an index counter; the parameters travel
 with it), so no lane waits for another and memory is lanes × ring plus one
-record per initial condition. When the queue is empty and fewer than a quarter
-of the lanes are busy, the loop hands its lanes back and the driver moves the
-busy ones into a smaller set of lanes (a power of two), so the last few
-trajectories do not keep thousands of idle lanes stepping.
+record per initial condition. When the queue is empty and fewer than
+`MIN_LANES` lanes are busy, the loop hands its lanes back and the driver moves
+the busy ones into `MIN_LANES` lanes, so the last few trajectories do not keep
+thousands of idle lanes stepping (one smaller loop: each lane count is a
+compiled program of its own, and loading one costs a process about a second).
 """
 
 from __future__ import annotations
@@ -720,7 +721,7 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
     # drain: no more initial conditions; shrink the lanes as they empty
     no_queue = (empty[0], empty[1], empty[2], np.zeros(n_dev, np.int32))
     while True:
-        stop_below = lanes // 4 if lanes > MIN_LANES else 0
+        stop_below = MIN_LANES if lanes > MIN_LANES else 0
         carry, out, written, _ = run(carry, *no_queue, buffer(lanes), np.int32(stop_below), knobs)
         collect(jax.device_get(out), jax.device_get(written))
         if progress is not None:
@@ -729,7 +730,7 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
         busy = np.nonzero(carry["traj"] >= 0)[0]
         if not busy.size:
             break
-        lanes = max(MIN_LANES, lanes // 4)
+        lanes = MIN_LANES
         # the busy lanes spread over the devices, the rest idle
         position = (np.arange(busy.size) % n_dev) * lanes + np.arange(busy.size) // n_dev
         small = fresh_carry(lanes)

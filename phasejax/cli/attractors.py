@@ -65,7 +65,7 @@ def attractors(model, a, eps, n_ic, seed, t_transient, window, dt, max_time, set
     out["model"] = model
     out["box"] = {k: list(v) for k, v in box.items()}
     stats = out["stats"]
-    print(f"{stats['wall_s']:.1f} s; trajectories settled after {stats['settled_time_median']:g} s (median); "
+    print(f"{stats['wall_s']:.1f} s; median settling time {stats['settled_time_median']:g} s; "
           f"early stopping saved {100 * stats['early_stop_saving']:.0f} % of the integration budget"
           + (f"; certification {stats['certify_wall_s']:.1f} s, {stats['merged_entries']} entries merged"
              if cat.certified else ""), file=sys.stderr)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import click
 
@@ -19,12 +20,24 @@ from ._progress import Bar, quiet_option
 @click.option("--rows", type=click.IntRange(min=1), default=None,
               help="With --phase-diagram: only this many rows of its grid, evenly spaced, after a warm-up "
                    "row, extrapolated to the whole grid (no Hopf line, no borders).")
+@click.option("--pendulum", type=click.IntRange(min=16), default=None, metavar="N",
+              help="Instead: pyBasin's pendulum from N initial conditions by `phasejax attractors` and by pyBasin, "
+                   "each in its own process (wall time, peak memory, the rest's basin).")
+@click.option("--peer-python", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="With --pendulum: the Python that has pyBasin (default $PHASEJAX_PYBASIN_PYTHON; without one "
+                   "pyBasin is skipped).")
 @quiet_option
-def bench(quick, json_output, phase_diagram, rows, quiet):
+def bench(quick, json_output, phase_diagram, rows, pendulum, peer_python, quiet):
     """Workload W1 by phasejax, vmapped diffrax, numba RK4 (two formulations) and scipy DOP853;
-    or, with --phase-diagram, a job's wall time as a multiple of numba RK4's on W1."""
+    or, with --phase-diagram, a job's wall time as a multiple of numba RK4's on W1; or, with
+    --pendulum, pyBasin's pendulum by phasejax and by pyBasin."""
     from ..bench import run_benchmark
 
+    if pendulum is not None:
+        _pendulum(pendulum, peer_python, json_output, quiet)
+        return
+    if peer_python is not None:
+        raise CliError("--peer-python goes with --pendulum")
     if phase_diagram is not None:
         _phase_diagram_ratio(phase_diagram, rows, quick, json_output, quiet)
         return
@@ -85,3 +98,28 @@ def _phase_diagram_ratio(path, rows, quick, json_output, quiet):
     print(f"{out['job']}: {out['phase_diagram_wall_s']:.2f} s ({what}, {out['trajectories_measured']} trajectories); "
           f"numba_rk4 on W1: {out['numba_rk4']['wall_s']:.2f} s (mean of {before:.2f} s before and {after:.2f} s "
           f"after); ratio {out['ratio']:.2f}")
+
+
+def _pendulum(n, peer_python, json_output, quiet):
+    from ..bench import run_pendulum_benchmark
+
+    log = (lambda _: None) if quiet or json_output else (lambda line: print(line, file=sys.stderr))
+    try:
+        out = run_pendulum_benchmark(n, peer_python=peer_python, log=log)
+    except (ValueError, RuntimeError) as err:
+        raise CliError(str(err)) from None
+    if json_output:
+        print(json.dumps(out))
+        return
+    mine, peer = out["phasejax"], out["pybasin"]
+    print(f"pendulum, {n} initial conditions: phasejax {mine['wall_s']:.1f} s ({mine['process_wall_s']:.1f} s the "
+          f"process), peak {mine['peak_rss_mb']:.0f} MB, rest basin {mine['rest_basin']:.4f} ± "
+          f"{mine['rest_basin_se']:.4f}, rotation period {mine['rotation_period']:.6f} s "
+          f"({mine['rotation_certified']}, max|mu| {mine['rotation_max_multiplier']:.5f})")
+    if "skipped" in peer:
+        print(f"pyBasin skipped: {peer['skipped']}")
+        return
+    print(f"pyBasin {peer['version']}: {peer['wall_s']:.1f} s ({peer['process_wall_s']:.1f} s the process), peak "
+          f"{peer['peak_rss_mb']:.0f} MB, rest basin {peer['basin_stability']['FP']:.4f}; pyBasin / phasejax "
+          f"{out['ratio']:.2f} x ({out['process_ratio']:.2f} x the processes), rest basins "
+          f"{out['rest_basin_sigma']:.1f} sigma apart")
