@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from phasejax.attractors import MappingOptions, catalogue
-from phasejax.attractors.detect import count_swings
 from phasejax.attractors.lyapunov import lyapunov_spectrum
 from phasejax.attractors.mapping import largest_lyapunov
 from phasejax.models import ParameterError
@@ -18,16 +17,6 @@ from toy_models import (Lorenz, LorenzParams, OscillatorParams, QuasiPeriodic, R
                         StuartLandau)
 
 SHORT = MappingOptions(t_transient=40.0, window=40.0, max_time=80.0, lyapunov_time=100.0)
-
-
-def test_count_swings_ignores_wiggles():
-    # five periods; reversals are counted over the last four (the first one sets
-    # the filter's direction): 2 per actuator cycle
-    t = np.linspace(0, 5 * 2 * np.pi, 5001)
-    wiggly = np.cos(t) + 0.2 * np.cos(5 * t)  # extra local extrema, shallow
-    assert count_swings(wiggly, 0.25, count_from=1000) == 8  # 1 cycle per 2π
-    assert count_swings(wiggly, 0.01, count_from=1000) == 40  # a tiny hysteresis sees the wiggle
-    assert count_swings(np.cos(3 * t) + 0.4 * np.cos(t), 0.25, count_from=1000) == 24  # 3 per 2π
 
 
 def test_fixpoint():

@@ -2,7 +2,10 @@
 bounded memory, every trajectory accounted for."""
 
 import dataclasses
+import math
+from typing import ClassVar
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -10,7 +13,10 @@ from phasejax.attractors import MappingOptions, catalogue
 from phasejax.attractors import stream
 from phasejax.attractors.mapping import map_initial_conditions
 from phasejax.attractors.sampling import default_box, sample_box
+from phasejax.attractors.detect import orbit_mean_velocity
 from phasejax.flow import RungeKutta, Status, integrate
+from phasejax.models import AbstractModel
+from toy_models import Roller, RollerParams, StuartLandau
 
 # a state on the one-rod 0:1 cycle at (1.9, 0.25) (barrel at rest, rod vertical, the ball swinging)
 ON_MODE_0_1 = [np.pi / 2, 0.0, 0.205342, 2.068932, -0.075247]
@@ -114,3 +120,57 @@ def test_the_stream_finds_the_catalogue_of_the_paper_point(barrel1):
     assert found[("rolling", "1:3", -1)].period == pytest.approx(3.17586, abs=2e-4)
     assert found[("cycle", "0:1", 0)].period == pytest.approx(1.155558, abs=2e-4)
     assert cat.n_r == 2 and cat.stats["settled_time_median"] < 150
+
+
+class _CirclingBalls(AbstractModel):
+    """A wheel turning at φ' → `speed` and two balls pulled towards (cos Mφ, sin Mφ):
+    (x_1, x_2) winds M times about the origin per revolution, a 1:M orbit of period 2π/speed."""
+
+    name: ClassVar[str] = "circling_balls"
+    rolls: ClassVar[bool] = True
+    winds: int = 3
+
+    @property
+    def state_names(self):
+        return ("phi", "dphi", "x1", "x2")
+
+    @property
+    def angle_indices(self):
+        return (0,)
+
+    @property
+    def actuator_indices(self):
+        return (2, 3)
+
+    def default_params(self):
+        return RollerParams(speed=1.5)
+
+    def vector_field(self, t, s, p):
+        phi, dphi, x1, x2 = s
+        return jnp.stack([dphi, p.speed - dphi, 20.0 * (jnp.cos(self.winds * phi) - x1),
+                          20.0 * (jnp.sin(self.winds * phi) - x2)])
+
+    def velocity(self, y, p):
+        return y[..., 1]
+
+    def mean_velocity(self, y_start, y_end, duration, p):
+        return (y_end[..., 0] - y_start[..., 0]) / duration
+
+
+@pytest.mark.parametrize("winds", [1, 3, 5])
+def test_two_actuators_count_their_winding_about_the_origin(winds):
+    model = _CirclingBalls(winds=winds)
+    options = MappingOptions(t_transient=10.0, window=40.0, max_time=200.0)
+    mapped = map_initial_conditions(model, model.default_params(), np.array([[0.3, 0.0, 0.0, 0.0]]), options)
+    assert mapped.kinds[0] == "rolling" and mapped.records.p[0] == 1 and mapped.records.q[0] == winds
+    assert mapped.records.period[0] == pytest.approx(2 * math.pi / 1.5, rel=1e-6)
+
+
+def test_orbit_mean_velocity_from_the_winding_over_a_period():
+    """⟨v⟩ = R · 2πp / T for a Roller orbit of winding p and period T, all rows in one call;
+    zero for a model without a winding angle."""
+    model = Roller()
+    params = model.default_params().replace(R=np.array([1.0, 0.5, 2.0]))
+    v = orbit_mean_velocity(model, params, np.zeros((3, 4)), np.array([1, -2, 3]), np.array([2.0, 4.0, 1.5]))
+    np.testing.assert_allclose(v, [2 * math.pi / 2.0, -0.5 * 4 * math.pi / 4.0, 2.0 * 6 * math.pi / 1.5])
+    assert orbit_mean_velocity(StuartLandau(), None, np.zeros((2, 2)), [0, 0], [1.0, 1.0]).tolist() == [0, 0]

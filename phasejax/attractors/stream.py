@@ -65,9 +65,7 @@ import numpy as np
 
 from ..flow import RungeKutta, Status, _rk_step, host_devices
 from ..models import AbstractModel
-
-# |v| below this is "not moving" when deciding whether the velocity changes sign (as detect.VELOCITY_TOL)
-VELOCITY_TOL = 1e-3
+from .detect import VELOCITY_TOL
 #: an orbit whose actuator range is below this fraction of its range J periods earlier is still shrinking
 SHRINK = 0.5
 #: a periodic orbit drifts over J periods by less than this fraction of its actuators' swing
@@ -97,8 +95,8 @@ class StreamSettings:
     divisor_tol: float = 0.02
     lanes: int = 1024  # per device
     block: int = 32  # steps between the loop's bookkeeping
-    slots: int = 3  # section returns a lane may make within one block
-    queue_chunk: int = 65536  # initial conditions handed to one compiled call (per device)
+    slots: int = 4  # section returns a lane may make within one block
+    queue_chunk: int = 4096  # initial conditions handed to one compiled call, per device (a fixed shape)
 
     @property
     def dt(self) -> float:
