@@ -137,8 +137,8 @@ class MappingConfig(_Strict):
             raise ValueError(f"max_time = {self.max_time} must be >= t_transient + window = "
                              f"{self.t_transient + self.window}")
         if not self.solver.fixed_step:
-            raise ValueError(f"solver.method = {self.solver.method!r} is not allowed for the attractor search: it needs "
-                             f"one of the fixed-step methods {', '.join(FIXED_STEP_METHODS)}")
+            raise ValueError(f"solver.method = {self.solver.method!r} is not allowed for the attractor search: it "
+                             f"needs one of the fixed-step methods {', '.join(FIXED_STEP_METHODS)}")
         steps = self.max_time / self.solver.dt
         if steps > 2**31 - 1:  # the streaming search counts a trajectory's steps in a 32-bit integer
             raise ValueError(f"max_time = {self.max_time} must be <= {(2**31 - 1) * self.solver.dt:g} "

@@ -93,7 +93,6 @@ def _outcome(kind, v, amplitude=0.5):
 
 
 def test_grouping_tolerances_come_from_the_options():
-    model = get_model("barrel1")
     # quasi-periodic outcomes 4 % apart in <v_b> are one attractor at the default 5 %, two at 3 %
     kinds = np.array([Kind.QUASIPERIODIC, Kind.QUASIPERIODIC], dtype=object)
     labels, directions = np.array([None, None], dtype=object), np.array([1, 1])

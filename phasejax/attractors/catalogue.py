@@ -337,8 +337,9 @@ def catalogue_cells(model: AbstractModel, cell_params: list, cell_y0: list[np.nd
     mapped = map_initial_conditions(model, trajectory_params, np.concatenate(cell_y0), options)
     stats = _stats(mapped, 0.0)
     bounds = np.concatenate([[0], np.cumsum(counts)])
-    out = _catalogues(model, trajectory_params, mapped, [np.arange(bounds[c], bounds[c + 1]) for c in range(len(counts))],
-                      [p.as_dict() for p in cell_params], seed, stats, options)
+    cells = [np.arange(bounds[c], bounds[c + 1]) for c in range(len(counts))]
+    out = _catalogues(model, trajectory_params, mapped, cells, [p.as_dict() for p in cell_params], seed, stats,
+                      options)
     stats["wall_s"] = round(time.perf_counter() - start, 3)
     if certify:
         out = _certify(model, cell_params, out, certify)

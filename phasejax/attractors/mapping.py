@@ -108,7 +108,7 @@ class MappingOptions:
         return StreamSettings(engine=self.solver, min_time=self.t_transient, max_time=self.max_time,
                               epoch=self.window / 2, settle_tol=self.settle_tol, k_max=self.k_max,
                               hysteresis=self.hysteresis, lanes=self.lanes,
-                              block=max(8, int(round(1.0 / self.solver.dt))))
+                              block=max(8, int(round(2.0 / self.solver.dt))))
 
 
 @dataclasses.dataclass

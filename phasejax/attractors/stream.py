@@ -45,11 +45,11 @@ No lane settles before `min_time`. A lane that settles, is stopped (a `Status`
 other than ok) or reaches `max_time` writes a fixed-size record and takes the
 next initial condition of the queue (an index counter; the parameters travel
 with it), so no lane waits for another and memory is lanes × ring plus one
-record per initial condition. When the queue is empty and fewer than
-`MIN_LANES` lanes are busy, the loop hands its lanes back and the driver moves
-the busy ones into `MIN_LANES` lanes, so the last few trajectories do not keep
-thousands of idle lanes stepping (one smaller loop: each lane count is a
-compiled program of its own, and loading one costs a process about a second).
+record per initial condition. When the queue is empty and fewer than a
+quarter of the lanes are busy, the loop hands its lanes back and the driver
+moves the busy ones into a quarter as many lanes (down to `MIN_LANES`), so the
+last trajectories (those that never settle run to `max_time`) do not keep
+thousands of idle lanes stepping.
 """
 
 from __future__ import annotations
@@ -197,7 +197,7 @@ def _fresh_lanes(layout: _Layout, n: int, params_like, dtype):
     dim, K, L, R, Lr = layout.dim, layout.K, layout.L, layout.s.slots, layout.ring
     z = lambda *shape: jnp.zeros(shape + (n,), dtype=dtype)  # noqa: E731
     zi = lambda *shape: jnp.zeros(shape + (n,), dtype=jnp.int32)  # noqa: E731
-    u_dim = int(jax.eval_shape(lambda y: layout.model.to_integration(y), jax.ShapeDtypeStruct((dim, 1), dtype)).shape[0])
+    u_dim = int(jax.eval_shape(layout.model.to_integration, jax.ShapeDtypeStruct((dim, 1), dtype)).shape[0])
     return dict(
         u=z(u_dim), fu=z(u_dim), steps=zi(), traj=zi() - 1, status=jnp.zeros((n,), jnp.int8),
         params=jax.tree_util.tree_map(lambda leaf: jnp.zeros((n,), dtype=dtype), params_like),
@@ -369,7 +369,8 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         have = ks <= count[None]
         match = have & (d < tol)
         run = jnp.where(valid[None], jnp.where(match, c["run"] + 1, 0), c["run"])
-        run_div = jnp.where(valid[None], jnp.where(have & (d < knobs["divisor_tol"]), c["run_div"] + 1, 0), c["run_div"])
+        near = have & (d < knobs["divisor_tol"])
+        run_div = jnp.where(valid[None], jnp.where(near, c["run_div"] + 1, 0), c["run_div"])
         counted = valid[None] & have
         gmax = jnp.where(counted, jnp.maximum(c["gmax"], d), c["gmax"])
         gcnt = c["gcnt"] + counted
@@ -406,7 +407,6 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
     def block_end(state):
         c, out, written, taken = state
         c = dict(c)
-        u = tuple(c["u"])
         c["u"] = jnp.stack(tuple(model.renormalise(c["u"])))
         busy = (c["traj"] >= 0)
         alive = busy & (c["status"] == Status.OK)
@@ -477,7 +477,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         done = periodic | fixpoint | out_of_time | stopped
 
         # the record of a lane that is done
-        j = ks  # (L, 1)
+        j = ks  # intervals back from the newest return, (L, 1)
         last = newest(c["ring_y"], c["count"], 1)[0]  # (dim, n)
         t_now, t_then = newest(c["ring_t"], c["count"], 1)[0], newest(c["ring_t"], c["count"], k[None] + 1)[0]
         w_now, w_then = newest(c["ring_w"], c["count"], 1)[0], newest(c["ring_w"], c["count"], k[None] + 1)[0]
@@ -570,7 +570,8 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         y0 = queue_y[:, source]
         fresh = _fresh_lanes(layout, y0.shape[1], c["params"], y0.dtype)
         u0 = model.to_integration(y0)
-        lane_params = jax.tree_util.tree_map(lambda q, l: jnp.where(take, q[source], l), queue_params, c["params"])
+        lane_params = jax.tree_util.tree_map(lambda q, old: jnp.where(take, q[source], old), queue_params,
+                                             c["params"])
         f0 = jnp.stack(tuple(rates(tuple(u0), lane_params)))
         fresh.update(u=u0, fu=f0, traj=queue_index[source], params=lane_params,
                      emin=y0, emax=y0, ep_start=y0, prev_start=y0)
@@ -584,7 +585,6 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             lambda f, o: jnp.where(take.reshape((1,) * (o.ndim - 1) + (-1,)), f, o), fresh, c)
         idle = want & ~take
         c["traj"] = jnp.where(idle, -1, c["traj"])
-        del u
         return c, out, written, taken + jnp.sum(take, dtype=jnp.int32)
 
     def cond(state):
@@ -611,6 +611,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
 # -- the driver: queue chunks, record buffers, shrinking lanes --------------------
 
 MIN_LANES = 64  # below this, idle lanes cost less than compiling a smaller loop
+GENERATIONS = 8  # trajectories a lane runs one after the other, at least (where the batch allows)
 
 
 @functools.lru_cache(maxsize=16)
@@ -664,7 +665,9 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
     devices = host_devices()
     n_dev = max(1, min(len(devices), n // MIN_LANES))
     per_device = -(-n // n_dev)
-    lanes = min(settings.lanes, max(MIN_LANES, 1 << max(0, (per_device - 1).bit_length())))
+    # lanes enough for GENERATIONS trajectories each: with fewer, the last generation's
+    # stragglers keep most lanes idle (a vmapped loop's wait, in small)
+    lanes = min(settings.lanes, max(MIN_LANES, 1 << max(0, (-(-per_device // GENERATIONS) - 1).bit_length())))
     chunk = min(settings.queue_chunk, max(MIN_LANES, 1 << max(0, (per_device - 1).bit_length())))
     knobs = settings.knobs()
     layout = _Layout(model, settings)
@@ -719,7 +722,7 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
     # drain: no more initial conditions; shrink the lanes as they empty
     no_queue = (empty[0], empty[1], empty[2], np.zeros(n_dev, np.int32))
     while True:
-        stop_below = MIN_LANES if lanes > MIN_LANES else 0
+        stop_below = lanes // 4 if lanes > MIN_LANES else 0
         carry, out, written, _ = run(carry, *no_queue, buffer(lanes), np.int32(stop_below), knobs)
         collect(jax.device_get(out), jax.device_get(written))
         if progress is not None:
@@ -728,7 +731,7 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
         busy = np.nonzero(carry["traj"] >= 0)[0]
         if not busy.size:
             break
-        lanes = MIN_LANES
+        lanes = max(MIN_LANES, lanes // 4)
         # the busy lanes spread over the devices, the rest idle
         position = (np.arange(busy.size) % n_dev) * lanes + np.arange(busy.size) // n_dev
         small = fresh_carry(lanes)
