@@ -145,9 +145,6 @@ class Records:
     def __len__(self) -> int:
         return len(self.kind)
 
-    def take(self, index) -> "Records":
-        return Records(**{f.name: getattr(self, f.name)[index] for f in dataclasses.fields(self)})
-
 
 _RECORD_FLOATS = ("period", "amplitude", "return_error", "return_error_early", "window_velocity", "time")
 _RECORD_INTS = ("kind", "status", "k_returns", "p", "q", "v_changes_sign")
