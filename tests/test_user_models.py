@@ -111,19 +111,6 @@ def test_catalogue_finds_the_fixpoint_and_the_rotation(toy_catalogue):
 def test_cycle_multipliers_against_the_divergence(capsys):
     """`phasejax cycle` on the file's class: the field's divergence is −γ everywhere, so the
     nontrivial multiplier of the rotation is exactly exp(−γT) (Liouville), the other 1."""
-    import jax
-
-    # In the whole suite (not alone) JAX's persistent-cache read of this test's Floquet
-    # program crashed the process (a segmentation fault in get_executable_and_time): it
-    # compiles afresh here instead.
-    jax.config.update("jax_enable_compilation_cache", False)
-    try:
-        _cycle_multipliers(capsys)
-    finally:
-        jax.config.update("jax_enable_compilation_cache", True)
-
-
-def _cycle_multipliers(capsys):
     code, out, err = run_cli(capsys, "cycle", "--model", FILE_SPEC, "--mode", "1:1", "--n-ic", "16", "--json")
     assert code == 0, err
     result = json.loads(out)
