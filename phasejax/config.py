@@ -15,8 +15,12 @@ job that validates does not fail later on its inputs.
 
 from __future__ import annotations
 
+import json
 import math
 import re
+import stat
+import types
+import typing
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -36,11 +40,68 @@ class ConfigError(ValueError):
 # the most values one axis may have: a grid beyond this is a typo, not a job (and is
 # refused before numpy is asked for the array); the cost guard refuses far smaller ones
 MAX_AXIS = 10_000
+#: a job file is read only if it is a regular file of at most this many bytes (the
+#: shipped ones are under 3 kB): a device or an endless stream is never read into memory
+MAX_JOB_BYTES = 1 << 20
+#: YAML aliases a job file may use, and how deeply its mappings and lists may nest (the
+#: schema's deepest field is 4 levels down): an alias bomb or a runaway nesting is refused
+#: while it is composed, before anything is expanded or printed
+MAX_ALIASES = 64
+MAX_DEPTH = 16
+#: characters of a value quoted in an error line, at most
+MAX_QUOTE = 200
+
+
+def quoted(value) -> str:
+    """repr(value), cut to MAX_QUOTE characters (a line quoting a 100 MB value is no message)."""
+    text = repr(value)
+    return text if len(text) <= MAX_QUOTE else f"{text[:MAX_QUOTE]}... ({len(text):,} characters)"
+
+
+def _admits_bool(annotation) -> bool:
+    if annotation is bool:
+        return True
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        return any(_admits_bool(a) for a in typing.get_args(annotation))
+    return False
+
+
+def _is_model(annotation) -> bool:
+    if isinstance(annotation, type):
+        return issubclass(annotation, BaseModel)
+    return any(_is_model(a) for a in typing.get_args(annotation))
+
+
+def _holds_bool(value) -> bool:
+    """A bool in value, or in its lists and in the values of a mapping of plain values (a
+    mapping of mappings is a sub-model's, which checks its own fields)."""
+    if isinstance(value, bool):
+        return True
+    if isinstance(value, (list, tuple)):
+        return any(_holds_bool(v) for v in value)
+    if isinstance(value, dict):
+        return any(_holds_bool(v) for v in value.values() if not isinstance(v, dict))
+    return False
 
 
 class _Strict(BaseModel):
     # NaN and inf are refused in every float field (a budget of inf s would never end)
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @pydantic.model_validator(mode="before")
+    @classmethod
+    def _no_booleans_for_numbers(cls, data):
+        """YAML's true and false where a number goes: pydantic would read them as 1 and 0."""
+        if isinstance(data, dict):
+            for name, value in data.items():
+                field = cls.model_fields.get(name)
+                if field is None or _admits_bool(field.annotation) or (isinstance(value, dict)
+                                                                       and _is_model(field.annotation)):
+                    continue
+                if _holds_bool(value):
+                    shown = json.dumps(value, separators=(",", ":"), default=str)[:MAX_QUOTE]
+                    raise ValueError(f"{name} = {shown} must be a number or text, not true/false")
+        return data
 
 
 def _finite(value: float, what: str) -> float:
@@ -206,7 +267,8 @@ class ExecutorConfig(_Strict):
 
 
 class _JobBase(_Strict):
-    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", description="Names the dataset and figures.")
+    name: str = Field(description="Names the dataset and figures: a plain file name (letters, digits, _ . -, "
+                                  "not starting with '.', at most 100 characters).")
     model: str = Field(description=f"One of {', '.join(MODEL_NAMES)}, or a model class as package.module:ClassName "
                                    "or path/to/file.py:ClassName (relative to the current folder; docs/models.md).")
     params: dict[str, float] = Field(default_factory=dict, description="Fixed model parameters (others default).")
@@ -216,6 +278,14 @@ class _JobBase(_Strict):
     certify: bool = Field(True, description="Refine every fixpoint and cycle found by Newton and decide its "
                                             "stability (docs/jobs.md); n_r then counts certified stable rolling "
                                             "cycles.")
+
+    @pydantic.field_validator("name")
+    @classmethod
+    def _plain_name(cls, value):
+        if not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}", value):
+            raise ValueError("must be a plain file name: letters, digits, _ . - (not starting with '.'), "
+                             "1 to 100 characters")
+        return value
 
     @pydantic.field_validator("model")
     @classmethod
@@ -363,7 +433,8 @@ def _check_against_model(job) -> list[str]:
 def parse_job(data) -> PhaseDiagramJob | BasinsJob:
     """Validate a job given as a mapping (the parsed YAML)."""
     if not isinstance(data, dict):
-        raise ConfigError(f"(top level) = {data!r} is not allowed: a job file is a mapping with kind, name, model, ...")
+        raise ConfigError(f"(top level) = {quoted(data)} is not allowed: a job file is a mapping with kind, name, "
+                          "model, ...")
     try:
         job = _JOB.validate_python(data)
     except pydantic.ValidationError as err:
@@ -371,11 +442,11 @@ def parse_job(data) -> PhaseDiagramJob | BasinsJob:
         for e in err.errors():
             value = e.get("input")
             path = _path(e["loc"])
-            shown = "missing" if e["type"] == "missing" else repr(value)
+            shown = "missing" if e["type"] == "missing" else quoted(value)
             message = e["msg"].removeprefix("Value error, ")
             if e["type"] in ("union_tag_invalid", "union_tag_not_found"):
                 kind = value.get("kind") if isinstance(value, dict) else value
-                path, shown = "kind", "missing" if kind is None else repr(kind)
+                path, shown = "kind", "missing" if kind is None else quoted(kind)
                 message = "one of phase_diagram, basins"
             field = _FIELD_MESSAGE.match(message)
             if field:  # a check across fields names the field it blames
@@ -389,17 +460,79 @@ def parse_job(data) -> PhaseDiagramJob | BasinsJob:
     return job
 
 
+class _JobLoader(yaml.SafeLoader):
+    """PyYAML's safe loader that refuses a key given twice in one mapping (PyYAML keeps the
+    last), more than MAX_ALIASES aliases and nesting deeper than MAX_DEPTH."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._aliases = 0
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            self._aliases += 1
+            if self._aliases > MAX_ALIASES:
+                raise _Refused(f"alias *{self.peek_event().anchor} is not allowed: at most {MAX_ALIASES} "
+                              "aliases in a job file", self.peek_event())
+        elif self.check_event(yaml.MappingStartEvent, yaml.SequenceStartEvent):
+            self._depth += 1
+            if self._depth > MAX_DEPTH:
+                raise _Refused(f"nesting is not allowed: at most {MAX_DEPTH} levels of mappings and lists",
+                               self.peek_event())
+            try:
+                return super().compose_node(parent, index)
+            finally:
+                self._depth -= 1
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):
+        first = {}
+        for key_node, _ in node.value:
+            if isinstance(key_node, yaml.ScalarNode) and key_node.tag != "tag:yaml.org,2002:merge":
+                key = key_node.value
+                if key in first:
+                    raise _Refused(f"{quoted(key)[1:-1]} is not allowed: given twice in one mapping (lines "
+                                   f"{first[key] + 1} and {key_node.start_mark.line + 1}; YAML would keep the "
+                                   "last)", None)
+                first[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
+
+class _Refused(Exception):
+    def __init__(self, message, event):
+        line = getattr(getattr(event, "start_mark", None), "line", None)
+        super().__init__(message if line is None else f"line {line + 1}: {message}")
+
+
 def load_job(path: str | Path) -> PhaseDiagramJob | BasinsJob:
-    """Read and validate a YAML job file."""
+    """Read and validate a YAML job file (a regular file of at most MAX_JOB_BYTES)."""
     path = Path(path)
     try:
-        text = path.read_text()
+        # stat before open: opening a pipe would wait for a writer
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):
+            raise ConfigError(f"{path}: is not allowed: a job file must be a regular file, not "
+                              f"{'a folder' if stat.S_ISDIR(info.st_mode) else 'a device, pipe or socket'}")
+        with open(path, "rb") as f:
+            raw = f.read(MAX_JOB_BYTES + 1)
     except OSError as err:
         raise ConfigError(f"{path}: cannot be read ({err.strerror})") from None
+    if len(raw) > MAX_JOB_BYTES:
+        raise ConfigError(f"{path}: is not allowed: a job file must be at most {MAX_JOB_BYTES:,} bytes "
+                          f"(this one is {max(len(raw), info.st_size):,} or more)")
     try:
-        data = yaml.safe_load(text)
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"{path}: is not valid YAML (not UTF-8 text: byte {err.start})") from None
+    try:
+        data = yaml.load(text, Loader=_JobLoader)  # noqa: S506  (a SafeLoader)
+    except _Refused as err:
+        raise ConfigError(f"{path}: {err}") from None
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: is not valid YAML ({' '.join(str(err).split())})") from None
+        raise ConfigError(f"{path}: is not valid YAML ({' '.join(str(err).split())[:MAX_QUOTE]})") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: is not allowed: nested too deeply") from None
     return parse_job(data)
 
 

@@ -50,7 +50,7 @@ MISTAKES = [
      "'rk4', 'rk3', 'heun', 'midpoint', 'ralston', 'tsit5', 'dopri5' or 'dopri8'"),
     ("step not a number", lambda d: d["mapping"].update(solver={"dt": "fast"}), "mapping.solver.dt = 'fast'",
      "valid number"),
-    ("name with a slash", lambda d: d.update(name="a/b"), "name = 'a/b'", "pattern"),
+    ("name with a slash", lambda d: d.update(name="a/b"), "name = 'a/b'", "must be a plain file name"),
     ("executor", lambda d: d.update(executor={"kind": "slurm"}), "executor.kind = 'slurm'", "'local'"),
 ]
 
