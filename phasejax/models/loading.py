@@ -40,9 +40,10 @@ def _module_from_file(path: Path, spec: str, field: str):
     if not path.is_file():
         raise ParameterError(field, spec, f"a model class in a file that exists ({str(path)!r} does not)")
     resolved = path.resolve()
-    # one module per file (keyed by its absolute path), registered in sys.modules so that
-    # its classes pickle and jax/equinox caches keyed on them are hit on a second load
-    name = "phasejax_user_model_" + hashlib.sha1(str(resolved).encode()).hexdigest()[:12]
+    # one module per file and content (keyed by its absolute path and sha256), registered in
+    # sys.modules so that its classes pickle and jax/equinox caches keyed on them are hit on
+    # a second load, and an edited file is a new module
+    name = "phasejax_user_model_" + hashlib.sha1(f"{resolved}:{_digest(resolved)}".encode()).hexdigest()[:12]
     if name in sys.modules:
         return sys.modules[name]
     loader_spec = importlib.util.spec_from_file_location(name, resolved)
@@ -50,7 +51,7 @@ def _module_from_file(path: Path, spec: str, field: str):
     sys.modules[name] = module
     try:
         loader_spec.loader.exec_module(module)
-    except Exception as err:  # noqa: BLE001  (any failure of the user's file is bad input, named)
+    except (Exception, SystemExit) as err:  # noqa: BLE001  (any failure of the user's file is bad input, named)
         del sys.modules[name]
         raise ParameterError(field, spec, f"a file that imports cleanly ({type(err).__name__}: {err})") from err
     return module
@@ -61,7 +62,7 @@ def _module(where: str, spec: str, field: str):
         return _module_from_file(Path(where), spec, field)
     try:
         return importlib.import_module(where)
-    except Exception as err:  # noqa: BLE001
+    except (Exception, SystemExit) as err:  # noqa: BLE001
         raise ParameterError(field, spec, f"a model class in an importable module ({type(err).__name__}: {err})") \
             from err
 
@@ -100,7 +101,9 @@ def _check_class(cls, spec: str, field: str):
 
 
 @functools.lru_cache(maxsize=32)
-def _load(where: str, class_name: str, spec: str, field: str):
+def _load(where: str, class_name: str, spec: str, field: str, digest: str):
+    # `digest`: the file's sha256, so that a model file edited in a running process (a
+    # notebook) is loaded again rather than served from the cache with the old code
     module = _module(where, spec, field)
     if not hasattr(module, class_name):
         defined = sorted(n for n, v in vars(module).items() if isinstance(v, type) and v.__module__ == module.__name__)
@@ -112,7 +115,14 @@ def load_model(spec: str, field: str = "model"):
     """The model of class `spec` (``module:Class`` or ``file.py:Class``), checked against the
     interface; `field` names the option or job field in the errors."""
     where, class_name = _split(spec, field)
-    return _load(where, class_name, spec, field)
+    return _load(where, class_name, spec, field, _digest(Path(where)) if where.endswith(".py") else "")
+
+
+def _digest(path: Path) -> str:
+    try:
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        return ""  # missing or unreadable: `_module_from_file` names the problem
 
 
 def describe(spec: str, field: str = "model") -> tuple[dict, dict, tuple[str, ...]]:
@@ -128,4 +138,4 @@ def model_source(spec: str) -> dict[str, str]:
     path = Path(where) if where.endswith(".py") else Path(getattr(importlib.import_module(where), "__file__", "") or "")
     if not path.is_file():
         return {"model_file": str(path), "model_sha256": ""}
-    return {"model_file": str(path.resolve()), "model_sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+    return {"model_file": str(path.resolve()), "model_sha256": _digest(path)}
