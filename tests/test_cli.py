@@ -90,6 +90,23 @@ def test_attractors_json(capsys):
     assert "early stopping" in err
 
 
+def test_a_table_on_an_ascii_terminal_degrades_instead_of_failing_half_way(monkeypatch):
+    """`attractors`' table holds ⟨v_b⟩ and ±: on a stdout whose encoding lacks them
+    (PYTHONIOENCODING=ascii, an old terminal) it is written whole with ASCII stand-ins."""
+    import io
+
+    raw = io.BytesIO()
+    ascii_out = io.TextIOWrapper(raw, encoding="ascii", write_through=True)
+    monkeypatch.setattr(sys, "stdout", ascii_out)
+    with pytest.raises(SystemExit) as exit_info:
+        main(["attractors", "--model", "barrel1", "--n-ic", "8", "--seed", "2", "--t-transient", "200",
+              "--window", "60", "--max-time", "260"])
+    assert exit_info.value.code == 0
+    text = raw.getvalue().decode("ascii")  # ASCII only, or this raises
+    assert "+/-" in text and text.count("\n") >= 4
+    assert ascii_out.errors == "phasejax-fallback"
+
+
 @pytest.mark.parametrize("args,named", [
     (["--model", "barrel1", "--n-ic", "0"], "--n-ic = 0"),
     (["--model", "barrel1", "--eps", "-1"], "--eps = -1.0"),

@@ -111,8 +111,10 @@ def test_cost_guard_refuses_a_long_job_and_passes_the_shipped_ones(in_tmp, capsy
     from phasejax.config import load_job
     from phasejax.sweeps.cost import LIMIT_S, estimate
 
+    monkeypatch.chdir(CONFIGS.parent)  # the shipped jobs name model files relative to the repository
     for path in CONFIGS.glob("*.yaml"):
         assert estimate(load_job(path))["seconds"] < LIMIT_S, path.name
+    monkeypatch.chdir(in_tmp)
     big = yaml.safe_load((CONFIGS / "fig2_phase_diagram.yaml").read_text())
     big["grid"]["a"]["linspace"][2] = 200
     (in_tmp / "big.yaml").write_text(yaml.safe_dump(big))
@@ -224,6 +226,107 @@ def test_generated_yaml_text_is_valid_or_refused(tmp_path_factory, text):
     except ConfigError as err:
         message = str(err)
         assert message.startswith(f"{path}: is not valid YAML") or FIELD_LINE.match(message.splitlines()[0]), message
+
+
+# ---------------------------------------------------------------- what YAML would accept silently
+
+SNAPSHOT_TEXT = (CONFIGS / "ci_snapshot.yaml").read_text()
+def _numeric_paths(value, prefix=()):
+    if isinstance(value, dict):
+        for k, v in value.items():
+            yield from _numeric_paths(v, prefix + (k,))
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        yield prefix
+
+
+@st.composite
+def silently_accepted_yaml(draw):
+    """A shipped job's YAML text with one of: a key given twice, true/false where a number
+    goes, a chain of aliases, a deep nesting; and what its refusal must name."""
+    kind = draw(st.sampled_from(["duplicate", "boolean", "aliases", "nesting"]))
+    if kind == "duplicate":
+        key = draw(st.sampled_from(sorted(BASE_JOBS[0])))
+        return kind, f"{SNAPSHOT_TEXT}\n{key}: {draw(st.sampled_from(['1', 'x', '[1, 2]', '{}']))}\n", key
+    if kind == "boolean":
+        job = copy.deepcopy(BASE_JOBS[0])
+        path = draw(st.sampled_from(sorted(_numeric_paths(job))))
+        parent = job
+        for key in path[:-1]:
+            parent = parent[key]
+        parent[path[-1]] = draw(st.booleans())
+        named = ".".join(str(k) for k in path if not isinstance(k, int))
+        return kind, yaml.safe_dump(job), named
+    if kind == "aliases":
+        depth, fan = draw(st.integers(1, 9)), draw(st.integers(1, 9))
+        lines = ['bomb0: &b0 ["lol"]'] + [f"bomb{i}: &b{i} [{', '.join([f'*b{i - 1}'] * fan)}]"
+                                          for i in range(1, depth + 1)]
+        return kind, SNAPSHOT_TEXT + "\n" + "\n".join(lines) + "\n", "bomb" if depth * fan <= 64 else "alias"
+    depth = draw(st.integers(1, 200))
+    return kind, f"{SNAPSHOT_TEXT}\nextra: {'[' * depth}1{']' * depth}\n", "extra" if depth < 16 else "nesting"
+
+
+@settings(max_examples=80 * SCALE)
+@given(silently_accepted_yaml())
+def test_duplicate_keys_booleans_aliases_and_nesting_are_refused_in_short_lines(tmp_path_factory, case):
+    from phasejax.config import MAX_QUOTE, load_job
+
+    kind, text, named = case
+    path = tmp_path_factory.getbasetemp() / "silent.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as err:
+        load_job(path)
+    lines = str(err.value).splitlines()
+    for line in lines:
+        assert FIELD_LINE.match(line.removeprefix(f"{path}: ")), line
+        assert len(line) <= len(str(path)) + 3 * MAX_QUOTE, line[:300]
+    assert any(named in line for line in lines), (kind, named, lines)
+    if kind == "duplicate":
+        assert "given twice" in lines[0]
+
+
+def test_a_job_file_is_read_only_from_a_regular_file_of_bounded_size(tmp_path):
+    from phasejax.config import MAX_JOB_BYTES, load_job
+
+    fifo = tmp_path / "pipe.yaml"
+    os.mkfifo(fifo)  # opening it would wait for a writer
+    with pytest.raises(ConfigError, match="must be a regular file, not a device, pipe or socket"):
+        load_job(fifo)
+    with pytest.raises(ConfigError, match="must be a regular file, not a folder"):
+        load_job(tmp_path)
+    big = tmp_path / "big.yaml"
+    big.write_text(SNAPSHOT_TEXT + "#" * MAX_JOB_BYTES)
+    with pytest.raises(ConfigError, match=f"at most {MAX_JOB_BYTES:,} bytes"):
+        load_job(big)
+
+
+@pytest.mark.parametrize("name", [".", "..", ".hidden", "a/b", "x" * 101, ""])
+def test_a_job_name_that_is_not_a_plain_file_name_is_refused(name):
+    job = copy.deepcopy(BASE_JOBS[0])
+    job["name"] = name
+    with pytest.raises(ConfigError, match=r"^name = .* is not allowed: must be a plain file name"):
+        parse_job(job)
+
+
+def test_output_paths_that_would_be_guessed_at_are_refused(in_tmp, capsys):
+    simulate = ["simulate", "--model", "barrel1", "--y0", "0,4,0,0,0"]
+    for args, message in [
+        (["run", str(CONFIGS / "ci_snapshot.yaml"), "--out", ""], "'' is not allowed: give a file or folder name"),
+        ([*simulate, "--plot", ""], "'' is not allowed: give a file or folder name"),
+        ([*simulate, "--plot", "trace.foo"], "--plot = 'trace.foo' is not allowed: a figure file ending in .png"),
+        (["plot", "notds.txt", "--out", "fig.jpg"], "--out = 'fig.jpg' is not allowed: a .png file"),
+    ]:
+        code, out, err = run_cli(capsys, *args)
+        assert code == 2 and out == "" and err.count("\n") == 1 and message in err, (args, err)
+    assert sorted(p.name for p in in_tmp.iterdir()) == ["emptydir", "notds.txt"]  # nothing made
+
+
+def test_a_model_file_that_exits_or_raises_on_import_is_bad_input_naming_it(in_tmp, capsys):
+    for name, body in [("exits.py", "import sys\nsys.exit(3)\n"), ("raises.py", "raise RuntimeError('no')\n"),
+                       ("broken.py", "def f(:\n")]:
+        (in_tmp / name).write_text(body)
+        code, out, err = run_cli(capsys, "simulate", "--model", f"{name}:M", "--y0", "0,0")
+        assert code == 2 and err.count("\n") == 1, err
+        assert f"--model = '{name}:M' is not allowed: model must be a file that imports cleanly" in err
 
 
 # ---------------------------------------------------------------- generated command lines

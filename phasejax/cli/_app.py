@@ -11,6 +11,7 @@ during the work, 130 for Ctrl-C (docs/reliability.md).
 
 from __future__ import annotations
 
+import codecs
 import os
 import signal
 import sys
@@ -62,6 +63,32 @@ OPTION_OF_FIELD = {"a": "--a", "eps": "--eps", "y0": "--y0", "t1": "--t1", "wind
 
 class CliError(Exception):
     """Bad command-line input: printed as one line, exit code 2."""
+
+
+class OutputPath(click.Path):
+    """A path to write to, as a `pathlib.Path`; an empty one is refused (it would mean the
+    current folder, which nobody types on purpose as "")."""
+
+    def __init__(self, **kwargs):
+        super().__init__(path_type=Path, **kwargs)
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, str) and not value.strip():
+            self.fail(f"{value!r} is not allowed: give a file or folder name", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+#: the file suffixes a figure may have (matplotlib's savefig formats, without the raw ones)
+FIGURE_FORMATS = (".png", ".pdf", ".svg", ".svgz", ".jpg", ".jpeg", ".tif", ".tiff", ".webp", ".eps", ".ps")
+
+
+def figure_file(option: str, path) -> Path:
+    """`path` as a figure file: an image suffix matplotlib writes, and writable (`writable_file`)."""
+    path = Path(path)
+    if path.suffix.lower() not in FIGURE_FORMATS:
+        raise CliError(f"{option} = {str(path)!r} is not allowed: a figure file ending in "
+                       f"{', '.join(FIGURE_FORMATS)}")
+    return writable_file(option, path)
 
 
 def _probe(folder: Path) -> None:
@@ -145,6 +172,30 @@ def model_and_params(model: str, a, eps, set_):
     return m, m.default_params().replace(**changes).validate()
 
 
+#: how a character that the output's encoding lacks is written (an ASCII or Latin-1 terminal,
+#: PYTHONIOENCODING=ascii): a table degrades to these rather than stopping half-way
+ASCII_FALLBACKS = {"⟨": "<", "⟩": ">", "±": "+/-", "×": "x", "−": "-", "–": "-", "—": "-", "…": "...", "→": "->",
+                   "≤": "<=", "≥": ">=", "≈": "~", "²": "^2", "³": "^3", "·": "*", "°": "deg", "ε": "eps",
+                   "ω": "omega", "φ": "phi", "θ": "theta", "μ": "mu", "λ": "lambda", "κ": "kappa", "τ": "tau",
+                   "γ": "gamma", "ψ": "psi", "β": "beta", "Δ": "Delta"}
+
+
+def _fallback(err: UnicodeError):
+    if not isinstance(err, UnicodeEncodeError):
+        raise err
+    return "".join(ASCII_FALLBACKS.get(ch, "?") for ch in err.object[err.start:err.end]), err.end
+
+
+codecs.register_error("phasejax-fallback", _fallback)
+
+
+def _degrade_unencodable_output() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        encoding = (getattr(stream, "encoding", None) or "").lower().replace("-", "")
+        if hasattr(stream, "reconfigure") and not encoding.startswith("utf"):
+            stream.reconfigure(errors="phasejax-fallback")
+
+
 def _one_line(prog: str, message: str) -> None:
     print(f"{prog}: error: {' '.join(message.split())}", file=sys.stderr)
 
@@ -168,6 +219,7 @@ def main(argv: list[str] | None = None) -> None:
     if not args:  # the bare command: its help on stdout, exit 0 (click would make it a usage error)
         args = ["--help"]
     _reset_interrupt()
+    _degrade_unencodable_output()
     unraisable = sys.unraisablehook
 
     def quiet_interrupt(info):  # a Ctrl-C raised in a gc callback: dropped there, raised again later
@@ -175,9 +227,13 @@ def main(argv: list[str] | None = None) -> None:
             unraisable(info)
 
     sys.unraisablehook = quiet_interrupt
+    # not where a caller (a test, a notebook) has its own handlers
     previous = signal.getsignal(signal.SIGINT)
-    if previous is signal.default_int_handler:  # not when a caller (a test, a notebook) has its own
+    if previous is signal.default_int_handler:
         signal.signal(signal.SIGINT, _on_sigint)
+    previous_term = signal.getsignal(signal.SIGTERM)
+    if previous_term is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _on_sigint)
     try:
         code = app.main(args=args, prog_name=prog, standalone_mode=False)
     except click.exceptions.UsageError as err:
@@ -194,7 +250,12 @@ def main(argv: list[str] | None = None) -> None:
             raise
         _one_line(prog, str(err).splitlines()[0] if str(err) else type(err).__name__)
         sys.exit(2)
-    except (Interrupted, KeyboardInterrupt, click.exceptions.Abort):
+    except Interrupted as err:
+        if debug:
+            raise
+        _one_line(prog, err.message)
+        sys.exit(err.exit_code)
+    except (KeyboardInterrupt, click.exceptions.Abort):
         if debug:
             raise
         _one_line(prog, INTERRUPTED)
@@ -214,4 +275,6 @@ def main(argv: list[str] | None = None) -> None:
         sys.unraisablehook = unraisable
         if previous is signal.default_int_handler:
             signal.signal(signal.SIGINT, previous)
+        if previous_term is signal.SIG_DFL:
+            signal.signal(signal.SIGTERM, previous_term)
     sys.exit(code if isinstance(code, int) else 0)

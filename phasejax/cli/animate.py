@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 import click
 
 from ..models import MODEL_NAMES
-from ._app import OPTION_OF_FIELD, CliError, app, model_and_params
+from ._app import OPTION_OF_FIELD, CliError, OutputPath, app, model_and_params
 from ._states import parse_state
 
 OPTION_OF_FIELD.update({"fps": "--fps", "frames": "--frames", "settle": "--settle", "out": "--out"})
@@ -36,7 +35,7 @@ DEFAULT_SETTLE = 200.0
 @click.option("--frames", type=int, default=None,
               help="Number of frames, evenly spaced over the clip (default t1 · fps + 1: plays in model time).")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE", help="Any other parameter (repeatable).")
-@click.option("--out", required=True, type=click.Path(path_type=Path),
+@click.option("--out", required=True, type=OutputPath(),
               help="Output file: .gif, or .mp4 (needs ffmpeg).")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
 def animate(model, a, eps, y0, settle, t1, fps, frames, set_, out, json_output):

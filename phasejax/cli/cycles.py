@@ -6,13 +6,12 @@ from __future__ import annotations
 import json
 import math
 import sys
-from pathlib import Path
 
 import click
 import numpy as np
 
 from ..models import ParameterError
-from ._app import MODEL_HELP, OPTION_OF_FIELD, CliError, app, model_and_params, params_text, writable_file
+from ._app import MODEL_HELP, OPTION_OF_FIELD, CliError, OutputPath, app, figure_file, model_and_params, params_text
 from ._progress import Bar, quiet_option
 
 OPTION_OF_FIELD.update({"mode": "--mode", "param": "--param", "range": "--range", "n_segments": "--segments",
@@ -109,7 +108,7 @@ def cycle(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_outpu
               help="Continue in both directions from the start, or only towards larger values.")
 @click.option("--max-steps", type=int, default=300, show_default=True, help="Points per direction at most.")
 @click.option("--ds-max", type=float, default=0.1, show_default=True, help="Largest arclength step.")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OutputPath(dir_okay=False), default=None,
               help="Draw <v_b> along the branch into this PNG file (with --curves: the curves in the (eps, a) plane).")
 @click.option("--curves", "second", default=None, metavar="PARAM",
               help="Continue every fold, period doubling, torus point, period-blowup end and reversal (where v_b "
@@ -136,7 +135,7 @@ def continue_(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_o
         if not ok:
             raise CliError(f"{name} = {v!r} is not allowed: it must be > 0")
     if plot is not None:
-        writable_file("--plot", plot)
+        figure_file("--plot", plot)
     if range2 is not None and second is None:
         raise CliError(f"--range2 = {range2[0]!r} {range2[1]!r} is not allowed: it needs --curves PARAM")
     if second is not None:

@@ -5,13 +5,12 @@ from __future__ import annotations
 import json
 import math
 import sys
-from pathlib import Path
 
 import click
 
 from ..models.loading import is_model_spec
 
-from ._app import OPTION_OF_FIELD, CliError, app, model_and_params, writable_file
+from ._app import OPTION_OF_FIELD, CliError, OutputPath, app, figure_file, model_and_params
 
 MODELS = ("fixed_rod", "barrel1")
 OPTION_OF_FIELD.update({"a_range": "--a-range", "eps_range": "--eps-range", "n_scan": "--n-scan"})
@@ -42,7 +41,7 @@ def _nulls(values):
               help="Range of ε scanned (with --a) or the box of --curve.")
 @click.option("--n-scan", type=int, default=201, show_default=True, help="Scan points along a cut.")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE", help="Any other parameter (repeatable).")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OutputPath(dir_okay=False), default=None,
               help="Draw the Hopf curve in the box (and the points of a cut) into this PNG.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
 def hopf(model, a, eps, curve, a_range, eps_range, n_scan, set_, plot, json_output):
@@ -60,7 +59,7 @@ def hopf(model, a, eps, curve, a_range, eps_range, n_scan, set_, plot, json_outp
     m, params = model_and_params(model, a, eps, set_)
     from ..bifurcations import hopf_curve, hopf_points
     if plot is not None:
-        writable_file("--plot", plot)
+        figure_file("--plot", plot)
 
     points, out = [], {"model": model}
     traced = None

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import click
 
-from ._app import CliError, app, writable_dir, writable_file
+from ._app import CliError, OutputPath, app, writable_dir, writable_file
 from ._progress import Bar, quiet_option
 
 
@@ -61,14 +61,16 @@ def validate(job_file, json_output):
 
 @app.command()
 @click.argument("job_file", type=click.Path(dir_okay=False))
-@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+@click.option("--out", "out_dir", type=OutputPath(file_okay=False), default=None,
               help="Output folder (default: the job's output.directory, else results/<name>).")
 @click.option("--netcdf", is_flag=True, help="Also export the dataset as NetCDF beside the zarr store.")
 @click.option("--no-figures", is_flag=True, help="Do not write the job's figures.")
 @click.option("--json", "json_output", is_flag=True, help="Print the run summary as one JSON object.")
 @click.option("--yes", is_flag=True, help="Run even a job estimated to take longer than 30 min.")
+@click.option("--restart", is_flag=True, help="Remove the job's store if there is one and compute it afresh (a resume "
+                                              "is refused when the phasejax version or the model's source changed).")
 @quiet_option
-def run(job_file, out_dir, netcdf, no_figures, json_output, yes, quiet):
+def run(job_file, out_dir, netcdf, no_figures, json_output, yes, restart, quiet):
     """Run (or resume) a YAML job: phase diagram or basin map, stored as zarr tile by tile."""
     from ..config import ConfigError
 
@@ -93,7 +95,8 @@ def run(job_file, out_dir, netcdf, no_figures, json_output, yes, quiet):
             bar.update(done, info, total=total)
 
         try:
-            ds, summary = run_job(job, directory, log=bar.log, progress=progress if bar.enabled else None)
+            ds, summary = run_job(job, directory, log=bar.log, progress=progress if bar.enabled else None,
+                                  restart=restart)
         except ConfigError as err:
             raise CliError(str(err)) from None
     files = []
@@ -168,7 +171,7 @@ def group_classes(names, *, max_labels: int = 4) -> str:
 
 @app.command()
 @click.argument("dataset", type=click.Path(path_type=Path))
-@click.option("--out", type=click.Path(path_type=Path), default=None,
+@click.option("--out", type=OutputPath(), default=None,
               help="PNG file for the main figure (others beside it), or a folder "
                    "(default: beside the dataset, named after it).")
 def plot(dataset, out):
@@ -181,6 +184,9 @@ def plot(dataset, out):
         out = figure_beside(dataset)
     if out.suffix.lower() == ".png":
         writable_file("--out", out)
+    elif out.suffix and not out.is_dir():
+        raise CliError(f"--out = {str(out)!r} is not allowed: a .png file (the other figures are written beside "
+                       "it) or a folder")
     else:
         writable_dir("--out", out)
     try:

@@ -5,11 +5,10 @@ from __future__ import annotations
 import json
 import math
 import sys
-from pathlib import Path
 
 import click
 
-from ._app import MODEL_HELP, CliError, app, model_and_params, params_text, parse_floats, writable_file
+from ._app import MODEL_HELP, CliError, OutputPath, app, figure_file, model_and_params, params_text, parse_floats
 
 
 @app.command()
@@ -26,7 +25,7 @@ from ._app import MODEL_HELP, CliError, app, model_and_params, params_text, pars
 @click.option("--atol", type=float, default=1e-8, show_default=True, help="Absolute tolerance of the adaptive solver.")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE",
               help="Any other parameter (repeatable), e.g. --set psi=0.2.")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OutputPath(dir_okay=False), default=None,
               help="Write x(t), v_b(t) and the (x, v_b) phase plane to this PNG.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
 def simulate(model, y0, a, eps, t1, window, save_dt, rtol, atol, set_, plot, json_output):
@@ -36,7 +35,7 @@ def simulate(model, y0, a, eps, t1, window, save_dt, rtol, atol, set_, plot, jso
 
     m, params = model_and_params(model, a, eps, set_)
     if plot is not None:
-        writable_file("--plot", plot)
+        figure_file("--plot", plot)
     state = parse_floats("--y0", y0)
     if len(state) != m.dim:
         raise CliError(f"--y0 = {y0!r} is not allowed: {model} needs {m.dim} numbers ({','.join(m.state_names)})")

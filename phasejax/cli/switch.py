@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 import click
 import numpy as np
 
-from ._app import MODEL_HELP, OPTION_OF_FIELD, CliError, app, model_and_params, parse_floats
+from ._app import MODEL_HELP, OPTION_OF_FIELD, CliError, OutputPath, app, figure_file, model_and_params, parse_floats
 
 OPTION_OF_FIELD.update({"t_switch": "--t-switch", "settle": "--settle"})
 
@@ -64,7 +63,7 @@ def _is_option(arg: str) -> bool:
 @click.option("--settle", type=float, default=300.0, show_default=True,
               help="Seconds at eps-before from --y0 before the switch times are counted.")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE", help="Any other parameter (repeatable).")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+@click.option("--plot", type=OutputPath(dir_okay=False), default=None,
               help="PNG: v_b(t) of the runs superimposed; with --sweep the direction against the phase.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
 def switch(model, a, eps_before, eps_after, t_switch, sweep, y0, settle, set_, plot, json_output):
@@ -72,6 +71,8 @@ def switch(model, a, eps_before, eps_after, t_switch, sweep, y0, settle, set_, p
     from ..experiments import switching_experiment
 
     m, params = model_and_params(model, a, None, set_)
+    if plot is not None:
+        figure_file("--plot", plot)
     if sweep is not None and t_switch:
         raise CliError("--sweep is not allowed with --t-switch: give the switch times one way")
     if sweep is None and not t_switch:
