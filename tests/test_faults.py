@@ -74,6 +74,7 @@ SHORT = [
     ("create: rename", 1, "KILL", "none"),          # created whole under a temporary name, not yet in place
     ("tile 0: mark done", 1, "KILL", "resumable (0 tiles)"),  # the first tile's chunks written, not marked
     ("tile", 3, "INT", "resumable (1 tiles)"),      # Ctrl-C as the second tile starts writing
+    ("tile 3: mark done", 1, "TERM", "resumable (3 tiles)"),  # SIGTERM (a scheduler's stop) before a mark
     ("tile 5: mark done", 1, "KILL", "resumable (5 tiles)"),  # between the last tile's chunks and its mark
     ("write basin_fraction/", 1, "KILL", "resumable (6 tiles)"),  # finishing: derived variables half written
     ("finish: mark complete", 1, "KILL", "resumable (6 tiles)"),  # every array in, `complete` not yet
@@ -110,8 +111,9 @@ def test_kills_at_every_kind_of_write_step_resume_to_the_identical_dataset(refer
         if sig == "KILL":
             assert result.returncode == -9, (match, k, result.stderr[-2000:])
         else:
-            assert result.returncode == 130, result.stderr[-2000:]
-            assert result.stderr.splitlines()[-1] == "phasejax: error: interrupted: rerun the same command to resume"
+            code, word = {"INT": (130, "interrupted"), "TERM": (143, "terminated")}[sig]
+            assert result.returncode == code, result.stderr[-2000:]
+            assert result.stderr.splitlines()[-1] == f"phasejax: error: {word}: rerun the same command to resume"
             assert "Traceback" not in result.stderr
         assert _state(path, ref) == expected, (match, k)
     result = _cli(["run", str(job_file), "--out", str(out), "--json"])
@@ -119,6 +121,18 @@ def test_kills_at_every_kind_of_write_step_resume_to_the_identical_dataset(refer
     assert json.loads(result.stdout)["tiles_computed_now"] == 0
     xr.testing.assert_identical(open_dataset(path), ref)
     assert not list(out.glob(".tiny.zarr.tmp-*"))  # the killed creations' leftovers are gone
+    assert not (out / ".tiny.zarr.lock").exists()  # the last run's lock, removed as it ended
+
+
+def test_a_second_run_into_a_store_being_written_refuses_and_leaves_nothing(tmp_path):
+    from phasejax.sweeps.store import store_lock
+
+    path = tmp_path / "tiny.zarr"
+    with store_lock(path):  # as a first run holds it
+        with pytest.raises(ConfigError, match=rf"tiny.zarr is being written by another run \(process {os.getpid()}\)"):
+            run_job(parse_job(JOB), tmp_path, log=lambda _: None)
+        assert sorted(p.name for p in tmp_path.iterdir()) == [".tiny.zarr.lock"]
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.fixture
@@ -309,3 +323,42 @@ def test_a_full_disk_during_the_work_exits_1_with_one_line_and_resumes(reference
         main(["run", str(job_file), "--out", str(tmp_path)])
     assert exit_info.value.code == 0
     xr.testing.assert_identical(open_dataset(tmp_path / "tiny.zarr"), reference[0])
+
+
+# (steps counted, k): a full disk at each kind of write step, in one store: creating it,
+# a tile's chunks, a tile's mark, the derived variables, `complete`, the consolidated
+# metadata after it, the NetCDF export
+FULL_DISK = [("", 5), ("create: rename", 1), ("write n_r/", 2), ("tile 1: mark done", 1), (".zattrs", 4),
+             ("write mean_speed/.zattrs", 1), ("write class/.zattrs", 1), ("write basin_fraction/", 3),
+             ("finish: mark complete", 1), (".zmetadata", 1), ("export netcdf", 1)]
+
+
+def test_a_full_disk_at_every_kind_of_write_step_resumes_to_the_identical_dataset(reference, tmp_path, capsys,
+                                                                                  monkeypatch):
+    from phasejax.cli import main
+    from phasejax.sweeps import faults
+
+    job_file = tmp_path / "tiny.yaml"
+    job_file.write_text(yaml.safe_dump(JOB))
+    out = tmp_path / "out"
+    args = ["run", str(job_file), "--out", str(out), "--netcdf", "--quiet"]
+    monkeypatch.setenv(faults.FAULT_SIGNAL, "ENOSPC")
+    for match, k in FULL_DISK:
+        monkeypatch.setenv(faults.FAULT_MATCH, match)
+        monkeypatch.setenv(faults.FAULT_AT, str(k))
+        monkeypatch.setattr(faults, "_count", 0)
+        with pytest.raises(SystemExit) as exit_info:
+            main(args)
+        err = capsys.readouterr().err.splitlines()
+        assert exit_info.value.code == 1, (match, k, err)
+        assert err[-1].startswith(f"phasejax: error: {out}") and err[-1].endswith(
+            "No space left on device (rerun the same command to resume once it is fixed)"), (match, k, err)
+        assert not any("Traceback" in line for line in err)
+    for name in (faults.FAULT_SIGNAL, faults.FAULT_MATCH, faults.FAULT_AT):
+        monkeypatch.delenv(name)
+    with pytest.raises(SystemExit) as exit_info:
+        main(args)
+    assert exit_info.value.code == 0, capsys.readouterr().err
+    xr.testing.assert_identical(open_dataset(out / "tiny.zarr"), reference[0])
+    np.testing.assert_array_equal(open_dataset(out / "tiny.nc")["n_r"].values, reference[0]["n_r"].values)
+    assert sorted(p.name for p in out.iterdir()) == ["tiny.nc", "tiny.zarr"]  # no temporary left, no lock

@@ -150,6 +150,46 @@ output: {{figures: false}}
     assert ds["torque"].attrs == {"long_name": "torque", "units": "1/s²"}  # TorquedParams' own units
 
 
+def test_a_resume_after_the_model_file_was_edited_is_refused_and_restart_computes_afresh(tmp_path, capsys):
+    """A store holds the rows of one model: once the model's file changes (one default
+    edited), the same command refuses with exit 2 naming the change, and --restart computes
+    the store afresh with the new file, whose sha256 it then records."""
+    model_file = tmp_path / "pendulum.py"
+    model_file.write_text(TOY_FILE.read_text())
+    job_file = tmp_path / "torque.yaml"
+    job_file.write_text(f"""kind: phase_diagram
+name: torque
+model: {model_file}:TorquedPendulum
+grid:
+  torque: {{values: [0.85, 1.2]}}
+initial_conditions: {{count: 4, seed: 0}}
+mapping: {{t_transient: 50, window: 30, max_time: 300}}
+certify: false
+hopf_line: false
+output: {{figures: false}}
+""")
+    run = ["run", str(job_file), "--out", str(tmp_path / "out"), "--json", "--quiet"]
+    code, out, err = run_cli(capsys, *run)
+    assert code == 0, err
+    tiles = json.loads(out)["tiles_computed_now"]
+    before = hashlib.sha256(model_file.read_bytes()).hexdigest()
+    model_file.write_text(model_file.read_text().replace("damping: float = 0.5", "damping: float = 0.4"))
+    after = hashlib.sha256(model_file.read_bytes()).hexdigest()
+    assert after != before
+    code, out, err = run_cli(capsys, *run)
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert f"was computed with another model source (sha256 {before[:12]} -> sha256 {after[:12]})" in err
+    assert "--restart" in err
+    code, out, err = run_cli(capsys, *run, "--restart")
+    assert code == 0, err
+    assert json.loads(out)["tiles_computed_now"] == tiles
+    from phasejax.sweeps import open_dataset
+
+    ds = open_dataset(tmp_path / "out" / "torque.zarr")
+    assert ds.attrs["model_sha256"] == after
+    assert json.loads(ds.attrs["config"])["model"].endswith("pendulum.py:TorquedPendulum")
+
+
 def test_basin_map_of_a_file_model_is_named_by_its_hooks(tmp_path):
     """A basin slice of the toy pendulum in (θ, ω): its axes carry the model's units, its
     title the job's parameters (the model has no a or ε), its per-class ⟨ω⟩ rad/s; at

@@ -18,13 +18,15 @@ def __getattr__(name):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def run_job(job, directory, *, log=print, progress=None):
+def run_job(job, directory, *, log=print, progress=None, restart=False):
     """Run (or resume) a validated job into `directory`; returns (dataset, summary).
 
     `progress(done, total, trajectories_per_s, eta_s)`, if given, is called after every tile
-    (cells of a phase diagram, pixels of a basin map) instead of logging a line per tile."""
+    (cells of a phase diagram, pixels of a basin map) instead of logging a line per tile.
+    `restart`: remove the job's store if there is one and compute it afresh (a resume is
+    refused where the store was made by another phasejax version or model source)."""
     from .basins import run_basins
     from .phase_diagram import run_phase_diagram
 
     runner = run_phase_diagram if job.kind == "phase_diagram" else run_basins
-    return runner(job, directory, log=log, progress=progress)
+    return runner(job, directory, log=log, progress=progress, restart=restart)

@@ -102,12 +102,12 @@ class BasinSweep(TiledSweep):
                 f"trajectories/s, ETA {eta:.0f} s")
 
 
-def run_basins(job, directory, *, log=print, progress=None) -> tuple[xr.Dataset, dict]:
+def run_basins(job, directory, *, log=print, progress=None, restart=False) -> tuple[xr.Dataset, dict]:
     """Compute (or resume) the basin map into `directory`/<name>.zarr; return it and a run summary.
 
     `log` and `progress` as for `run_phase_diagram` (pixels instead of cells)."""
     sweep = BasinSweep(job)
-    ds, run = run_tiles(sweep, directory, log=log, progress=progress)
+    ds, run = run_tiles(sweep, directory, log=log, progress=progress, restart=restart)
     return ds, {"job": job.name, "dataset": str(run.path), "pixels": len(sweep.ys) * len(sweep.xs),
                 "tiles": len(sweep.tiles), "tiles_computed_now": run.tiles_computed_now, "wall_s": round(run.wall, 2),
                 "trajectories_per_s": round(run.trajectories / run.wall, 1) if run.trajectories else None,

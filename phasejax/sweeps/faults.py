@@ -10,7 +10,9 @@ over them. With ``PHASEJAX_FAULT_MATCH=TEXT`` only the steps whose name holds
 TEXT are counted (``PHASEJAX_FAULT_MATCH="write label/" PHASEJAX_FAULT_AT=2``:
 killed as it writes the second tile's labels). None of these is set in
 normal use, and then nothing is patched. ``PHASEJAX_FAULT_SIGNAL=INT`` sends
-SIGINT (Ctrl-C) instead of SIGKILL.
+SIGINT (Ctrl-C) instead of SIGKILL, ``TERM`` SIGTERM; ``ENOSPC`` raises the
+error of a full disk at that step instead (``OSError`` with errno ENOSPC naming
+the file), as a write would.
 
 ``PHASEJAX_FAULT_WORKER=FILE``: the first Dask worker task to start while FILE
 does not exist creates it and kills its worker process (SIGKILL), as a
@@ -19,6 +21,7 @@ machine lost mid-job would.
 
 from __future__ import annotations
 
+import errno
 import os
 import signal
 import threading
@@ -34,8 +37,9 @@ _count = 0
 _installed = False
 
 
-def step(name: str) -> None:
-    """One write step: logged, and the process killed here if this is step k."""
+def step(name: str, path: str | None = None) -> None:
+    """One write step (of the file `path`, where it writes one): logged, and the process
+    killed here (or the disk found full) if this is step k."""
     global _count
     at, log = os.environ.get(FAULT_AT), os.environ.get(FAULT_LOG)
     if not at and not log:
@@ -49,7 +53,10 @@ def step(name: str) -> None:
         with open(log, "a") as f:
             f.write(f"{n} {name}\n")
     if at and n == int(at):
-        os.kill(os.getpid(), getattr(signal, f"SIG{os.environ.get(FAULT_SIGNAL, 'KILL')}"))
+        how = os.environ.get(FAULT_SIGNAL, "KILL")
+        if how == "ENOSPC":
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), path or name)
+        os.kill(os.getpid(), getattr(signal, f"SIG{how}"))
 
 
 def worker_task() -> None:
@@ -76,7 +83,7 @@ def install() -> None:
     original = LocalStore._set
 
     async def counted(self, key, value, *args, **kwargs):
-        step(f"write {key}")
+        step(f"write {key}", str(self.root / key))
         return await original(self, key, value, *args, **kwargs)
 
     LocalStore._set = counted

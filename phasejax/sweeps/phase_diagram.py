@@ -406,13 +406,13 @@ class PhaseDiagramSweep(TiledSweep):
                 f"{rate:,.0f} trajectories/s, ETA {eta:.0f} s")
 
 
-def run_phase_diagram(job, directory, *, log=print, progress=None) -> tuple[xr.Dataset, dict]:
+def run_phase_diagram(job, directory, *, log=print, progress=None, restart=False) -> tuple[xr.Dataset, dict]:
     """Compute (or resume) the job into `directory`/<name>.zarr; return the dataset and a run summary.
 
     `log` gets one line per tile (unless `progress` is given) and per stage; `progress`, if given, is
     called at the start and after every tile with (cells done, cells in all, trajectories/s, ETA in s)."""
     sweep = PhaseDiagramSweep(job)
-    ds, run = run_tiles(sweep, directory, log=log, progress=progress)
+    ds, run = run_tiles(sweep, directory, log=log, progress=progress, restart=restart)
     summary = {"job": job.name, "dataset": str(run.path), "cells": sweep.grid.n_rows * sweep.grid.n_cols,
                "tiles": len(sweep.tiles), "tiles_computed_now": run.tiles_computed_now, "wall_s": round(run.wall, 2),
                # of wall_s: the borders' continuation (None when the job has none or they were read back)

@@ -30,3 +30,16 @@ def provenance(job) -> dict:
         "config": json.dumps(config, sort_keys=True), "seed": -1 if seed is None else int(seed),
         "job_name": job.name, "model": job.model, **(model_source(job.model) if is_model_spec(job.model) else {}),
     }
+
+
+def resume_fingerprint(job) -> dict:
+    """What determines a job's arrays beyond its config (the config is compared field by field):
+    the phasejax version, and the model's source for a model class (docs/models.md): its
+    file's sha256, whether it was given as a file or as an importable module. A resume
+    compares them and refuses when one changed, so that no store holds rows of two models."""
+    from ..models.loading import is_model_spec, model_source
+
+    out = {"phasejax_version": _version("phasejax")}
+    if is_model_spec(job.model):
+        out["model_sha256"] = model_source(job.model)["model_sha256"]
+    return out

@@ -28,12 +28,18 @@ change no data, ``output.*`` and the executor but its ``cells_per_tile``, are no
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import math
 import os
 import shutil
 from pathlib import Path
+
+try:
+    import fcntl
+except ImportError:  # not on Windows: there a second run into one store is not refused
+    fcntl = None
 
 import numpy as np
 import xarray as xr
@@ -48,6 +54,17 @@ ZARR_FORMAT = 2
 # job settings that change no stored data: a resume may change them (who computes the
 # tiles changes no array: tests/test_faults.py; cells_per_tile changes the tiles, and stays)
 NO_DATA_FIELDS = ("output", "executor.kind", "executor.address", "executor.n_workers", "executor.processes")
+
+
+#: how a resume's refusal names what changed (`provenance.resume_fingerprint`)
+FINGERPRINT_NAMES = {"phasejax_version": "phasejax version", "model_sha256": "model source"}
+
+
+def _short(value) -> str:
+    if value is None:
+        return "not recorded"
+    text = str(value)
+    return f"sha256 {text[:12]}" if len(text) == 64 else text
 
 
 def _attrs(path: Path) -> dict:
@@ -142,23 +159,27 @@ class TileStore:
 
     @classmethod
     def open_or_create(cls, path: Path, make_template, tile_dim: str, n_tiles: int, config: dict,
-                       registry: dict, tile_size: int | None = None) -> TileStore:
+                       registry: dict, tile_size: int | None = None, fingerprint: dict | None = None) -> TileStore:
         """Open the store of this config at `path` (checked: attributes, every chunk of every
-        tile marked done), or create it from `make_template()` (called only when the store has
-        to be made; `tile_size`: positions of `tile_dim` per tile, default all in one)."""
+        tile marked done, the `fingerprint` of what made it), or create it from
+        `make_template()` (called only when the store has to be made; `tile_size`: positions
+        of `tile_dim` per tile, default all in one)."""
+        fingerprint = {} if fingerprint is None else fingerprint
         faults.install()
         store = cls(path, tile_dim, n_tiles)
         if store.path.parent.exists():
             _remove_stale_temporaries(store.path)
         if store.path.exists() or store.path.is_symlink():
-            store._check(config)
+            store._check(config, fingerprint)
             return store
         template = make_template().copy()
         size = template.sizes[tile_dim]
         tile_size = size if tile_size is None else tile_size
         tiled = [n for n, v in template.data_vars.items() if tile_dim in v.dims]
-        template.attrs.update(config=json.dumps(config, sort_keys=True), tiles_done=[False] * n_tiles,
-                              registry=json.dumps(registry), complete=False, tiled_variables=tiled)
+        template.attrs.update(config=json.dumps(config, sort_keys=True), fingerprint=json.dumps(fingerprint),
+                              tiles_done=[False] * n_tiles,
+                              registry=json.dumps(registry), complete=False, tiled_variables=tiled,
+                              template_variables=sorted(map(str, template.variables)))
         encoding = {n: {"chunks": tuple(max(1, min(tile_size, size)) if d == tile_dim else max(1, n_)
                                         for d, n_ in template[n].sizes.items())} for n in tiled}
         store.path.parent.mkdir(parents=True, exist_ok=True)
@@ -170,11 +191,11 @@ class TileStore:
             for chunk in (tmp / name).iterdir():
                 if not chunk.name.startswith("."):
                     chunk.unlink()
-        faults.step("create: rename into place")
+        faults.step("create: rename into place", str(tmp))
         os.rename(tmp, store.path)  # the store appears whole, or not at all
         return store
 
-    def _check(self, config: dict) -> None:
+    def _check(self, config: dict, fingerprint: dict) -> None:
         """Refuse a store that is not this job's, or is damaged."""
         path = self.path
         if not path.is_dir():
@@ -199,6 +220,17 @@ class TileStore:
             more = f" (and {len(differences) - 3} more)" if len(differences) > 3 else ""
             raise ConfigError(f"{path} holds the result of a different job config ({'; '.join(differences[:3])}"
                               f"{more}): remove it, or write this job elsewhere with --out")
+        try:
+            stored_print = json.loads(attrs.get("fingerprint", "{}"))
+        except (TypeError, ValueError):
+            raise _damaged(path, "attribute 'fingerprint' unreadable") from None
+        changed = [(FINGERPRINT_NAMES.get(name, name), _short(stored_print.get(name)), _short(value))
+                   for name, value in fingerprint.items() if stored_print.get(name) != value]
+        if changed:
+            raise ConfigError(f"{path} was computed with another {' and '.join(c[0] for c in changed)} "
+                              f"({'; '.join(f'{old} -> {new}' for _, old, new in changed)}): its rows cannot be "
+                              "mixed with new ones; rerun with --restart to compute it afresh, or write this job "
+                              "elsewhere with --out")
         if not (isinstance(done, list) and len(done) == self.n_tiles and all(isinstance(d, bool) for d in done)):
             raise _damaged(path, f"tiles_done = {done!r} is not {self.n_tiles} true/false values")
         self.verify()
@@ -210,7 +242,12 @@ class TileStore:
             _check_complete(self.path, attrs)
             return
         done = [t for t, d in enumerate(attrs["tiles_done"]) if d]
-        missing = _missing(self.path, _arrays(self.path), self.tile_dim, done, attrs.get("tiled_variables", []))
+        # the template's variables: an interrupted finishing may have left a derived one half
+        # written, which the next finishing removes and writes again (`_discard_unfinished`)
+        names = _arrays(self.path)
+        if "template_variables" in attrs:
+            names = [n for n in names if n in attrs["template_variables"]]
+        missing = _missing(self.path, names, self.tile_dim, done, attrs.get("tiled_variables", []))
         if missing:
             raise _damaged(self.path, f"{len(missing)} chunk(s) of tiles marked done missing: "
                                       f"{', '.join(missing[:4])}")
@@ -245,7 +282,7 @@ class TileStore:
         attrs = group.attrs.asdict()
         attrs["tiles_done"] = [bool(d) or k == tile for k, d in enumerate(attrs["tiles_done"])]
         attrs["registry"] = json.dumps(registry)
-        faults.step(f"tile {tile}: mark done")
+        faults.step(f"tile {tile}: mark done", str(self.path / ".zattrs"))
         check_interrupt()  # not marked done after a Ctrl-C: the tile is computed again on resume
         # one atomic write (zarr writes a temporary file and renames it): `attrs.update`
         # would write key by key, and a kill between the two left a tile marked done
@@ -261,7 +298,22 @@ class TileStore:
 
     def result(self, derive) -> xr.Dataset:
         """The finished dataset: `derive(stored)`'s variables added once, when every tile is in."""
-        return open_dataset(self.path) if self.complete else self.finish(derive(self.read()))
+        if self.complete:
+            return open_dataset(self.path)
+        self._discard_unfinished()
+        return self.finish(derive(self.read()))
+
+    def _discard_unfinished(self) -> None:
+        """Remove what an interrupted finishing left (a derived variable's metadata without
+        its attributes, say, after a full disk): the store then reads as its tiles alone,
+        and finishing writes every derived variable again. Stores of an older phasejax do
+        not list their template's variables: nothing is removed there."""
+        keep = self.attrs.get("template_variables")
+        if keep is None:
+            return
+        for entry in self.path.iterdir():
+            if entry.is_dir() and not entry.name.startswith(".") and entry.name not in keep:
+                shutil.rmtree(entry)
 
     def finish(self, derived: xr.Dataset) -> xr.Dataset:
         """Add the variables derived from all tiles; check every chunk; mark the dataset complete last."""
@@ -274,10 +326,62 @@ class TileStore:
         if missing:
             raise _damaged(self.path, f"chunks missing after finishing: {', '.join(missing[:4])}")
         group = zarr.open_group(str(self.path), mode="r+")
-        faults.step("finish: mark complete")
+        faults.step("finish: mark complete", str(self.path / ".zattrs"))
         group.attrs.put(attrs | {"complete": True, "stored_variables": names})  # the last write of the job
         zarr.consolidate_metadata(str(self.path))
         return open_dataset(self.path)
+
+
+def _lock_file(path: Path) -> Path:
+    return path.parent / f".{path.name}.lock"
+
+
+@contextlib.contextmanager
+def store_lock(path: Path):
+    """Hold an exclusive lock on the store at `path` for a run: a second run into the same store
+    refuses at once (a `ConfigError` naming the other process) and touches nothing. The lock
+    is an advisory `flock` on a hidden file beside the store, removed when the run ends; the
+    kernel releases it when a process dies, so a killed run never blocks the next one."""
+    path = Path(path)
+    if fcntl is None:
+        yield
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    lock = _lock_file(path)
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            other = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+            raise ConfigError(f"{path} is being written by another run (process {other}): wait for it to end, "
+                              "or write this job elsewhere with --out") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        try:
+            yield
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(lock)
+    finally:
+        os.close(fd)
+
+
+def remove_store(path: Path) -> bool:
+    """Remove the phasejax store at `path` (`run --restart`); False if there is none. Refuses
+    to remove anything that is not a store (a folder of other files, a file)."""
+    path = Path(path)
+    if not (path.exists() or path.is_symlink()):
+        return False
+    try:
+        is_store = path.is_dir() and not path.is_symlink() and "config" in _attrs(path)
+    except Exception:  # noqa: BLE001  (not a zarr group, or its metadata is unreadable)
+        is_store = False
+    if not is_store:
+        raise ConfigError(f"{path} is not allowed to be removed by --restart: it is not a phasejax store "
+                          "(remove it yourself, or write this job elsewhere with --out)")
+    shutil.rmtree(path)
+    return True
 
 
 def _check_complete(path: Path, attrs: dict) -> None:
@@ -348,5 +452,14 @@ def export_netcdf(ds: xr.Dataset, path: Path) -> Path:
             out.attrs[key] = int(value)
         elif isinstance(value, list):
             out.attrs[key] = json.dumps(value)
-    out.to_netcdf(path, engine="scipy")
+    # under a temporary name, renamed into place: a full disk or a kill leaves no partial file
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        faults.step("export netcdf", str(tmp))
+        out.to_netcdf(tmp, engine="scipy")
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
     return path

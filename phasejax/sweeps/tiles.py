@@ -30,7 +30,7 @@ import xarray as xr
 from ..interrupt import check as check_interrupt
 from .classes import ClassRegistry
 from .executors import executor_for
-from .store import TileStore
+from .store import TileStore, remove_store, store_lock
 
 
 class TiledSweep(abc.ABC):
@@ -78,15 +78,25 @@ class TileRun:
     wall: float
 
 
-def run_tiles(sweep: TiledSweep, directory, *, log=print, progress=None) -> tuple[xr.Dataset, TileRun]:
-    """Compute (or resume) `sweep` into `directory`/<job name>.zarr; the finished dataset and the run."""
+def run_tiles(sweep: TiledSweep, directory, *, log=print, progress=None, restart=False) -> tuple[xr.Dataset, TileRun]:
+    """Compute (or resume) `sweep` into `directory`/<job name>.zarr; the finished dataset and the run.
+    The store is locked for the run (a second run into it refuses); `restart` removes it first."""
+    path = Path(directory) / f"{sweep.job.name}.zarr"
+    with store_lock(path):
+        if restart:
+            remove_store(path)
+        return _run_tiles(sweep, path, log, progress)
+
+
+def _run_tiles(sweep: TiledSweep, path: Path, log, progress) -> tuple[xr.Dataset, TileRun]:
     from ..config import resolved
+    from .provenance import resume_fingerprint
 
     job, tiles, row_size = sweep.job, sweep.tiles, sweep.row_size
-    path = Path(directory) / f"{job.name}.zarr"
     store = TileStore.open_or_create(path, sweep.template, sweep.tiled_dim, len(tiles), resolved(job),
                                      ClassRegistry(fold_mirror=sweep.fold_mirror).as_dict(),
-                                     tile_size=len(tiles[0]))  # rows per tile (the store clamps it to the rows)
+                                     tile_size=len(tiles[0]),  # rows per tile (the store clamps it to the rows)
+                                     fingerprint=resume_fingerprint(job))
     registry = ClassRegistry.from_dict(store.registry)
     done = store.tiles_done
     total = sum(len(rows) for rows in tiles) * row_size
