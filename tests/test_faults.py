@@ -182,6 +182,22 @@ def test_edited_attributes_are_refused(finished):
         run_job(parse_job(JOB), finished.parent, log=lambda _: None)
 
 
+@pytest.mark.parametrize("file,text", [("n_r/.zarray", "{not json"), ("label/.zattrs", "[1]"),
+                                       ("attractor_state/.zarray", '{"shape": "x"}')])
+def test_a_damaged_metadata_file_is_refused_as_damage_not_a_failure(finished, file, text, capsys):
+    from phasejax.cli import main
+
+    (finished / file).write_text(text)
+    with pytest.raises(ConfigError, match=f"damaged \\({file} unreadable"):
+        open_dataset(finished)
+    with pytest.raises(SystemExit) as exit_info:
+        main(["plot", str(finished), "--out", str(finished.parent / "fig.png")])
+    assert exit_info.value.code == 2 and file in capsys.readouterr().err
+    _edit(finished, complete=False)  # an unfinished store: the resume's check reads the same files
+    with pytest.raises(ConfigError, match="damaged"):
+        run_job(parse_job(JOB), finished.parent, log=lambda _: None)
+
+
 def test_complete_written_early_is_caught(finished):
     attrs = dict(zarr.open_group(str(finished), mode="r").attrs)
     shutil.rmtree(finished / "basin_fraction")

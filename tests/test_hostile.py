@@ -134,6 +134,29 @@ def test_cost_guard_refuses_a_long_job_and_passes_the_shipped_ones(in_tmp, capsy
         main(["run", "big.yaml", "--yes"])
 
 
+def test_a_search_beyond_the_time_or_memory_guard_is_refused_before_any_array_exists(in_tmp, capsys, monkeypatch):
+    import resource
+
+    from phasejax.sweeps import cost
+
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    for args in (["attractors", "--model", "barrel1", "--n-ic", "20000000"],
+                 ["cycle", "--model", "barrel1", "--mode", "1:1", "--n-ic", "20000000"],
+                 ["continue", "--model", "barrel1", "--mode", "1:1", "--n-ic", "20000000", "--param", "eps",
+                  "--range", "0.1", "0.3"]):
+        code, out, err = run_cli(capsys, *args)
+        assert code == 2 and out == "" and err.count("\n") == 1, err
+        assert "--n-ic = 20000000 is not allowed without --yes: the search is estimated to take up to" in err
+        assert "make --n-ic or --max-time smaller" in err
+    # 2e7 initial states alone would be 0.8 GB: none was made
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 200_000  # kB
+    monkeypatch.setattr(cost, "memory_limit", lambda: 1 << 20)  # a machine with 2 MiB: memory decides
+    code, out, err = run_cli(capsys, "attractors", "--model", "barrel1", "--n-ic", "4096", "--max-time", "10",
+                             "--t-transient", "2", "--window", "4")
+    assert code == 2 and "GiB of memory (more than half of this machine's, 0.0 GiB)" in err
+    assert "up to" not in err  # 4096 x 10 s is well inside the time limit
+
+
 # ---------------------------------------------------------------- generated job files
 
 # "<field path> = <value> is not allowed: <what is>", or "<field path> is not allowed: ..."

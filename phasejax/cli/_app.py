@@ -163,6 +163,19 @@ def params_text(params) -> str:
     return ", ".join(f"{n} = {float(getattr(params, n)):g}" for n in names)
 
 
+def guard_search(option: str, n: int, model_name: str, model, options, yes: bool) -> None:
+    """Refuse (before any array exists) an attractor search of n initial conditions estimated
+    beyond 30 min or half the machine's memory, unless --yes (phasejax/sweeps/cost.py)."""
+    from ..sweeps.cost import refusal, search_estimate
+
+    if n < 1:
+        raise CliError(f"{option} = {n} is not allowed: it must be an integer >= 1")
+    why = refusal(search_estimate(model_name, model.dim, n, options.max_time, options.solver.dt))
+    if why is not None and not yes:
+        raise CliError(f"{option} = {n} is not allowed without --yes: the search is estimated to take {why}: "
+                       f"rerun with --yes to run it anyway, or make {option} or --max-time smaller")
+
+
 def model_and_params(model: str, a, eps, set_):
     from ..models import get_model
 

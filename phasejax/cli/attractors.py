@@ -7,7 +7,7 @@ import sys
 
 import click
 
-from ._app import MODEL_HELP, app, model_and_params, params_text
+from ._app import MODEL_HELP, app, guard_search, model_and_params, params_text
 from ._progress import Bar, quiet_option
 
 
@@ -36,9 +36,10 @@ from ._progress import Bar, quiet_option
 @click.option("--certify/--no-certify", default=True, show_default=True,
               help="Refine every fixpoint and cycle by Newton and decide its stability.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("--yes", is_flag=True, help="Run even a search estimated beyond 30 min or half the machine's memory.")
 @quiet_option
 def attractors(model, a, eps, n_ic, seed, t_transient, window, dt, max_time, set_, box_, seed_states, certify,
-               json_output, quiet):
+               json_output, yes, quiet):
     """Catalogue every attractor reached from random initial conditions at one (a, ε)."""
     from ..attractors import MappingOptions, catalogue, default_box
     from ._states import parse_box, parse_states
@@ -48,6 +49,7 @@ def attractors(model, a, eps, n_ic, seed, t_transient, window, dt, max_time, set
 
     options = MappingOptions(t_transient=t_transient, window=window, max_time=max_time,
                              **({} if dt is None else {"solver": RungeKutta(dt=dt)}))
+    guard_search("--n-ic", n_ic, model, m, options, yes)
     box = default_box(m, params) | parse_box(box_, m)
     seeds = parse_states("--seed-state", seed_states, m)
     with Bar("trajectories settled", n_ic + (0 if seeds is None else len(seeds)), quiet=quiet) as bar:

@@ -11,7 +11,8 @@ import click
 import numpy as np
 
 from ..models import ParameterError
-from ._app import MODEL_HELP, OPTION_OF_FIELD, CliError, OutputPath, app, figure_file, model_and_params, params_text
+from ._app import (MODEL_HELP, OPTION_OF_FIELD, CliError, OutputPath, app, figure_file, guard_search, model_and_params,
+                   params_text)
 from ._progress import Bar, quiet_option
 
 OPTION_OF_FIELD.update({"mode": "--mode", "param": "--param", "range": "--range", "n_segments": "--segments",
@@ -39,22 +40,28 @@ def _common(f):
         click.option("--segments", type=int, default=1, show_default=True, help="Shooting segments (1: single)."),
         click.option("--set", "set_", multiple=True, metavar="NAME=VALUE", help="Any other parameter (repeatable)."),
         click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout."),
+        click.option("--yes", is_flag=True,
+                     help="Run even a catalogue estimated beyond 30 min or half the machine's memory."),
     ]
     for option in reversed(options):
         f = option(f)
     return f
 
 
-def _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, max_newton=20):
+def _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, yes, max_newton=20):
     from ..cycles import ShootingOptions, seed_orbit
     from ..cycles.seeding import orbit_from_state
     from ._states import parse_state
+
+    from ..attractors import MappingOptions
 
     if n_ic < 1:
         raise CliError(f"--n-ic = {n_ic} is not allowed: it must be an integer >= 1")
     if mode is None and y0 is None:
         raise CliError("--mode = None is not allowed: give --mode P:Q (a catalogue entry) or --y0 STATE")
     m, params = model_and_params(model, a, eps, set_)
+    if y0 is None:  # the catalogue that finds the mode runs
+        guard_search("--n-ic", n_ic, model, m, MappingOptions(), yes)
     options = ShootingOptions(n_segments=segments, max_newton=max_newton)
     if y0 is not None:
         orbit = orbit_from_state(m, params, parse_state("--y0", y0, m), options=options)
@@ -71,11 +78,11 @@ def _finite(v):
 
 @app.command()
 @_common
-def cycle(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_output):
+def cycle(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_output, yes):
     """A periodic orbit by shooting from the catalogue's mode, with its Floquet multipliers."""
     from ..cycles import floquet
 
-    m, params, orbit, options = _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_)
+    m, params, orbit, options = _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, yes, yes)
     fl = floquet(m, params, orbit, options)
     out = {"model": model, "params": params.as_dict(), "label": orbit.label, "winding": orbit.winding,
            "period": orbit.period, "mean_velocity": orbit.mean_velocity(m), "state": orbit.state.tolist(),
@@ -118,7 +125,7 @@ def cycle(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_outpu
 @click.option("--curve-steps", type=int, default=100, show_default=True,
               help="Points per direction of each two-parameter curve at most.")
 @quiet_option
-def continue_(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_output, param, range_, both,
+def continue_(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_output, yes, param, range_, both,
               max_steps, ds_max, plot, second, range2, curve_steps, quiet):
     """Continue the catalogue's mode in one parameter, locating folds, period doublings and torus points."""
     from ..cycles import ContinuationOptions, continue_orbit
@@ -140,7 +147,7 @@ def continue_(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_o
         raise CliError(f"--range2 = {range2[0]!r} {range2[1]!r} is not allowed: it needs --curves PARAM")
     if second is not None:
         range2 = _second_range(params, param, second, range2, curve_steps)
-    m, params, orbit, options = _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_,
+    m, params, orbit, options = _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, yes,
                                       max_newton=CONTINUATION_SHOOTING.max_newton)
     if not orbit.converged:
         given = f"--mode = {mode!r}" if y0 is None else f"--y0 = {y0!r}"

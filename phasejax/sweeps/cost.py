@@ -7,12 +7,17 @@ second for this project's 2-core machine (docs/performance.md measured the
 RK4 kernel at 21–40 M/s for the one-rod barrel; 20 M/s is used here, less for
 the bigger models and much less for the adaptive solvers), plus certification
 per cell and the borders per branch. `phasejax run` refuses a job estimated
-beyond `LIMIT_S` unless given `--yes` (docs/reliability.md).
+beyond `LIMIT_S` unless given `--yes` (docs/reliability.md); the commands that
+run one attractor search (`attractors`, and `cycle`, `continue` through the
+catalogue that finds their mode) refuse one estimated beyond `LIMIT_S` or
+beyond half the machine's memory (`search_estimate`, `refusal`), before any
+array of initial conditions exists.
 """
 
 from __future__ import annotations
 
 import math
+import os
 
 LIMIT_S = 30 * 60
 # trajectory-steps per second: RK4 on 2 cores (conservative, docs/performance.md)
@@ -48,6 +53,41 @@ def estimate(job) -> dict:
         parts["borders"] = borders.max_branches * BORDERS_S_PER_BRANCH
     return {"trajectories": int(trajectories), "steps": float(steps), "seconds": float(sum(parts.values())),
             "parts": {k: round(v, 1) for k, v in parts.items()}}
+
+
+#: bytes one trajectory of an attractor search holds on the host, beyond the fixed cost:
+#: its initial state, its record and the grouping's columns, each a few times over (taken
+#: generously: 10^5 pendulum trajectories peaked at 0.87 GB with the ~0.7 GB that JAX and
+#: the compiled programs hold whatever the batch, docs/performance.md)
+BYTES_PER_TRAJECTORY = 640
+BYTES_PER_COORDINATE = 24
+
+
+def search_estimate(model_name: str, dim: int, n: int, max_time: float, dt: float) -> dict:
+    """{'seconds', 'bytes'}: the worst case of one attractor search of n trajectories (every
+    one running its whole max_time at the conservative RK4 rate; `model_name` a registered
+    model's, else the slowest rate)."""
+    rate = RK4_RATE.get(model_name, min(RK4_RATE.values()))
+    return {"seconds": n * max_time / dt / rate, "bytes": n * (BYTES_PER_TRAJECTORY + BYTES_PER_COORDINATE * dim)}
+
+
+def memory_limit() -> int:
+    """Half of this machine's physical memory (bytes); 8 GiB where the system does not say."""
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 2
+    except (ValueError, OSError, AttributeError):
+        return 8 << 30
+
+
+def refusal(cost: dict) -> str | None:
+    """Why a search of this cost needs --yes, or None: beyond LIMIT_S or beyond `memory_limit`."""
+    reasons = []
+    if cost["seconds"] > LIMIT_S:
+        reasons.append(f"up to {describe(cost['seconds'])} on a 2-core machine (more than {describe(LIMIT_S)})")
+    if cost["bytes"] > memory_limit():
+        reasons.append(f"{cost['bytes'] / 2**30:.1f} GiB of memory (more than half of this machine's, "
+                       f"{memory_limit() / 2**30:.1f} GiB)")
+    return " and ".join(reasons) or None
 
 
 def describe(seconds: float) -> str:

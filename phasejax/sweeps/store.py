@@ -89,11 +89,27 @@ def config_differences(stored: dict, wanted: dict, ignore=NO_DATA_FIELDS) -> lis
             for k in sorted(set(a) | set(b)) if keep(k) and a.get(k, "(absent)") != b.get(k, "(absent)")]
 
 
+def _metadata(path: Path, name: str, file: str) -> dict:
+    """A variable's zarr metadata file, read; a store whose file is unreadable is damaged."""
+    try:
+        meta = json.loads((path / name / file).read_text())
+        if not isinstance(meta, dict):
+            raise ValueError("not a JSON object")
+        return meta
+    except (OSError, ValueError) as err:
+        raise _damaged(path, f"{name}/{file} unreadable: {type(err).__name__}") from None
+
+
 def _chunk_keys(path: Path, name: str, tile_axis: int | None = None, tile: int | None = None):
     """The chunk files variable `name` has when written whole (or, with `tile`, at that
     index along axis `tile_axis`), from its .zarray metadata."""
-    meta = json.loads((path / name / ".zarray").read_text())
-    shape, chunks = meta["shape"], meta["chunks"]
+    meta = _metadata(path, name, ".zarray")
+    try:
+        shape, chunks = list(meta["shape"]), list(meta["chunks"])
+        if not all(isinstance(n, int) and n >= 0 for n in shape + chunks):
+            raise TypeError
+    except (KeyError, TypeError):
+        raise _damaged(path, f"{name}/.zarray unreadable: no valid shape and chunks") from None
     sep = meta.get("dimension_separator") or "."
     if any(n == 0 for n in shape):
         return []
@@ -113,7 +129,7 @@ def _missing(path: Path, names, tile_dim=None, tiles=None, tiled=()) -> list[str
         if not (path / name / ".zarray").exists():
             missing.append(f"{name} (the whole variable)")
             continue
-        dims = json.loads((path / name / ".zattrs").read_text()).get("_ARRAY_DIMENSIONS", [])
+        dims = _metadata(path, name, ".zattrs").get("_ARRAY_DIMENSIONS", [])
         if tiles is not None and name in tiled:
             keys = [k for t in tiles for k in _chunk_keys(path, name, dims.index(tile_dim), t)]
         else:
