@@ -148,6 +148,12 @@ def test_a_search_beyond_the_time_or_memory_guard_is_refused_before_any_array_ex
         assert code == 2 and out == "" and err.count("\n") == 1, err
         assert "--n-ic = 20000000 is not allowed without --yes: the search is estimated to take up to" in err
         assert "make --n-ic or --max-time smaller" in err
+    for args, message in [(["hopf", "--model", "barrel1", "--a", "1.9", "--n-scan", "1000000000"],
+                           "--n-scan = 1000000000 is not allowed: it must be between 2 and 100000"),
+                          (["switch", "--model", "barrel1", "--eps-before", "0.25", "--eps-after", "0.5", "--sweep",
+                            "0", "10", "100000000"], "N must be at most 10000")]:
+        code, out, err = run_cli(capsys, *args)
+        assert code == 2 and err.count("\n") == 1 and message in err, err
     # 2e7 initial states alone would be 0.8 GB: none was made
     assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 200_000  # kB
     monkeypatch.setattr(cost, "memory_limit", lambda: 1 << 20)  # a machine with 2 MiB: memory decides

@@ -58,6 +58,9 @@ class HopfPoint:
         return "supercritical" if self.lyapunov < 0 else "subcritical"
 
 
+#: the most scan points along a line: the scan holds one equilibrium and spectrum per point
+MAX_SCAN = 100_000
+
 def hopf_test_function(eigenvalues) -> float:
     """ψ = Re Π_{i<j} (λ_i + λ_j) (see the module docstring)."""
     lam = np.asarray(eigenvalues)
@@ -78,8 +81,9 @@ def _check_line(params, param, lo, hi, n_scan):
         raise ParameterError("param", param, f"one of {', '.join(params.field_names())}")
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise ParameterError(f"{param}_range", (lo, hi), "two finite numbers lo < hi")
-    if n_scan < 2:
-        raise ParameterError("n_scan", n_scan, ">= 2")
+    if not 2 <= n_scan <= MAX_SCAN:
+        raise ParameterError("n_scan", n_scan, f"between 2 and {MAX_SCAN} (a scan of 10^5 points resolves "
+                                               "Hopf points 1e-5 of the range apart)")
     # both ends must be valid parameters (e.g. a > 0, ε ≥ 0)
     params.replace(**{param: lo}).validate()
     params.replace(**{param: hi}).validate()

@@ -52,8 +52,10 @@ def hopf(model, a, eps, curve, a_range, eps_range, n_scan, set_, plot, json_outp
     if not curve and (a is None) == (eps is None):
         raise CliError(f"--a / --eps = {a} / {eps} is not allowed: give exactly one of --a (scan ε) "
                        "or --eps (scan a), or --curve")
-    if n_scan < 2:
-        raise CliError(f"--n-scan = {n_scan} is not allowed: it must be >= 2")
+    from ..bifurcations.hopf import MAX_SCAN
+
+    if not 2 <= n_scan <= MAX_SCAN:
+        raise CliError(f"--n-scan = {n_scan} is not allowed: it must be between 2 and {MAX_SCAN}")
     a_range = _range("--a-range", a_range, "0 <")
     eps_range = _range("--eps-range", eps_range, "0 <")
     m, params = model_and_params(model, a, eps, set_)

@@ -49,6 +49,9 @@ def _is_option(arg: str) -> bool:
         return True
 
 
+#: switch times one command runs at most (each a trajectory settled for --settle s)
+MAX_SWITCHES = 10_000
+
 @app.command()
 @click.option("--model", required=True, help=MODEL_HELP)
 @click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9).")
@@ -81,6 +84,8 @@ def switch(model, a, eps_before, eps_after, t_switch, sweep, y0, settle, set_, p
         t0, t1, n = sweep
         if not (n >= 1 and 0 <= t0 <= t1):
             raise CliError(f"--sweep = {t0!r} {t1!r} {n!r} is not allowed: it must be 0 <= T0 <= T1 and N >= 1")
+        if n > MAX_SWITCHES:  # every switch time is a run of its own
+            raise CliError(f"--sweep = {t0!r} {t1!r} {n!r} is not allowed: N must be at most {MAX_SWITCHES}")
         times = np.linspace(t0, t1, n)
     else:
         times = np.asarray(t_switch, dtype=float)
