@@ -349,6 +349,16 @@ def test_output_paths_that_would_be_guessed_at_are_refused(in_tmp, capsys):
     assert sorted(p.name for p in in_tmp.iterdir()) == ["emptydir", "notds.txt"]  # nothing made
 
 
+def test_a_parameter_given_twice_with_different_values_is_refused(in_tmp, capsys):
+    simulate = ["simulate", "--model", "barrel1", "--y0", "0,4,0,0,0"]
+    for args, message in [(["--set", "psi=0.1", "--set", "psi=0.2"], "--set psi = 0.2 is not allowed: psi is already "
+                                                                      "set to 0.1"),
+                          (["--a", "1.9", "--set", "a=2.0"], "--a = 1.9 is not allowed: --set a=2.0 gives another "
+                                                             "value")]:
+        code, out, err = run_cli(capsys, *simulate, *args)
+        assert code == 2 and out == "" and err.count("\n") == 1 and message in err, err
+
+
 def test_a_model_file_that_exits_or_raises_on_import_is_bad_input_naming_it(in_tmp, capsys):
     for name, body in [("exits.py", "import sys\nsys.exit(3)\n"), ("raises.py", "raise RuntimeError('no')\n"),
                        ("broken.py", "def f(:\n")]:

@@ -145,7 +145,11 @@ def parse_settings(settings: list[str]) -> dict[str, float]:
         name, sep, value = item.partition("=")
         if not sep:
             raise CliError(f"--set = {item!r} is not allowed: it must be NAME=VALUE")
-        out[name.strip()] = parse_floats(f"--set {name}", value)[0]
+        name = name.strip()
+        number = parse_floats(f"--set {name}", value)[0]
+        if name in out and out[name] != number:
+            raise CliError(f"--set {name} = {number!r} is not allowed: {name} is already set to {out[name]!r}")
+        out[name] = number
     return out
 
 
@@ -181,7 +185,12 @@ def model_and_params(model: str, a, eps, set_):
 
     m = get_model(model, field="model")
     changes = parse_settings(set_)
-    changes.update({k: v for k, v in (("a", a), ("eps", eps)) if v is not None})
+    for name, value in (("a", a), ("eps", eps)):
+        if value is None:
+            continue
+        if name in changes and changes[name] != value:
+            raise CliError(f"--{name} = {value!r} is not allowed: --set {name}={changes[name]!r} gives another value")
+        changes[name] = value
     return m, m.default_params().replace(**changes).validate()
 
 

@@ -5,7 +5,7 @@ whole `max_time` budget (early stopping, which usually ends most of them far
 sooner, is not counted on), at a conservative rate of trajectory-steps per
 second for this project's 2-core machine (docs/performance.md measured the
 RK4 kernel at 21–40 M/s for the one-rod barrel; 20 M/s is used here, less for
-the bigger models and much less for the adaptive solvers), plus certification
+the bigger models), plus certification
 per cell and the borders per branch. `phasejax run` refuses a job estimated
 beyond `LIMIT_S` unless given `--yes` (docs/reliability.md); the commands that
 run one attractor search (`attractors`, and `cycle`, `continue` through the
@@ -22,8 +22,6 @@ import os
 LIMIT_S = 30 * 60
 # trajectory-steps per second: RK4 on 2 cores (conservative, docs/performance.md)
 RK4_RATE = {"fixed_rod": 30e6, "barrel1": 20e6, "barrel2": 10e6}
-ADAPTIVE_SLOWDOWN = 20.0   # vmapped diffrax Tsit5 ran ~25x slower than RK4 (docs/performance.md)
-ADAPTIVE_DT = 0.01         # assumed mean step of an adaptive solver (s)
 CERTIFY_S_PER_CELL = 0.1   # fig2: ~150 s of certification over 2 500 cells
 BORDERS_S_PER_BRANCH = 90.0  # measured 21-22 s a branch (fig2 256 s for 12; quick 65 s for 3), kept
 
@@ -39,12 +37,9 @@ def estimate(job) -> dict:
         ic = job.initial_conditions
         cells = 1
         trajectories = ic.x.linspace[2] * ic.y.linspace[2]
-    solver = mapping.solver
-    dt = solver.dt if solver.fixed_step else ADAPTIVE_DT
+    # a job's search is fixed-step (the config refuses an adaptive engine there)
     rate = RK4_RATE.get(job.model, min(RK4_RATE.values()))
-    if not solver.fixed_step:
-        rate /= ADAPTIVE_SLOWDOWN
-    steps = trajectories * mapping.max_time / dt
+    steps = trajectories * mapping.max_time / mapping.solver.dt
     parts = {"integration": steps / rate}
     if job.certify:
         parts["certification"] = cells * CERTIFY_S_PER_CELL if job.kind == "phase_diagram" else 60.0
