@@ -378,3 +378,74 @@ def test_a_full_disk_at_every_kind_of_write_step_resumes_to_the_identical_datase
     xr.testing.assert_identical(open_dataset(out / "tiny.zarr"), reference[0])
     np.testing.assert_array_equal(open_dataset(out / "tiny.nc")["n_r"].values, reference[0]["n_r"].values)
     assert sorted(p.name for p in out.iterdir()) == ["tiny.nc", "tiny.zarr"]  # no temporary left, no lock
+
+
+# ---------------------------------------------------------------- generated store damage
+
+def _store_files(path):
+    return sorted(str(p.relative_to(path)) for p in path.rglob("*") if p.is_file())
+
+
+@pytest.fixture(scope="module")
+def reference_files(reference):
+    return _store_files(reference[1])
+
+
+def _damage_strategy():
+    from hypothesis import strategies as st
+
+    junk_json = st.one_of(st.just("{not json"), st.just("[]"), st.just("null"), st.just('{"shape": "x"}'),
+                          st.just('{"zarr_format": 3}'), st.text(max_size=20))
+    junk_attr = st.one_of(st.none(), st.booleans(), st.integers(-3, 10), st.text(max_size=8),
+                          st.lists(st.booleans(), max_size=8), st.just("{not json"))
+    return st.lists(st.one_of(
+        st.tuples(st.just("delete"), st.integers(0, 10**6)),
+        st.tuples(st.just("metadata"), st.integers(0, 10**6), junk_json),
+        st.tuples(st.just("attribute"), st.sampled_from(["tiles_done", "complete", "registry", "stored_variables",
+                                                          "tiled_variables", "template_variables", "config",
+                                                          "fingerprint"]), junk_attr),
+    ), min_size=1, max_size=3)
+
+
+def test_generated_store_damage_is_refused_as_one_clear_error_or_changes_nothing(reference, reference_files,
+                                                                                  tmp_path_factory):
+    """Deleted files, metadata files replaced by junk, attributes edited to junk, up to three
+    at once, on a finished store: `open_dataset` either refuses with a `ConfigError` or
+    returns exactly the uninterrupted run's dataset (with any edited attribute that the
+    reading does not use as edited); nothing else (no other exception, no silently
+    different data). Corrupted chunk bytes are not among them: docs/reliability.md,
+    "Known not to hold"."""
+    from hypothesis import HealthCheck, given, settings
+
+    metadata = [f for f in reference_files if f.rsplit("/", 1)[-1].startswith(".z")]
+
+    @settings(max_examples=40 * (10 if NIGHTLY else 1), deadline=None,
+              suppress_health_check=[HealthCheck.function_scoped_fixture])
+    @given(_damage_strategy())
+    def check(actions):
+        path = tmp_path_factory.mktemp("damaged") / "tiny.zarr"
+        shutil.copytree(reference[1], path)
+        expected = reference[0].copy()
+        for action in actions:
+            if action[0] == "delete":
+                files = _store_files(path)
+                if files:
+                    (path / files[action[1] % len(files)]).unlink()
+            elif action[0] == "metadata":
+                (path / metadata[action[1] % len(metadata)]).write_text(action[2])
+            else:
+                try:
+                    attrs = json.loads((path / ".zattrs").read_text())
+                except (OSError, ValueError):
+                    continue
+                attrs[action[1]] = action[2]
+                (path / ".zattrs").write_text(json.dumps(attrs))
+                expected.attrs[action[1]] = action[2]  # an attribute the reading does not use is the user's edit
+        try:
+            ds = open_dataset(path)
+        except ConfigError as err:
+            assert str(err) and str(path) in str(err).splitlines()[0], str(err)
+            return
+        xr.testing.assert_identical(ds, expected)
+
+    check()

@@ -400,8 +400,17 @@ def remove_store(path: Path) -> bool:
     return True
 
 
+def _tiles_done_attr(path: Path, attrs: dict) -> list[bool]:
+    done = attrs.get("tiles_done")
+    if not (isinstance(done, list) and done and all(isinstance(d, bool) for d in done)):
+        raise _damaged(path, f"tiles_done = {str(done)[:80]} is not a list of true/false values")
+    return done
+
+
 def _check_complete(path: Path, attrs: dict) -> None:
-    if not all(attrs.get("tiles_done", [True])):
+    if attrs.get("complete") is not True:
+        raise _damaged(path, f"complete = {str(attrs.get('complete'))[:80]} is not true")
+    if not all(_tiles_done_attr(path, attrs)):
         raise _damaged(path, "marked complete with tiles not done")
     if "tiled_variables" not in attrs and "stored_variables" not in attrs:
         # made before chunks were all written and listed (older phasejax): the variables finishing
@@ -410,7 +419,7 @@ def _check_complete(path: Path, attrs: dict) -> None:
             raise _damaged(path, "marked complete without basin_fraction")
         return
     names = attrs.get("stored_variables")
-    if not isinstance(names, list) or not names:
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) and n for n in names):
         raise _damaged(path, "marked complete without its list of variables")
     missing = _missing(path, names)
     if missing:
@@ -422,12 +431,13 @@ def _open_zarr(path: Path) -> xr.Dataset:
         attrs = _attrs(path)
     except Exception:  # noqa: BLE001  (an empty folder, a folder of something else)
         raise ConfigError(f"{path}: not a dataset (a zarr folder or a NetCDF file)") from None
-    if "tiles_done" in attrs:  # a phasejax store: finished, and whole
-        if not attrs.get("complete", False):
-            done = np.asarray(attrs["tiles_done"], dtype=bool)
-            raise ConfigError(f"{path}: the job is not finished ({done.sum()} of {done.size} tiles): "
-                              "rerun it to resume")
-        _check_complete(path, attrs)
+    if "config" not in attrs and "tiles_done" not in attrs:
+        raise ConfigError(f"{path}: not a phasejax dataset (its attributes hold no job config: made by another "
+                          "program, or damaged)")
+    if attrs.get("complete", False) is False:
+        done = _tiles_done_attr(path, attrs)
+        raise ConfigError(f"{path}: the job is not finished ({sum(done)} of {len(done)} tiles): rerun it to resume")
+    _check_complete(path, attrs)
     try:
         return xr.open_zarr(path, consolidated=False).load()
     except Exception as err:  # noqa: BLE001  (a chunk that does not decode, metadata edited)
