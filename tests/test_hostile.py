@@ -349,8 +349,10 @@ def test_output_paths_that_would_be_guessed_at_are_refused(in_tmp, capsys):
     assert sorted(p.name for p in in_tmp.iterdir()) == ["emptydir", "notds.txt"]  # nothing made
 
 
-def test_a_parameter_given_twice_with_different_values_is_refused(in_tmp, capsys):
+def test_a_parameter_given_twice_or_a_negative_seed_is_refused(in_tmp, capsys):
     simulate = ["simulate", "--model", "barrel1", "--y0", "0,4,0,0,0"]
+    code, out, err = run_cli(capsys, "attractors", "--model", "barrel1", "--seed", "-1")
+    assert code == 2 and err.count("\n") == 1 and "'--seed': -1 is not in the range x>=0" in err, err
     for args, message in [(["--set", "psi=0.1", "--set", "psi=0.2"], "--set psi = 0.2 is not allowed: psi is already "
                                                                       "set to 0.1"),
                           (["--a", "1.9", "--set", "a=2.0"], "--a = 1.9 is not allowed: --set a=2.0 gives another "

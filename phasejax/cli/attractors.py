@@ -17,7 +17,8 @@ from ._progress import Bar, quiet_option
 @click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25).")
 @click.option("--n-ic", type=int, default=256, show_default=True,
               help="Initial conditions sampled from the box (the model's default box, changed by --box).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the initial-condition sampler.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the initial-condition sampler.")
 @click.option("--t-transient", type=float, default=10.0, show_default=True,
               help="No trajectory is called settled before this time (s).")
 @click.option("--window", type=float, default=100.0, show_default=True,
