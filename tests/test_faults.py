@@ -349,8 +349,21 @@ FULL_DISK = [("", 5), ("create: rename", 1), ("write n_r/", 2), ("tile 1: mark d
              ("finish: mark complete", 1), (".zmetadata", 1), ("export netcdf", 1)]
 
 
+def _every_write_step(tmp_path, job_file) -> list[tuple[str, int]]:
+    """(the step's name, 1) for every write step of an uninterrupted run, from the hook's log."""
+    log = tmp_path / "steps.log"
+    result = _cli(["run", str(job_file), "--out", str(tmp_path / "counted"), "--netcdf", "--quiet"],
+                  env={"PHASEJAX_FAULT_LOG": str(log)})
+    assert result.returncode == 0, result.stderr
+    names = [line.split(" ", 1)[1] for line in log.read_text().splitlines()]
+    # a step is found by its name and its rank among the steps whose names hold it (the hook matches substrings)
+    return [(name, sum(name in other for other in names[:i + 1])) for i, name in enumerate(names)]
+
+
+@pytest.mark.parametrize("every", [False, pytest.param(True, marks=[pytest.mark.slow, pytest.mark.skipif(
+    not NIGHTLY, reason="a run per write step, ~470 runs: PHASEJAX_NIGHTLY=1")])], ids=["kinds", "every"])
 def test_a_full_disk_at_every_kind_of_write_step_resumes_to_the_identical_dataset(reference, tmp_path, capsys,
-                                                                                  monkeypatch):
+                                                                                  monkeypatch, every):
     from phasejax.cli import main
     from phasejax.sweeps import faults
 
@@ -358,8 +371,9 @@ def test_a_full_disk_at_every_kind_of_write_step_resumes_to_the_identical_datase
     job_file.write_text(yaml.safe_dump(JOB))
     out = tmp_path / "out"
     args = ["run", str(job_file), "--out", str(out), "--netcdf", "--quiet"]
-    monkeypatch.setenv(faults.FAULT_SIGNAL, "ENOSPC")
-    for match, k in FULL_DISK:
+    steps = _every_write_step(tmp_path, job_file) if every else FULL_DISK
+    for match, k in steps:
+        monkeypatch.setenv(faults.FAULT_SIGNAL, "ENOSPC")
         monkeypatch.setenv(faults.FAULT_MATCH, match)
         monkeypatch.setenv(faults.FAULT_AT, str(k))
         monkeypatch.setattr(faults, "_count", 0)
@@ -370,8 +384,18 @@ def test_a_full_disk_at_every_kind_of_write_step_resumes_to_the_identical_datase
         assert err[-1].startswith(f"phasejax: error: {out}") and err[-1].endswith(
             "No space left on device (rerun the same command to resume once it is fixed)"), (match, k, err)
         assert not any("Traceback" in line for line in err)
+        if every:  # each step on its own: the disk full there, then space again
+            _resume_to_the_reference(main, args, out, reference, capsys, monkeypatch)
+            shutil.rmtree(out)
+    if not every:  # the chain of failures on one store, then space again
+        _resume_to_the_reference(main, args, out, reference, capsys, monkeypatch)
+
+
+def _resume_to_the_reference(main, args, out, reference, capsys, monkeypatch):
+    from phasejax.sweeps import faults
+
     for name in (faults.FAULT_SIGNAL, faults.FAULT_MATCH, faults.FAULT_AT):
-        monkeypatch.delenv(name)
+        monkeypatch.delenv(name, raising=False)
     with pytest.raises(SystemExit) as exit_info:
         main(args)
     assert exit_info.value.code == 0, capsys.readouterr().err

@@ -349,6 +349,14 @@ def test_output_paths_that_would_be_guessed_at_are_refused(in_tmp, capsys):
     assert sorted(p.name for p in in_tmp.iterdir()) == ["emptydir", "notds.txt"]  # nothing made
 
 
+def test_an_error_line_quoting_a_huge_value_is_cut(in_tmp, capsys):
+    for args in (["simulate", "--model", "x" * 100_000, "--y0", "0"],
+                 ["simulate", "--model", "barrel1", "--y0", "0,4,0,0,0", "--set", "q" * 100_000 + "=1"]):
+        code, out, err = run_cli(capsys, *args)
+        assert code == 2 and err.count("\n") == 1 and len(err) < 700 and "characters)..." in err, err[:200]
+        assert err.startswith("phasejax: error: --")
+
+
 def test_a_parameter_given_twice_or_a_negative_seed_is_refused(in_tmp, capsys):
     simulate = ["simulate", "--model", "barrel1", "--y0", "0,4,0,0,0"]
     code, out, err = run_cli(capsys, "attractors", "--model", "barrel1", "--seed", "-1")

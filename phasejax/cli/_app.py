@@ -218,8 +218,17 @@ def _degrade_unencodable_output() -> None:
             stream.reconfigure(errors="phasejax-fallback")
 
 
+#: an error line longer than this is cut in its middle (a value of 100 000 characters quoted
+#: whole is no message): its start names the field, its end says what is allowed
+MAX_ERROR_LINE = 600
+
+
 def _one_line(prog: str, message: str) -> None:
-    print(f"{prog}: error: {' '.join(message.split())}", file=sys.stderr)
+    line = " ".join(message.split())
+    if len(line) > MAX_ERROR_LINE:
+        cut = len(line) - MAX_ERROR_LINE + 40
+        line = f"{line[:360]} ...({cut:,} characters)... {line[360 + cut:]}"
+    print(f"{prog}: error: {line}", file=sys.stderr)
 
 
 def _config_error() -> type[Exception]:
