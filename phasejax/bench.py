@@ -422,7 +422,8 @@ def run_pendulum_benchmark(n: int = 10_000, peer_python: str | None = None, log=
     if not (root / PENDULUM_MODEL.split(":")[0]).exists():
         raise ValueError(f"{PENDULUM_MODEL.split(':')[0]} not found beside the package: run from a checkout")
     command = [sys.executable, "-m", "phasejax.cli", "attractors", "--model", PENDULUM_MODEL, "--n-ic", str(n),
-               "--seed", str(seed), "--dt", str(dt), "--window", str(window), "--quiet", "--json"]
+               "--seed", str(seed), "--dt", str(dt), "--window", str(window), "--quiet", "--json",
+               "--yes"]  # a measurement asked for: the worst-case guard does not apply
     log(f"bench: phasejax attractors on {n} pendulum initial conditions ...")
     out, wall, peak = _run_measured(command, root)
     doc = json.loads(out)
