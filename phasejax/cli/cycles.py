@@ -83,7 +83,7 @@ def cycle(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, json_outpu
     """A periodic orbit by shooting from the catalogue's mode, with its Floquet multipliers."""
     from ..cycles import floquet
 
-    m, params, orbit, options = _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, yes, yes)
+    m, params, orbit, options = _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, yes)
     fl = floquet(m, params, orbit, options)
     out = {"model": model, "params": params.as_dict(), "label": orbit.label, "winding": orbit.winding,
            "period": orbit.period, "mean_velocity": orbit.mean_velocity(m), "state": orbit.state.tolist(),
