@@ -49,7 +49,7 @@ def _common(f):
     return f
 
 
-def _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, yes, max_newton=20):
+def _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, yes, *, max_newton=20):
     from ..cycles import ShootingOptions, seed_orbit
     from ..cycles.seeding import orbit_from_state
     from ._states import parse_state
