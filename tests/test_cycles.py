@@ -203,8 +203,8 @@ def test_test_functions_change_sign_at_their_bifurcations():
     outside = _FakePoint([1, 0.7 + 0.8j, 0.7 - 0.8j, 0.1])
     assert np.sign(special.psi_ns(inside)) != np.sign(special.psi_ns(outside))
     assert np.sign(special.psi_pd(inside)) == np.sign(special.psi_pd(outside))
-    assert special._is_torus(_FakePoint([1, 0.6 + 0.8j, 0.6 - 0.8j, 0.1]))
-    assert not special._is_torus(_FakePoint([1, 2.0, 0.5, 0.1]))  # a neutral saddle
+    assert special.is_torus(_FakePoint([1, 0.6 + 0.8j, 0.6 - 0.8j, 0.1]))
+    assert not special.is_torus(_FakePoint([1, 2.0, 0.5, 0.1]))  # a neutral saddle
 
 
 def test_stable_barrel_branch_agrees_with_the_catalogue(barrel1, rolling11):

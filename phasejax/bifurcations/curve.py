@@ -31,9 +31,11 @@ break there).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
+from ..tracer import Advance, Problem, StepControl, trace
 from ._util import as_arrays
 from .equilibria import find_equilibrium
 from .hopf import hopf_points, scan_values
@@ -88,42 +90,64 @@ def _on_edge(system, params, z0, z1, v_ref, w_ref, a_range, log_eps_range):
     return np.asarray(z_fixed) if bool(ok) else z
 
 
-def _trace(system, params, z0, v_ref, w_ref, direction, a_range, log_eps_range, step, max_points):
-    """Points from z0 (excluded) in one direction; True as second value if the curve closed."""
-    z = z0
-    t = direction * _tangent(system, params, z, v_ref, w_ref)
-    h, out = step, []
-    while len(out) < max_points:
-        t_plane = t[-2:]
-        norm = np.linalg.norm(t_plane)
+class _HopfCurve(Problem):
+    """The Hopf curve as the tracer follows it (`phasejax.tracer`): steps measured in the
+    parameter plane u = (a, log ε), the corrector's hyperplane in that plane, the critical
+    eigenvector's normalisation (v_ref, w_ref) renewed at every point taken, and the box
+    edge where the curve leaves it."""
+
+    grow_below = math.inf  # the step grows after every success
+
+    def __init__(self, system, params, v_ref, w_ref, a_range, log_eps_range, step):
+        self.system, self.params = system, params
+        self.v_ref, self.w_ref = v_ref, w_ref
+        self.a_range, self.log_eps_range, self.step = a_range, log_eps_range, step
+
+    def predict(self, z, t, h):
+        norm = np.linalg.norm(t[-2:])
         if norm < 1e-9:
-            break  # the curve is perpendicular to the plane: the parametrisation fails
-        z_pred = z + h * t / norm
-        z_new, ok, _ = correct(system, params, z_pred, v_ref, w_ref, t_plane / norm)
-        z_new = np.asarray(z_new)
-        jump = np.linalg.norm(z_new[-2:] - z[-2:])
-        if not bool(ok) or jump > 2.0 * h or z_new[3 * system.n] <= 0.0:
-            h *= 0.5
-            if h < 1e-4 * step:
-                break
-            continue
-        n = system.n
+            return None  # the curve is perpendicular to the plane: the parametrisation fails
+        return z + h * t / norm
+
+    def hyperplane(self, t):
+        return t[-2:] / np.linalg.norm(t[-2:])
+
+    def correct(self, z_from, z_pred, normal):
+        z_new, ok, _ = correct(self.system, self.params, z_pred, self.v_ref, self.w_ref, normal)
+        return np.asarray(z_new), bool(ok), 0
+
+    def admit(self, z_from, z_new, h):
+        n = self.system.n
+        if np.linalg.norm(z_new[-2:] - z_from[-2:]) > 2.0 * h or z_new[3 * n] <= 0.0:
+            return False
         v, w = z_new[n:2 * n], z_new[2 * n:3 * n]
         q2 = v @ v + w @ w
-        v_ref, w_ref = v / q2, w / q2  # ⟨q_ref, q⟩ = 1 at the new point, for the next step
-        t_new = _tangent(system, params, z_new, v_ref, w_ref)
-        t = t_new if t_new @ t >= 0 else -t_new
-        if not _inside(z_new[-2:], a_range, log_eps_range):
-            out.append(_on_edge(system, params, z, z_new, v_ref, w_ref, a_range, log_eps_range))
-            return out, False
-        out.append(z_new)
-        if len(out) > 3 and np.linalg.norm(z_new[-2:] - z0[-2:]) < 0.5 * h:
-            return out, True  # back at the start: a closed curve
-        if z_new[3 * n] < 1e-6:
-            break  # ω → 0: Bogdanov–Takens point
-        z = z_new
-        h = min(1.5 * h, step)
-    return out, False
+        self.v_ref, self.w_ref = v / q2, w / q2  # ⟨q_ref, q⟩ = 1 at the new point, for the next step
+        return True
+
+    def tangent(self, z, previous):
+        t = _tangent(self.system, self.params, z, self.v_ref, self.w_ref)
+        return (t if t @ previous >= 0 else -t), None
+
+    def advance(self, current, z_new, t, extra, h, step_tangent, on_bound) -> Advance:
+        if not _inside(z_new[-2:], self.a_range, self.log_eps_range):
+            return Advance(_on_edge(self.system, self.params, current, z_new, self.v_ref, self.w_ref, self.a_range,
+                                    self.log_eps_range), stop_after="left_box")
+        if z_new[3 * self.system.n] < 1e-6:
+            return Advance(z_new, stop_after="bogdanov_takens")  # ω → 0
+        return Advance(z_new)
+
+    def closes(self, points, z0, z, t, first_tangent, h) -> bool:
+        return len(points) > 4 and np.linalg.norm(z[-2:] - z0[-2:]) < 0.5 * h
+
+
+def _trace(system, params, z0, v_ref, w_ref, direction, a_range, log_eps_range, step, max_points):
+    """Points from z0 (excluded) in one direction; True as second value if the curve closed."""
+    curve = _HopfCurve(system, params, v_ref, w_ref, a_range, log_eps_range, step)
+    t = direction * _tangent(system, params, z0, v_ref, w_ref)
+    control = StepControl(step, 1e-4 * step, step, max_points, max_turn=None)
+    points, _, reason = trace(curve, z0, z0, t, control)
+    return points[1:], reason == "closed_loop"
 
 
 def _seeds(model, params, a_range, eps_range, n_cuts):

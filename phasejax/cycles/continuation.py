@@ -10,9 +10,11 @@ orbit point, so the unknown state slides continuously along the branch. The
 arclength condition, unlike a parameter step, stays regular at a fold, where λ
 turns back: the branch goes on as the other (usually unstable) cycle.
 
-Step control: a correction that fails (no convergence within `max_newton`
-iterations, or a tangent turning by more than `max_turn`) halves Δs and
-retries; one converging in ≤ 3 iterations grows Δs by 1.5, up to `ds_max`.
+The loop is `phasejax.tracer.trace` (one for every curve of the package):
+a correction that fails (no convergence within `max_newton` iterations, or a
+tangent turning by more than `max_turn`) halves Δs and retries; one
+converging in ≤ 3 iterations grows Δs by 1.5, up to `ds_max`. This module
+says what a point of a branch is (`CycleBranch`).
 
 Along the branch each point carries its state, period, ⟨v_b⟩, amplitude,
 Floquet multipliers and verdict; special points are detected by a sign change
@@ -55,6 +57,7 @@ from .shooting import (
     orbit_samples_outside,
     pack,
 )
+from ..tracer import Advance, Problem, StepControl, trace
 from .special import SpecialPoint, detect_between
 
 CONTINUATION_SHOOTING = ShootingOptions(max_newton=8)
@@ -147,9 +150,12 @@ class Branch:
         }
 
 
-class _Stepper:
-    """What one branch needs at every step: the compiled corrector, Jacobian and
-    monodromy, and turning an extended vector X into a `BranchPoint`."""
+class CycleBranch(Problem):
+    """A branch of periodic orbits in one parameter by shooting, X = (u, λ), as the tracer
+    follows it (`phasejax.tracer`): the compiled corrector, Jacobian and monodromy, and
+    turning an extended vector X into a `BranchPoint`. `within(bounds)` and `max_period`
+    are set by `continue_orbit`; `correct`, `tangent` and `point` also serve the location of special points
+    (`special.detect_between`) and of reversal points (`curves`)."""
 
     def __init__(self, model, params, orbit: PeriodicOrbit, field: str, opts: ContinuationOptions):
         self.model, self.field, self.opts, self.sh = model, field, opts, opts.shooting
@@ -158,22 +164,30 @@ class _Stepper:
         self.shift = angle_shift(model, orbit.winding)
         self.dim = model.dim
         self._jacobian_at = (None, None)  # (X, DF(X)) of the last tangent
+        self.max_period: float | None = None
 
-    def _reference(self, X):
+    def within(self, bounds) -> CycleBranch:
+        self.bounded = ((-1, float(bounds[0]), float(bounds[1])),)
+        return self
+
+    def reference(self, X):
         return ext.reference(self.model, self.field, jnp.asarray(X), self.params)
 
-    def correct(self, X_from, X_pred, tangent):
-        ref, ref_direction = self._reference(X_from)
-        X, ok, residual, steps = ext.correct(self.model, self.sh, self.field, jnp.asarray(X_pred),
-                                             jnp.asarray(tangent), self.params, self.shift, ref, ref_direction)
-        return np.asarray(X), bool(ok), float(residual), int(steps)
+    def correct(self, X_from, X_pred, normal):
+        ref, ref_direction = self.reference(X_from)
+        X, ok, _, steps = ext.correct(self.model, self.sh, self.field, jnp.asarray(X_pred),
+                                      jnp.asarray(normal), self.params, self.shift, ref, ref_direction)
+        return np.asarray(X), bool(ok), int(steps)
 
     def tangent(self, X, previous):
-        ref, ref_direction = self._reference(X)
+        ref, ref_direction = self.reference(X)
         J = np.asarray(ext.jacobian(self.model, self.sh, self.field, jnp.asarray(X), self.params, self.shift,
                                     ref, ref_direction))
         self._jacobian_at = (X, J)  # `point` takes the monodromy from it
         return ext.tangent_from(J, previous)
+
+    def valid(self, X, t):
+        return bool(X[-2] > 0)  # a positive period
 
     def point(self, X, tangent_and_det) -> BranchPoint:
         tangent, orientation = tangent_and_det
@@ -193,6 +207,25 @@ class _Stepper:
                          max_multiplier=fl.max_multiplier, stable=fl.stable, X=np.asarray(X), tangent=tangent,
                          orientation=orientation, outside=outside)
         return bp
+
+    def advance(self, current, X, t, orientation, ds, step_tangent, on_bound) -> Advance:
+        new = self.point(X, (t, orientation))
+        if new.outside:
+            return Advance(new, stop_before="left_domain")
+        found = detect_between(self, current, new, step_tangent, ds, self.opts)
+        if any(sp.type == "fold" and not sp.amplitude >= self.opts.min_amplitude for sp in found):
+            # not a fold: the cycle went through zero amplitude (a Hopf point) and
+            # the shooting branch came back as the same cycles, phase-shifted
+            return Advance(new, stop_before="amplitude_vanished")
+        stop = None
+        if new.amplitude < self.opts.min_amplitude:
+            stop = "amplitude_vanished"
+        elif self.max_period is not None and new.period > self.max_period:
+            stop = "period_blowup"
+        return Advance(new, found, stop_after=stop)
+
+    def closes(self, points, start_X, X, t, first_tangent, ds) -> bool:
+        return len(points) > 10 and _passes_start(points[0], points[1], points[-2], points[-1])
 
 
 def _invariants(point: BranchPoint) -> np.ndarray:
@@ -228,64 +261,14 @@ def _first_of_each(specials: list, rel: float = 1e-6) -> list:
     return kept
 
 
-def _one_direction(stepper: _Stepper, start: BranchPoint, sign: int, bounds, opts: ContinuationOptions, max_period,
-                   progress=None):
+def _one_direction(branch: CycleBranch, start: BranchPoint, sign: int, opts: ContinuationOptions, progress=None):
     """Step from `start` along sign · tangent until a stop condition; returns
     (points from the start on, special points found, stop reason)."""
-    lo, hi = bounds
     # oriented along the travel (flipping t flips the sign of det [DF; tᵀ] too)
     start = dataclasses.replace(start, tangent=start.tangent * sign, orientation=start.orientation * sign)
-    points, specials = [start], []
-    t = start.tangent
-    ds = opts.ds
-    while True:
-        if len(points) > opts.max_steps:
-            return points, specials, "step_limit"
-        current = points[-1]
-        X_pred = current.X + ds * t
-        hit_bound = not (lo <= X_pred[-1] <= hi)
-        if hit_bound:
-            bound = hi if X_pred[-1] > hi else lo
-            # predict to the bound along the tangent, then fix λ there
-            frac = (bound - current.X[-1]) / (X_pred[-1] - current.X[-1])
-            X_pred = current.X + frac * ds * t
-            X_pred[-1] = bound
-            e_lambda = np.zeros_like(t)
-            e_lambda[-1] = 1.0
-            X, ok, _, steps = stepper.correct(current.X, X_pred, e_lambda)
-        else:
-            X, ok, _, steps = stepper.correct(current.X, X_pred, t)
-        if ok:
-            t_new, orientation = stepper.tangent(X, t)
-            turn = math.acos(min(1.0, abs(float(np.dot(t_new, t)))))
-            ok = turn <= opts.max_turn and X[-2] > 0
-        if not ok:
-            ds *= 0.5
-            if ds < opts.ds_min:
-                return points, specials, "no_convergence"
-            continue
-        new = stepper.point(X, (t_new, orientation))
-        if new.outside:
-            return points, specials, "left_domain"
-        found = detect_between(stepper, current, new, t, ds if not hit_bound else None, opts)
-        if any(sp.type == "fold" and not sp.amplitude >= opts.min_amplitude for sp in found):
-            # not a fold: the cycle went through zero amplitude (a Hopf point) and
-            # the shooting branch came back as the same cycles, phase-shifted
-            return points, specials, "amplitude_vanished"
-        specials += found
-        points.append(new)
-        if progress is not None:
-            progress(new, found)
-        if hit_bound:
-            return points, specials, "parameter_bound"
-        if new.amplitude < opts.min_amplitude:
-            return points, specials, "amplitude_vanished"
-        if max_period is not None and new.period > max_period:
-            return points, specials, "period_blowup"
-        if len(points) > 10 and _passes_start(points[0], points[1], current, new):
-            return points, _first_of_each(specials), "closed_loop"
-        t = t_new
-        ds = min(opts.ds_max, ds * 1.5) if steps <= 3 else ds
+    control = StepControl(opts.ds, opts.ds_min, opts.ds_max, opts.max_steps, opts.max_turn)
+    points, specials, reason = trace(branch, start, start.X, start.tangent, control, progress)
+    return points, (_first_of_each(specials) if reason == "closed_loop" else specials), reason
 
 
 def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: str, bounds, *,
@@ -312,11 +295,12 @@ def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: st
     if orbit.segments.shape[0] != sh.n_segments:
         raise ParameterError("n_segments", orbit.segments.shape[0], f"{sh.n_segments} (as in the options)")
     max_period = options.max_period if options.max_period is not None else 10.0 * orbit.period
-    stepper = _Stepper(model, params, orbit, param, options)
+    branch = CycleBranch(model, params, orbit, param, options).within((lo, hi))
+    branch.max_period = max_period
     X = np.append(np.asarray(pack(orbit.segments, orbit.period)), value)
     e_lambda = np.zeros_like(X)
     e_lambda[-1] = 1.0
-    start = stepper.point(X, stepper.tangent(X, e_lambda))
+    start = branch.point(X, branch.tangent(X, e_lambda))
     runs = {}
     for name, sign in (("down", -1), ("up", 1)):
         if directions not in (name, "both"):
@@ -324,7 +308,7 @@ def continue_orbit(model: AbstractModel, params, orbit: PeriodicOrbit, param: st
         if runs.get("down", (None, None, ""))[2] == "closed_loop":  # the other way round is the same loop
             runs[name] = ([start], [], "closed_loop")
             continue
-        runs[name] = _one_direction(stepper, start, sign, (lo, hi), options, max_period, progress)
+        runs[name] = _one_direction(branch, start, sign, options, progress)
     points, specials = [], []
     if "down" in runs:
         points += runs["down"][0][::-1]

@@ -58,11 +58,12 @@ from .._exported import filter_jit
 from ..flow import flow_map
 from ..models import AbstractModel, ParameterError
 from . import _extended as ext
-from .continuation import Branch, ContinuationOptions, _Stepper, continue_orbit
+from ..tracer import Advance, Problem, StepControl, trace
+from .continuation import Branch, ContinuationOptions, CycleBranch, continue_orbit
 from .floquet import monodromy_from_jacobian, multipliers_of
 from .shooting import (PeriodicOrbit, ShootingOptions, angle_shift, device_params, orbit_sampled_velocity,
                        orbit_samples_outside, return_residual, vector_field_at)
-from .special import SpecialPoint, _is_torus
+from .special import SpecialPoint, is_torus
 
 CURVE_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blowup", "reversal")
 #: the curve types with a scalar unknown after (λ1, λ2): κ (torus) or τ (reversal)
@@ -300,8 +301,9 @@ def _correct(kind, model, opts, fields, chord: bool, Z_pred, tangent, args):
 
 # ---------------------------------------------------------------- one curve
 
-class _Curve:
-    """The state of one curve's continuation: compiled pieces, borders, phase reference."""
+class _Curve(Problem):
+    """One curve's continuation as the tracer follows it (`phasejax.tracer`): compiled
+    pieces, borders, phase reference, and the other types' test functions along it."""
 
     def __init__(self, model, params, kind, fields, winding, Z0, T_fixed, opts: CurveOptions):
         self.model, self.kind, self.fields, self.opts, self.sh = model, kind, fields, opts, opts.shooting
@@ -347,17 +349,20 @@ class _Curve:
     def args(self):
         return (self.params, self.shift, self.ref, self.ref_direction, self.B, self.C, self.pick, self.T_fixed)
 
-    def correct(self, Z_pred, tangent):
-        Z, ok, res, steps = _correct(self.kind, self.model, self.sh, self.fields, self.opts.chord, jnp.asarray(Z_pred),
-                                     jnp.asarray(tangent), self.args())
-        return np.asarray(Z), bool(ok), float(res), int(steps)
+    def correct(self, Z_from, Z_pred, normal):
+        Z, ok, _, steps = _correct(self.kind, self.model, self.sh, self.fields, self.opts.chord, jnp.asarray(Z_pred),
+                                   jnp.asarray(normal), self.args())
+        return np.asarray(Z), bool(ok), int(steps)
 
     def jacobian(self, Z):
         return np.asarray(_jacobian(self.kind, self.model, self.sh, self.fields, jnp.asarray(Z), self.args()))
 
     def tangent(self, Z, previous):
         t, _ = ext.tangent_from(self.jacobian(Z), previous)
-        return t
+        return t, None
+
+    def valid(self, Z, t):
+        return self.period(Z) > 0 and bool(np.all(np.isfinite(t)))
 
     def info(self, Z):
         if self.kind in ("period_blowup", "reversal"):  # no borders: the fold system's matrices give M, det F_u
@@ -407,84 +412,59 @@ class _Curve:
         return orbit_samples_outside(self.model, self.params_at(Z), orbit, 32, self.sh)[1]
 
 
-def _one_direction(curve: _Curve, Z0, t0, sign, box, opts: CurveOptions, max_period):
-    """Points Z from Z0 along sign · t0 until a stop condition; (points, met, reason)."""
-    t = sign * t0
-    points, met = [Z0], []
-    info0 = curve.info(Z0)
-    curve.refresh(Z0, info0)
-    tests_prev, _ = curve.tests(Z0, info0)
-    ds = opts.ds
-    lam_index = (Z0.size - 3, Z0.size - 2) if curve.kind in _TRAILING else (Z0.size - 2, Z0.size - 1)
-    proj_prev = None
-    while True:
-        if len(points) > opts.max_steps:
-            return points, met, "step_limit"
-        Zc = points[-1]
-        Z_pred = Zc + ds * t
-        hit = None
-        for k, (lo, hi) in zip(lam_index, box):
-            if not lo <= Z_pred[k] <= hi:
-                bound = hi if Z_pred[k] > hi else lo
-                frac = (bound - Zc[k]) / (Z_pred[k] - Zc[k])
-                if hit is None or frac < hit[2]:
-                    hit = (k, bound, frac)
-        if hit is not None:
-            k, bound, frac = hit
-            Z_pred = Zc + frac * ds * t
-            Z_pred[k] = bound
-            e = np.zeros_like(t)
-            e[k] = 1.0
-            Z, ok, _, steps = curve.correct(Z_pred, e)
-        else:
-            Z, ok, _, steps = curve.correct(Z_pred, t)
-        if ok:
-            try:
-                t_new = curve.tangent(Z, t)
-            except np.linalg.LinAlgError:
-                ok = False
-            else:
-                turn = math.acos(min(1.0, abs(float(np.dot(t_new, t)))))
-                ok = turn <= opts.max_turn and curve.period(Z) > 0 and np.all(np.isfinite(t_new))
-        if not ok:
-            ds *= 0.5
-            if ds < opts.ds_min:
-                return points, met, "no_convergence"
-            continue
-        info = curve.info(Z)
-        if curve.outside(Z):
-            return points, met, "left_domain"
-        tests, fl = curve.tests(Z, info)
-        lam_old, lam_new = curve.lam(Zc), curve.lam(Z)
-        where = {curve.fields[0]: float(0.5 * (lam_old[0] + lam_new[0])),
-                 curve.fields[1]: float(0.5 * (lam_old[1] + lam_new[1]))}
+    def begin(self, Z0, box, max_period) -> None:
+        """Set up a direction from Z0: borders and phase reference at Z0, its test functions."""
+        info0 = self.info(Z0)
+        self.refresh(Z0, info0)
+        self._tests_prev, _ = self.tests(Z0, info0)
+        self._projection_prev = None
+        self._lam_index = (Z0.size - 3, Z0.size - 2) if self.kind in _TRAILING else (Z0.size - 2, Z0.size - 1)
+        self.bounded = tuple((k, float(lo), float(hi)) for k, (lo, hi) in zip(self._lam_index, box))
+        self.grow_below = 6 if self.opts.chord else 3
+        self.max_period = max_period
+
+    def advance(self, current, Z, t, extra, ds, step_tangent, on_bound) -> Advance:
+        info = self.info(Z)
+        if self.outside(Z):
+            return Advance(Z, stop_before="left_domain")
+        tests, fl = self.tests(Z, info)
+        lam_old, lam_new = self.lam(current), self.lam(Z)
+        where = {self.fields[0]: float(0.5 * (lam_old[0] + lam_new[0])),
+                 self.fields[1]: float(0.5 * (lam_old[1] + lam_new[1]))}
+        met = []
         for kind, value in tests.items():
-            if kind == curve.kind or (curve.kind, kind) == ("fold", "fold_or_branch_point") \
-                    or curve.kind in ("period_blowup", "reversal"):
+            if kind == self.kind or (self.kind, kind) == ("fold", "fold_or_branch_point") \
+                    or self.kind in ("period_blowup", "reversal"):
                 continue
-            if np.sign(value) != np.sign(tests_prev[kind]):
-                if kind == "torus" and not _is_torus(_FakePoint(fl)):
+            if np.sign(value) != np.sign(self._tests_prev[kind]):
+                if kind == "torus" and not is_torus(_FakePoint(fl)):
                     continue
                 met.append({"type": kind, **where})
-        proj = np.array([t_new[lam_index[0]], t_new[lam_index[1]]])
-        proj /= max(np.linalg.norm(proj), 1e-300)
-        if curve.kind == "fold" and proj_prev is not None and float(np.dot(proj, proj_prev)) < 0.0:
+        projection = np.array([t[self._lam_index[0]], t[self._lam_index[1]]])
+        projection /= max(np.linalg.norm(projection), 1e-300)
+        if self.kind == "fold" and self._projection_prev is not None \
+                and float(np.dot(projection, self._projection_prev)) < 0.0:
             met.append({"type": "cusp", **where})  # the (λ1, λ2) projection reverses: a cusp of the fold curve
-        proj_prev = proj
-        tests_prev = tests
-        points.append(Z)
-        curve.refresh(Z, info)
-        if hit is not None:
-            return points, met, "parameter_bound"
-        if curve.kind == "torus" and abs(float(Z[-1])) >= 1.0:
-            return points, met, "strong_resonance"
-        if max_period is not None and curve.period(Z) > max_period:
-            return points, met, "period_blowup"
-        if (len(points) > 10 and np.max(np.abs(curve.lam(Z) - curve.lam(Z0))) < 0.5 * ds
-                and abs(curve.period(Z) - curve.period(Z0)) < 0.5 * ds and np.dot(t_new, sign * t0) > 0.9):
-            return points, met, "closed_loop"
-        t = t_new
-        ds = min(opts.ds_max, ds * 1.5) if steps <= (6 if opts.chord else 3) else ds
+        self._projection_prev = projection
+        self._tests_prev = tests
+        self.refresh(Z, info)
+        stop = None
+        if self.kind == "torus" and abs(float(Z[-1])) >= 1.0:
+            stop = "strong_resonance"
+        elif self.max_period is not None and self.period(Z) > self.max_period:
+            stop = "period_blowup"
+        return Advance(Z, met, stop_after=stop)
+
+    def closes(self, points, Z0, Z, t, first_tangent, ds) -> bool:
+        return (len(points) > 10 and np.max(np.abs(self.lam(Z) - self.lam(Z0))) < 0.5 * ds
+                and abs(self.period(Z) - self.period(Z0)) < 0.5 * ds and np.dot(t, first_tangent) > 0.9)
+
+
+def _one_direction(curve: _Curve, Z0, t0, sign, box, opts: CurveOptions, max_period):
+    """Points Z from Z0 along sign · t0 until a stop condition; (points, met, reason)."""
+    curve.begin(Z0, box, max_period)
+    control = StepControl(opts.ds, opts.ds_min, opts.ds_max, opts.max_steps, opts.max_turn)
+    return trace(curve, Z0, Z0, sign * t0, control)
 
 
 class _FakePoint:
@@ -569,7 +549,7 @@ def continue_special_point(model: AbstractModel, params, branch: Branch, point: 
     e2[k2] = 1.0
     if kind == "torus":
         curve.choose_pick(Z0)
-    Z, ok, _, _ = curve.correct(Z0, e2)
+    Z, ok, _ = curve.correct(Z0, Z0, e2)
     if not ok:
         return _failed(kind, branch.label, fields, point, "no_convergence at the start", bounds_stability,
                        stable_label, winding, value2)
@@ -579,7 +559,7 @@ def continue_special_point(model: AbstractModel, params, branch: Branch, point: 
         point = dataclasses.replace(point, value=float(Z[-3]), X=X, state=X[:model.dim], period=float(X[-2]),
                                     time=float(Z[-1]))
     try:
-        t0 = curve.tangent(Z, e2)
+        t0, _ = curve.tangent(Z, e2)
     except np.linalg.LinAlgError:
         return _failed(kind, branch.label, fields, point, "singular at the start", bounds_stability, stable_label,
                        winding, value2)
@@ -645,7 +625,7 @@ def _bisect_reversal(model, params, branch: Branch, a, b, g_a: float, shooting: 
     b: bisection along the chord, each point corrected onto the branch (pseudo-arclength)."""
     seg = np.asarray(a.X[:-2]).reshape(-1, model.dim)
     orbit = PeriodicOrbit(seg[0], float(a.X[-2]), branch.winding, seg, True, 0.0, 0, None)
-    stepper = _Stepper(model, params.replace(**{branch.param: float(a.value)}), orbit, branch.param,
+    stepper = CycleBranch(model, params.replace(**{branch.param: float(a.value)}), orbit, branch.param,
                        ContinuationOptions(shooting=shooting))
     sign = np.sign(a.mean_velocity)
     chord = np.asarray(b.X - a.X, dtype=float)
@@ -654,7 +634,7 @@ def _bisect_reversal(model, params, branch: Branch, a, b, g_a: float, shooting: 
     lo, hi, best = 0.0, length, None
     for _ in range(steps):
         s = 0.5 * (lo + hi)
-        X, ok, _, _ = stepper.correct(a.X, a.X + s * t, t)
+        X, ok, _ = stepper.correct(a.X, a.X + s * t, t)
         if not ok:
             break
         p = params.replace(**{branch.param: float(X[-1])})
@@ -776,11 +756,11 @@ def relocate(model: AbstractModel, params, curve: SpecialCurve, index: int, *, d
     sh = options.shooting
     seg = X[:-2].reshape(-1, model.dim)
     orbit = PeriodicOrbit(seg[0], float(X[-2]), curve.winding, seg, True, 0.0, 0, p2)
-    stepper = _Stepper(model, p2.replace(**{first: float(X[-1])}), orbit, first, options)
-    ref, ref_dir = stepper._reference(X)
+    stepper = CycleBranch(model, p2.replace(**{first: float(X[-1])}), orbit, first, options)
+    ref, ref_dir = stepper.reference(X)
     J = np.asarray(ext.jacobian(model, sh, first, jnp.asarray(X), stepper.params, stepper.shift, ref, ref_dir))
     t = np.linalg.svd(J)[2][-1]
-    X1, ok, _, _ = stepper.correct(X, X + delta * t, t)
+    X1, ok, _ = stepper.correct(X, X + delta * t, t)
     if not ok:
         return None
     seg1 = X1[:-2].reshape(-1, model.dim)

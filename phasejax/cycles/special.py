@@ -92,7 +92,7 @@ def psi_ns(point) -> float:
 TESTS = {"fold": psi_fold, "branch_point": psi_bp, "period_doubling": psi_pd, "torus": psi_ns}
 
 
-def _is_torus(point) -> bool:
+def is_torus(point) -> bool:
     mu = nontrivial(point)
     if mu.size < 2:
         return False
@@ -112,7 +112,7 @@ def _locate(stepper, a, b, t, s_end, test, tol, max_iter=40):
         s = (s_lo * g_hi - s_hi * g_lo) / (g_hi - g_lo)
         if not (s_lo < s < s_hi):
             s = 0.5 * (s_lo + s_hi)
-        X, ok, _, _ = stepper.correct(a.X, a.X + s * t, t)
+        X, ok, _ = stepper.correct(a.X, a.X + s * t, t)
         if not ok:
             break
         p = stepper.point(X, stepper.tangent(X, t))
@@ -141,7 +141,7 @@ def detect_between(stepper, a, b, t, ds, opts) -> list[SpecialPoint]:
         if not changed[kind] or s_end <= 0:
             continue
         p, tolerance = _locate(stepper, a, b, t, s_end, test, opts.locate_tol)
-        if kind == "torus" and not _is_torus(p):
+        if kind == "torus" and not is_torus(p):
             continue  # a neutral saddle: two real multipliers with product 1
         found.append(SpecialPoint(kind, p.value, p.state, p.period, p.mean_velocity, p.multipliers,
                                   p.max_multiplier, p.amplitude, tolerance, test(p), X=p.X, tangent=p.tangent,
