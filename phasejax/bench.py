@@ -291,8 +291,8 @@ def run_benchmark(quick: bool = False, n_scipy: int | None = None, log=print, si
 def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1_size: tuple | None = None,
                                 directory=None) -> dict:
     """A phase-diagram job's wall time over the wall time of W1's ``numba_rk4`` row, both
-    measured in this process (issue 13's target is this ratio: the machine's speed
-    cancels). numba's W1 is timed once before the job and once after it, and the ratio
+    measured in this process (the targets of docs/performance.md are this ratio: the
+    machine's speed cancels). numba's W1 is timed once before the job and once after it, and the ratio
     uses the mean of the two: W1 alone moved by up to 25 % between runs, within one
     process too, and a drift of the machine's speed during the job then meets both sides
     (docs/performance.md, "How far one measurement can be trusted").

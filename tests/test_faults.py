@@ -277,7 +277,7 @@ def test_the_search_refuses_an_adaptive_engine_by_name():
 def test_same_job_same_arrays_whatever_the_tile_size_and_executor(tmp_path):
     """Tiles of 6, 12 or 36 cells, local or Dask with 1 or 2 workers (threads; each worker's
     part is a batch of its own): identical arrays, certification included. (Without seeding:
-    with it a tile is one row, as seeds come from the row before.) Before issue 15 tiles of 12
+    with it a tile is one row, as seeds come from the row before.) Before this was fixed tiles of 12
     or 36 cells changed labels in 7-9 of these 36 cells: the attractor search decided on its
     last round from the first trajectory of the batch, and one that had left its rod early
     gave the whole batch another round; one such tile also crashed certification."""
@@ -300,7 +300,7 @@ def test_same_job_same_arrays_whatever_the_tile_size_and_executor(tmp_path):
 
 
 def test_a_finished_store_of_an_older_phasejax_still_opens(finished, reference):
-    # stores made before issue 15 have neither list and may lack all-fill chunks
+    # stores of an older phasejax have neither list and may lack all-fill chunks
     group = zarr.open_group(str(finished), mode="r+")
     attrs = group.attrs.asdict()
     del attrs["tiled_variables"], attrs["stored_variables"]

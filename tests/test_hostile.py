@@ -50,7 +50,7 @@ def run_cli(capsys, *args):
     return exit_info.value.code, out, err
 
 
-# ---------------------------------------------------------------- the five inputs of issue 15
+# ---------------------------------------------------------------- five inputs that once failed badly
 
 @pytest.fixture
 def in_tmp(tmp_path, monkeypatch):

@@ -43,8 +43,6 @@ from ..attractors.certify import CODES, STABLE
 from ..attractors.kinds import Kind
 from .classes import AttractorClass
 
-BORDER_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blowup", "reversal")
-
 
 @dataclasses.dataclass
 class StableSegment:
@@ -438,6 +436,8 @@ def params_value(params, name: str) -> float:
 
 def borders_dataset(job, ds: xr.Dataset, model, log=print) -> xr.Dataset:
     """The border variables of a finished phase diagram (see the module docstring)."""
+    from ..cycles.curves import CURVE_TYPES  # the curves are computed by then: jax is imported
+
     rows, cols = list(job.grid)
     curves, segments, starts = compute_borders(job, ds, model, log)
     first, second = cols, rows
@@ -454,7 +454,7 @@ def borders_dataset(job, ds: xr.Dataset, model, log=print) -> xr.Dataset:
             {"long_name": f"border curves: {first}"}),
         "border_type": ("border_point", np.array([curves[c].type for c, _ in points], dtype="U16"),
                         {"long_name": "type of the special point the curve continues", "description":
-                         ", ".join(BORDER_TYPES)}),
+                         ", ".join(CURVE_TYPES)}),
         "border_label": ("border_point", np.array([curves[c].label or "" for c, _ in points], dtype="U16"),
                          {"long_name": "p:q label of the branch the curve comes from"}),
         "border_curve": ("border_point", np.array([c for c, _ in points], dtype=np.int32),
