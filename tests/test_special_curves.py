@@ -25,6 +25,7 @@ from phasejax.cycles import (
     shoot,
     special_point_curves,
 )
+from phasejax.cycles import augmented
 from phasejax.cycles import curves as curves_module
 from phasejax.cycles.curves import reversal_points, rolling_margin
 
@@ -124,11 +125,12 @@ def test_scalar_border_jacobian_equals_forward_mode_through_the_bordered_solve(f
     through the bordered linear solve (`_H_bordered`) is the independent reference."""
     model, p, branch, c = fold_curve
     Z = c.Z[len(c.Z) // 2]
-    curve = curves_module._Curve(model, p, kind, ("mu", "beta"), 0, Z, float(c.period[0]), CURVE)
+    curve_type = augmented.CURVE_CLASSES[kind]
+    curve = curves_module._Curve(model, p, curve_type, ("mu", "beta"), 0, Z, float(c.period[0]), CURVE)
     args, Zj = curve.args(), jnp.asarray(Z)
-    by_identity = np.asarray(jax.jacfwd(lambda Z: curves_module._H(kind, model, SH, curve.fields, Z, args))(Zj))
+    by_identity = np.asarray(jax.jacfwd(lambda Z: curve_type.residual(model, SH, curve.fields, Z, args))(Zj))
     through_solve = np.asarray(jax.jacfwd(
-        lambda Z: curves_module._H_bordered(kind, model, SH, curve.fields, Z, args))(Zj))
+        lambda Z: augmented._H_bordered(curve_type, model, SH, curve.fields, Z, args))(Zj))
     assert by_identity.shape == (Z.size - 1, Z.size)
     assert np.abs(by_identity[-1]).max() > 1e-3  # the test function's row is not trivially zero
     np.testing.assert_allclose(by_identity, through_solve, rtol=0, atol=1e-10)
@@ -141,9 +143,9 @@ def test_corrector_does_not_evaluate_far_from_its_predictor():
     poisoned = lambda Z: jnp.full(2, jnp.nan) * Z[0]  # noqa: E731
     far = Z_pred.at[1].add(-3.5)  # |ΔZ_1| = 3.5 > 1 + |−2|
     inside = Z_pred.at[1].add(-2.9)
-    assert np.all(np.asarray(curves_module._within_trust(poisoned, far, Z_pred)) == 1e10)
-    assert np.all(np.isnan(np.asarray(curves_module._within_trust(poisoned, inside, Z_pred))))
-    assert np.all(np.asarray(curves_module._within_trust(poisoned, Z_pred.at[0].set(jnp.nan), Z_pred)) == 1e10)
+    assert np.all(np.asarray(augmented._within_trust(poisoned, far, Z_pred)) == 1e10)
+    assert np.all(np.isnan(np.asarray(augmented._within_trust(poisoned, inside, Z_pred))))
+    assert np.all(np.asarray(augmented._within_trust(poisoned, Z_pred.at[0].set(jnp.nan), Z_pred)) == 1e10)
 
 
 def test_period_doubling_curve_of_the_flip_cycle():

@@ -1,79 +1,49 @@
 """Two-parameter continuation of the special points of cycle branches.
 
 A fold, period doubling or torus point located on a one-parameter branch
-(`continue_orbit`) is continued in a second parameter as a solution curve of a
-minimally augmented (bordered) system H(Z) = 0, H: R^{N+1} → R^N, by
-pseudo-arclength continuation with the step control of `continuation.py`.
-With u = (y_0, …, y_{m−1}, T) the shooting unknowns, F(u, λ1, λ2) = 0 the
-shooting equations (matching and phase condition, n = m·dim + 1 of them):
-
-- fold:            Z = (u, λ1, λ2),    H = (F, g),   g from
-                   [F_u  b; cᵀ 0] [v; g] = [0; 1]   (F_u: n × n, with the phase row and the T column);
-- period doubling: Z = (u, λ1, λ2),    H = (F, g),   g from the same bordered
-                   system on A = the cyclic block matrix of the segment Jacobians
-                   closed by +I (M + I for single shooting);
-- torus:           Z = (u, λ1, λ2, κ), H = (F, g_i, g_j), G (2 × 2) from
-                   [A  B; Cᵀ 0] [V; G] = [0; I₂],  A = M² − 2κM + I, B, C: dim × 2;
-                   κ = cos θ of the critical pair e^{±iθ}; (i, j) the two entries of
-                   G whose rows make the Jacobian best conditioned at the start;
-- period blowup:   Z = (y_0 … y_{m−1}, λ1, λ2), T fixed, H = F: an orbit of the
-                   fixed large period of a branch end (approximates the homoclinic
-                   or SNIC curve);
-- reversal:        Z = (u, λ1, λ2, τ),  H = (F, v(y(τ)), v̇(y(τ))), y(τ) = φ_τ(y_0),
-                   v the model's rolling velocity and v̇ = ∇v · f its time derivative:
-                   the orbit's velocity touches zero at the time τ, a tangency. Not
-                   a bifurcation: the cycle is the same on both sides, but on one
-                   side v_b keeps its sign (``rolling``) and on the other it changes
-                   sign (``backforth_drifting``), so the curve bounds the region where
-                   the mode counts as rolling (docs/cycles.md, section 5).
-
-Every derivative is forward-mode autodiff through the flow map: F_u and M
-are `jax.jacfwd` of the flow map, and the corrector and tangent Jacobians of H
-are `jax.jacfwd` of H, so they hold the second derivatives of the flow map;
-for the scalar g of folds and period doublings the identity dg = −wᵀ(dA)v
-replaces differentiating the linear solve (`_H_scalar_border`). Corrector:
-`optimistix.Chord` (or Newton) on [H(Z); ⟨t, Z − Z_pred⟩], with iterates far
-from Z_pred not integrated (`_within_trust`). The borders are the right and left singular vectors of
-A at the start and are replaced after each accepted point by the normalised
-solutions v (of the system) and w (of the transposed system), which span the
-right and left (near-)kernels there. Method, stop rules and results:
+(`continue_orbit`), a branch end whose period blew up, or a reversal of the
+rolling velocity, is continued in a second parameter as a solution curve of a
+minimally augmented system H(Z) = 0, H: R^{N+1} → R^N, by the pseudo-arclength
+tracer (`phasejax.tracer`). Each type of curve is a class of
+`cycles/augmented.py` (its unknowns, residual, bordered matrix and bordering
+vectors, the test functions it watches and its stops); this module follows one
+(`_Curve`, the tracer's problem: borders refreshed after each accepted point,
+the other types' test functions and cusps met on the way), starts curves from
+a branch's special points (`special_point_curves`), finds reversal points on a
+branch (`reversal_points`) and re-verifies a curve point by one-parameter
+continuation (`relocate`). The borders start as the right and left singular
+vectors of A at the origin and are replaced after each accepted point by the
+normalised solutions v (of the system) and w (of the transposed system), which
+span the right and left (near-)kernels there. Method, stop rules and results:
 docs/cycles.md, section "Two-parameter continuation".
 """
 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import itertools
 import math
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
-import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
-from jax.custom_derivatives import SymbolicZero
 
-from .._exported import filter_jit
-from ..flow import flow_map
 from ..models import AbstractModel, ParameterError
 from . import _extended as ext
 from ..tracer import Advance, Problem, StepControl, trace
 from .continuation import Branch, ContinuationOptions, CycleBranch, continue_orbit
-from .floquet import monodromy_from_jacobian, multipliers_of
+from . import augmented
+from .augmented import CURVE_CLASSES, CurveType, Fold
+from .floquet import multipliers_of
 from .shooting import (PeriodicOrbit, ShootingOptions, angle_shift, device_params, orbit_sampled_velocity,
-                       orbit_samples_outside, return_residual, vector_field_at)
+                       orbit_samples_outside, vector_field_at)
 from .special import SpecialPoint, is_torus
 
+#: the special points a curve can start from (a branch point's curve is not supported)
 CURVE_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blowup", "reversal")
-#: the curve types with a scalar unknown after (λ1, λ2): κ (torus) or τ (reversal)
-_TRAILING = ("torus", "reversal")
 
 #: the flow-map accuracy of two-parameter work: re-verification at 1e-11 agrees to < 1e-6 (docs/cycles.md)
 CURVE_SHOOTING = ShootingOptions(rtol=1e-9, atol=1e-9, max_newton=8)
-#: a corrector iterate Z with |Z_i − Z_pred,i| > TRUST_RADIUS · (1 + |Z_pred,i|) for some i is
-#: diverging: it is not integrated (`_within_trust`)
-TRUST_RADIUS = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -131,181 +101,13 @@ def _finite(v):
     return None if v is None or not math.isfinite(v) else float(v)
 
 
-# ---------------------------------------------------------------- the augmented systems (compiled)
-
-def _n_extra(kind: str) -> int:
-    return {"fold": 2, "period_doubling": 2, "torus": 3, "period_blowup": 1, "reversal": 3}[kind]
-
-
-def _split(kind: str, Z, T_fixed):
-    """u, (λ1, λ2), κ of an extended vector Z."""
-    if kind == "period_blowup":
-        return jnp.concatenate([Z[:-2], T_fixed[None]]), Z[-2:], None
-    if kind in _TRAILING:
-        return Z[:-3], Z[-3:-1], Z[-1]
-    return Z[:-2], Z[-2:], None
-
-
-def _shooting(model, opts, fields, u, lam, args):
-    params, shift, ref, ref_direction = args[:4]
-    p = ext.with_value(ext.with_value(params, fields[0], lam[0]), fields[1], lam[1])
-    return return_residual(model, opts, u, p, shift, ref, ref_direction)
-
-
-def _matrices(kind, model, opts, fields, Z, args):
-    """F, F_u, the monodromy M, and the matrix A whose singularity the test detects."""
-    T_fixed = args[7]
-    u, lam, kappa = _split(kind, Z, T_fixed)
-    F = _shooting(model, opts, fields, u, lam, args)
-    Fu = jax.jacfwd(lambda u: _shooting(model, opts, fields, u, lam, args))(u)
-    d = model.dim
-    m = (u.shape[0] - 1) // d
-    eye = jnp.eye(d)
-    M = monodromy_from_jacobian(Fu, d)
-    if kind == "fold":
-        A = Fu
-    elif kind == "period_doubling":
-        A = Fu[:m * d, :m * d].at[(m - 1) * d:, :d].add(2.0 * eye)  # closure −I → +I
-    elif kind == "torus":
-        A = M @ M - 2.0 * kappa * M + eye
-    else:
-        A = Fu
-    return F, Fu, M, A
-
-
-def _bordered(A, B, C):
-    """Solve [A B; Cᵀ 0][V; G] = [0; I] (B, C: k columns); returns V, G and the
-    transposed system's W."""
-    k = B.shape[1]
-    K = jnp.block([[A, B], [C.T, jnp.zeros((k, k))]])
-    rhs = jnp.concatenate([jnp.zeros((A.shape[0], k)), jnp.eye(k)])
-    sol = jnp.linalg.solve(K, rhs)
-    solT = jnp.linalg.solve(K.T, rhs)
-    return sol[:-k], sol[-k:], solT[:-k]
-
-
-def _velocity_at(model, opts, fields, Z, args):
-    """v and v̇ at the time τ of a reversal vector Z, from the orbit's first segment start."""
-    u, lam, tau = _split("reversal", Z, args[7])
-    p = ext.with_value(ext.with_value(args[0], fields[0], lam[0]), fields[1], lam[1])
-    y = flow_map(model, p, u[:model.dim], tau, **opts.flow)
-    v, dv = jax.jvp(lambda y: model.velocity(y, p), (y,), (model.vector_field(0.0, y, p),))
-    return jnp.stack([v, dv])
-
-
-def _H(kind, model, opts, fields, Z, args):
-    if kind == "period_blowup":
-        u, lam, _ = _split(kind, Z, args[7])
-        return _shooting(model, opts, fields, u, lam, args)
-    if kind == "reversal":
-        u, lam, _ = _split(kind, Z, args[7])
-        return jnp.concatenate([_shooting(model, opts, fields, u, lam, args),
-                                _velocity_at(model, opts, fields, Z, args)])
-    if kind in ("fold", "period_doubling"):
-        return _H_scalar_border(kind, model, opts, fields, Z, args)
-    return _H_bordered(kind, model, opts, fields, Z, args)
-
-
-def _H_bordered(kind, model, opts, fields, Z, args):
-    """(F, g) with g from the bordered system; differentiated by forward mode through it."""
-    F, _, _, A = _matrices(kind, model, opts, fields, Z, args)
-    B, C, pick = args[4], args[5], args[6]
-    _, G, _ = _bordered(A, B, C)
-    g = G.ravel()[pick] if kind == "torus" else G[0]
-    return jnp.concatenate([F, g])
-
-
-@functools.partial(jax.custom_jvp, nondiff_argnums=(0, 1, 2, 3))
-def _H_scalar_border(kind, model, opts, fields, Z, args):
-    """`_H_bordered` for a scalar test function g (fold, period doubling), with its derivative
-    from the bordered system's identity instead of forward mode through the linear solve.
-
-    Differentiating [A B; Cᵀ 0][v; g] = [0; 1] along dZ and multiplying by the solution
-    [w; h] of the transposed system (Aᵀw + Ch = 0, Bᵀw = 1) gives
-
-        dg = −wᵀ (dA) v,
-
-    and (dA) v is one second-order directional derivative of the shooting map F (of
-    F_u v along dZ, v fixed). So a column of the Jacobian costs one such derivative
-    instead of dim·m + 1 of them (the whole F_u differentiated), the same numbers to
-    round-off: both are exact derivatives of the computed F."""
-    return _H_bordered(kind, model, opts, fields, Z, args)
-
-
-def _H_scalar_border_jvp(kind, model, opts, fields, primals, tangents):
-    Z, args = primals
-    dZ, dargs = tangents
-    if any(not isinstance(t, SymbolicZero) for t in jax.tree_util.tree_leaves(dargs)):
-        raise NotImplementedError("the fold / period-doubling system is differentiated in Z only")
-    if isinstance(dZ, SymbolicZero):
-        dZ = jnp.zeros_like(Z)
-    F, _, _, A = _matrices(kind, model, opts, fields, Z, args)
-    V, G, W = _bordered(A, args[4], args[5])
-    v, w = V[:, 0], W[:, 0]
-    direction = v if kind == "fold" else jnp.concatenate([v, jnp.zeros(1)])  # A omits the T column
-
-    def F_and_Fu_v(Z):
-        u, lam, _ = _split(kind, Z, args[7])
-        return jax.jvp(lambda u: _shooting(model, opts, fields, u, lam, args), (u,), (direction,))
-
-    _, (dF, dFu_v) = jax.jvp(F_and_Fu_v, (Z,), (dZ,))
-    dg = -jnp.dot(w, dFu_v[:v.size])  # the closure's +I of period doubling is constant
-    return jnp.concatenate([F, G[0]]), jnp.concatenate([dF, dg[None]])
-
-
-_H_scalar_border.defjvp(_H_scalar_border_jvp, symbolic_zeros=True)
-
-
-@filter_jit
-def _jacobian(kind, model, opts, fields, Z, args):
-    return jax.jacfwd(lambda Z: _H(kind, model, opts, fields, Z, args))(Z)
-
-
-@filter_jit
-def _info(kind, model, opts, fields, Z, args):
-    """At a point: the monodromy M, det F_u, V, G and W of the bordered system."""
-    F, Fu, M, A = _matrices(kind, model, opts, fields, Z, args)
-    V, G, W = _bordered(A, args[4], args[5])
-    return M, jnp.linalg.det(Fu), V, G, W, A
-
-
-def _within_trust(H, Z, Z_pred):
-    """H(Z), or a constant residual of 1e10 without evaluating H where Z is outside the trust
-    region around Z_pred (|Z_i − Z_pred,i| > TRUST_RADIUS · (1 + |Z_pred,i|) for some i, or Z
-    not finite). Such an iterate belongs to a diverging correction, which fails either way,
-    and integrating the flow there can cost seconds (periods and parameters of 1e40 take the
-    adaptive solver to its step limit); one such correction was a third of a curve's time."""
-    far = ~jnp.all(jnp.abs(Z - Z_pred) <= TRUST_RADIUS * (1.0 + jnp.abs(Z_pred)))
-    return jax.lax.cond(far, lambda Z: jnp.full(Z.size - 1, 1e10, dtype=Z.dtype), H, Z)
-
-
-@filter_jit
-def _correct(kind, model, opts, fields, chord: bool, Z_pred, tangent, args):
-    def fn(Z, args):
-        H = _within_trust(lambda Z: _H(kind, model, opts, fields, Z, args), Z, Z_pred)
-        return jnp.concatenate([H, jnp.dot(tangent, Z - Z_pred)[None]])
-
-    if chord:  # the Jacobian (second derivatives of the flow) once per correction, at Z_pred
-        solver = optx.Chord(rtol=opts.newton_tol, atol=opts.newton_tol)
-        max_steps = 3 * opts.max_newton
-    else:
-        solver = optx.Newton(rtol=opts.newton_tol, atol=opts.newton_tol)
-        max_steps = opts.max_newton
-    sol = optx.root_find(fn, solver, Z_pred, args, max_steps=max_steps, throw=False)
-    # the residual the termination test saw, at the iterate before the last step: evaluating
-    # fn once more at the result would cost a tenth of the correction, and no caller needs it
-    residual = jnp.max(jnp.abs(sol.state.f))
-    ok = (sol.result == optx.RESULTS.successful) & jnp.all(jnp.isfinite(sol.value))
-    return sol.value, ok, residual, sol.stats["num_steps"]
-
-
 # ---------------------------------------------------------------- one curve
 
 class _Curve(Problem):
     """One curve's continuation as the tracer follows it (`phasejax.tracer`): compiled
     pieces, borders, phase reference, and the other types' test functions along it."""
 
-    def __init__(self, model, params, kind, fields, winding, Z0, T_fixed, opts: CurveOptions):
+    def __init__(self, model, params, kind: CurveType, fields, winding, Z0, T_fixed, opts: CurveOptions):
         self.model, self.kind, self.fields, self.opts, self.sh = model, kind, fields, opts, opts.shooting
         self.params = device_params(params)
         self.shift = angle_shift(model, winding)
@@ -313,17 +115,12 @@ class _Curve(Problem):
         self.pick = jnp.asarray([0, 3])
         self.set_reference(Z0)
         self.B = self.C = jnp.zeros((1, 1))
-        if kind in ("fold", "period_doubling", "torus"):
-            k = 2 if kind == "torus" else 1
-            self.B = self.C = jnp.zeros((self._matrix_size(Z0), k))
+        k = kind.borders
+        if k:  # the first borders: the singular vectors of A's smallest singular values at the start
+            self.B = self.C = jnp.zeros((kind.matrix_size(Z0.size, model.dim), k))
             A = np.asarray(self.info(Z0)[5])
             U, _, Vt = np.linalg.svd(A)
             self.B, self.C = jnp.asarray(U[:, -k:]), jnp.asarray(Vt[-k:].T)
-
-    def _matrix_size(self, Z):
-        d = self.model.dim
-        n = Z.size - _n_extra(self.kind) + (1 if self.kind == "period_blowup" else 0)
-        return {"fold": n, "period_doubling": n - 1, "torus": d}[self.kind]
 
     def set_reference(self, Z):
         y0 = jnp.asarray(Z[:self.model.dim])
@@ -331,31 +128,30 @@ class _Curve(Problem):
         self.ref, self.ref_direction = y0, f / jnp.linalg.norm(f)
 
     def params_at(self, Z):
-        lam = Z[-3:-1] if self.kind in _TRAILING else Z[-2:]
+        lam = self.kind.lam_slice(Z)
         # numpy scalars: `jnp.asarray` of a float costs ~50 µs, and this runs at every evaluation
         return ext.with_value(ext.with_value(self.params, self.fields[0], np.asarray(float(lam[0]))),
                               self.fields[1], np.asarray(float(lam[1])))
 
     def lam(self, Z):
-        return (Z[-3:-1] if self.kind in _TRAILING else Z[-2:]).astype(float)
+        return self.kind.lam_slice(Z).astype(float)
 
     def period(self, Z):
-        return float(self.T_fixed) if self.kind == "period_blowup" else float(Z[self.model.dim * self.m(Z)])
-
-    def m(self, Z):
-        md = Z.size - 2 if self.kind == "period_blowup" else Z.size - _n_extra(self.kind) - 1
-        return md // self.model.dim
+        if self.kind.fixed_period:
+            return float(self.T_fixed)
+        return float(Z[self.model.dim * self.kind.segments(Z.size, self.model.dim)])
 
     def args(self):
         return (self.params, self.shift, self.ref, self.ref_direction, self.B, self.C, self.pick, self.T_fixed)
 
     def correct(self, Z_from, Z_pred, normal):
-        Z, ok, _, steps = _correct(self.kind, self.model, self.sh, self.fields, self.opts.chord, jnp.asarray(Z_pred),
-                                   jnp.asarray(normal), self.args())
+        Z, ok, _, steps = augmented.correct(self.kind, self.model, self.sh, self.fields, self.opts.chord,
+                                            jnp.asarray(Z_pred), jnp.asarray(normal), self.args())
         return np.asarray(Z), bool(ok), int(steps)
 
     def jacobian(self, Z):
-        return np.asarray(_jacobian(self.kind, self.model, self.sh, self.fields, jnp.asarray(Z), self.args()))
+        return np.asarray(augmented.jacobian(self.kind, self.model, self.sh, self.fields, jnp.asarray(Z),
+                                             self.args()))
 
     def tangent(self, Z, previous):
         t, _ = ext.tangent_from(self.jacobian(Z), previous)
@@ -365,24 +161,20 @@ class _Curve(Problem):
         return self.period(Z) > 0 and bool(np.all(np.isfinite(t)))
 
     def info(self, Z):
-        if self.kind in ("period_blowup", "reversal"):  # no borders: the fold system's matrices give M, det F_u
-            u, lam, _ = _split(self.kind, jnp.asarray(Z), self.T_fixed)
+        if not self.kind.borders:  # the fold system's matrices give M and det F_u
+            u, lam, _ = self.kind.split(jnp.asarray(Z), self.T_fixed)
             args = self.args()[:4] + (jnp.zeros((u.size, 1)), jnp.zeros((u.size, 1)), self.pick, self.T_fixed)
-            return _info("fold", self.model, self.sh, self.fields, jnp.concatenate([u, lam]), args)
-        return _info(self.kind, self.model, self.sh, self.fields, jnp.asarray(Z), self.args())
+            return augmented.info(CURVE_CLASSES["fold"], self.model, self.sh, self.fields, jnp.concatenate([u, lam]),
+                                  args)
+        return augmented.info(self.kind, self.model, self.sh, self.fields, jnp.asarray(Z), self.args())
 
     def refresh(self, Z, info=None):
         """New borders from the bordered solutions at Z, and Z's orbit as the phase reference."""
         self.set_reference(Z)
-        if self.kind in ("period_blowup", "reversal"):
+        if not self.kind.borders:
             return
         M, _, V, _, W, _ = info if info is not None else self.info(Z)
-        if self.kind == "torus":
-            self.C = jnp.asarray(np.linalg.qr(np.asarray(V))[0])
-            self.B = jnp.asarray(np.linalg.qr(np.asarray(W))[0])
-        else:
-            self.C = jnp.asarray(np.asarray(V) / np.linalg.norm(V))
-            self.B = jnp.asarray(np.asarray(W) / np.linalg.norm(W))
+        self.B, self.C = self.kind.new_borders(V, W)
 
     def choose_pick(self, Z):
         """The two entries of G whose rows make [DH; tᵀ] best conditioned (torus)."""
@@ -406,11 +198,10 @@ class _Curve(Problem):
         return out, fl
 
     def outside(self, Z):
-        u = np.asarray(_split(self.kind, Z, np.float64(self.T_fixed))[0])  # numpy: no dispatch per slice
+        u = np.asarray(self.kind.split(Z, np.float64(self.T_fixed))[0])  # numpy: no dispatch per slice
         orbit = PeriodicOrbit(u[:self.model.dim], float(u[-1]), 0, u[:-1].reshape(-1, self.model.dim), True, 0.0,
                               0, None)
         return orbit_samples_outside(self.model, self.params_at(Z), orbit, 32, self.sh)[1]
-
 
     def begin(self, Z0, box, max_period) -> None:
         """Set up a direction from Z0: borders and phase reference at Z0, its test functions."""
@@ -418,7 +209,7 @@ class _Curve(Problem):
         self.refresh(Z0, info0)
         self._tests_prev, _ = self.tests(Z0, info0)
         self._projection_prev = None
-        self._lam_index = (Z0.size - 3, Z0.size - 2) if self.kind in _TRAILING else (Z0.size - 2, Z0.size - 1)
+        self._lam_index = self.kind.lam_indices(Z0.size)
         self.bounded = tuple((k, float(lo), float(hi)) for k, (lo, hi) in zip(self._lam_index, box))
         self.grow_below = 6 if self.opts.chord else 3
         self.max_period = max_period
@@ -432,26 +223,23 @@ class _Curve(Problem):
         where = {self.fields[0]: float(0.5 * (lam_old[0] + lam_new[0])),
                  self.fields[1]: float(0.5 * (lam_old[1] + lam_new[1]))}
         met = []
-        for kind, value in tests.items():
-            if kind == self.kind or (self.kind, kind) == ("fold", "fold_or_branch_point") \
-                    or self.kind in ("period_blowup", "reversal"):
+        for test, value in tests.items():
+            if self.kind.skips(test):
                 continue
-            if np.sign(value) != np.sign(self._tests_prev[kind]):
-                if kind == "torus" and not is_torus(_FakePoint(fl)):
+            if np.sign(value) != np.sign(self._tests_prev[test]):
+                if test == "torus" and not is_torus(_FakePoint(fl)):
                     continue
-                met.append({"type": kind, **where})
+                met.append({"type": test, **where})
         projection = np.array([t[self._lam_index[0]], t[self._lam_index[1]]])
         projection /= max(np.linalg.norm(projection), 1e-300)
-        if self.kind == "fold" and self._projection_prev is not None \
+        if isinstance(self.kind, Fold) and self._projection_prev is not None \
                 and float(np.dot(projection, self._projection_prev)) < 0.0:
             met.append({"type": "cusp", **where})  # the (λ1, λ2) projection reverses: a cusp of the fold curve
         self._projection_prev = projection
         self._tests_prev = tests
         self.refresh(Z, info)
-        stop = None
-        if self.kind == "torus" and abs(float(Z[-1])) >= 1.0:
-            stop = "strong_resonance"
-        elif self.max_period is not None and self.period(Z) > self.max_period:
+        stop = self.kind.stop(Z)
+        if stop is None and self.max_period is not None and self.period(Z) > self.max_period:
             stop = "period_blowup"
         return Advance(Z, met, stop_after=stop)
 
@@ -472,28 +260,14 @@ class _FakePoint:
         self.multipliers, self.trivial = fl.multipliers, fl.trivial
 
 
-def _origin_Z(model, point: SpecialPoint, value2: float, kind: str, n_segments: int):
-    """Z at the origin from the special point's X = (u, λ1) (or its state and period)."""
+def _origin_Z(model, point: SpecialPoint, value2: float, kind: CurveType, n_segments: int):
+    """Z at the origin from the special point's X = (u, λ1) (or its state and period), and T there."""
     X = point.X if point.X is not None else np.concatenate([np.asarray(point.state, dtype=float),
                                                              [point.period, point.value]])
     X = np.asarray(X, dtype=float)
     if (X.size - 2) // model.dim != n_segments:
         raise ParameterError("n_segments", (X.size - 2) // model.dim, f"{n_segments} (as in the options)")
-    if kind == "period_blowup":
-        return np.concatenate([X[:-2], [X[-1], value2]]), float(X[-2])
-    Z = np.concatenate([X, [value2]])
-    if kind == "reversal":
-        return np.append(Z, float(point.time)), float(X[-2])
-    if kind == "torus":
-        mu = np.delete(point.multipliers, _trivial_index(point.multipliers))
-        pair = [z for z in mu if z.imag > 0]
-        z = min(pair, key=lambda z: abs(abs(z) - 1.0)) if pair else mu[np.argmin(np.abs(np.abs(mu) - 1.0))]
-        Z = np.append(Z, float(np.real(z) / abs(z)))
-    return Z, float(X[-2])
-
-
-def _trivial_index(mu):
-    return int(np.argmin(np.abs(np.asarray(mu) - 1.0)))
+    return kind.start(X, point, value2), float(X[-2])
 
 
 def _failed(kind, label, fields, origin, reason, bounds_stability, stable_label, winding=0, value2=math.nan):
@@ -539,15 +313,15 @@ def continue_special_point(model: AbstractModel, params, branch: Branch, point: 
                        value2)
     if not (box[1][0] <= value2 <= box[1][1]):
         raise ParameterError("bounds2", list(bounds2), f"an interval containing {second} = {value2}")
-    Z0, T0 = _origin_Z(model, point, value2, kind, options.shooting.n_segments)
-    curve = _Curve(model, params, kind, fields, winding, Z0, T0, options)
-    max_period = None if kind == "period_blowup" else \
+    curve_type = CURVE_CLASSES[kind]
+    Z0, T0 = _origin_Z(model, point, value2, curve_type, options.shooting.n_segments)
+    curve = _Curve(model, params, curve_type, fields, winding, Z0, T0, options)
+    max_period = None if curve_type.fixed_period else \
         (options.max_period if options.max_period is not None else 10.0 * T0)
     # first correction at fixed λ2, from the one-parameter point
-    k2 = Z0.size - 2 if kind in _TRAILING else Z0.size - 1
     e2 = np.zeros(Z0.size)
-    e2[k2] = 1.0
-    if kind == "torus":
+    e2[curve_type.lam_indices(Z0.size)[1]] = 1.0
+    if curve_type.borders == 2:  # the two entries of G that the torus system keeps
         curve.choose_pick(Z0)
     Z, ok, _ = curve.correct(Z0, Z0, e2)
     if not ok:
@@ -749,8 +523,8 @@ def relocate(model: AbstractModel, params, curve: SpecialCurve, index: int, *, d
     kind = curve.type
     if kind in ("period_blowup", "reversal"):
         raise ParameterError("type", kind, "fold, period_doubling or torus")
-    n_extra = _n_extra(kind)
-    X = np.asarray(Z[:-(n_extra - 1)] if kind == "torus" else Z[:-1], dtype=float)  # (u, λ1)
+    n_extra = CURVE_CLASSES[kind].n_extra
+    X = np.asarray(Z[:-(n_extra - 1)], dtype=float)  # (u, λ1)
     p2 = params.replace(**{second: float(Z[-n_extra + 1])}).validate()
     options = options if options is not None else ContinuationOptions(ds=delta, ds_max=2 * delta, max_steps=30)
     sh = options.shooting
