@@ -290,7 +290,7 @@ class TileStore:
     def write_tile(self, tile: int, region: slice, data: dict[str, np.ndarray], registry: dict) -> None:
         """Write one tile's arrays (name -> values over the region, in the stored
         variable's dimensions) into their region, then mark the tile done."""
-        faults.step(f"tile {tile}: write chunks")
+        faults.step(f"tile {tile}: write chunks", str(self.path))
         stored = self._lazy()
         xr.Dataset({name: (stored[name].dims, values) for name, values in data.items()}).to_zarr(
             self.path, region={self.tile_dim: region}, consolidated=False, write_empty_chunks=True)
