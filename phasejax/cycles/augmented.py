@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from typing import ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import jax
@@ -45,10 +45,22 @@ from .shooting import return_residual
 TRUST_RADIUS = 1.0
 
 
-def _shooting(model, opts, fields, u, lam, args):
-    params, shift, ref, ref_direction = args[:4]
-    p = ext.with_value(ext.with_value(params, fields[0], lam[0]), fields[1], lam[1])
-    return return_residual(model, opts, u, p, shift, ref, ref_direction)
+class CurveArgs(NamedTuple):
+    """The data a curve's compiled functions take besides Z (a pytree: traced, not static)."""
+
+    params: Any  # the parameters, with the two continued fields overwritten from Z
+    shift: Any  # the angle shift of the orbit's winding
+    ref: Any  # the phase condition's reference state and direction
+    ref_direction: Any
+    B: Any  # the bordering vectors (k columns; 1 × 1 zeros where the type has none)
+    C: Any
+    pick: Any  # the two entries of G the torus system keeps
+    T_fixed: Any  # the period held fixed (period blowup)
+
+
+def _shooting(model, opts, fields, u, lam, args: CurveArgs):
+    p = ext.with_value(ext.with_value(args.params, fields[0], lam[0]), fields[1], lam[1])
+    return return_residual(model, opts, u, p, args.shift, args.ref, args.ref_direction)
 
 
 def _bordered(A, B, C):
@@ -108,7 +120,7 @@ class CurveType:
 
     def residual(self, model, opts, fields, Z, args):
         """H(Z)."""
-        u, lam, _ = self.split(Z, args[7])
+        u, lam, _ = self.split(Z, args.T_fixed)
         return _shooting(model, opts, fields, u, lam, args)
 
     def skips(self, test: str) -> bool:
@@ -222,7 +234,7 @@ def trivial_index(mu) -> int:
 
 def _matrices(kind: CurveType, model, opts, fields, Z, args):
     """F, F_u, the monodromy M, and the matrix A whose singularity the test detects."""
-    u, lam, kappa = kind.split(Z, args[7])
+    u, lam, kappa = kind.split(Z, args.T_fixed)
     F = _shooting(model, opts, fields, u, lam, args)
     Fu = jax.jacfwd(lambda u: _shooting(model, opts, fields, u, lam, args))(u)
     d = model.dim
@@ -233,8 +245,8 @@ def _matrices(kind: CurveType, model, opts, fields, Z, args):
 
 def _velocity_at(kind: CurveType, model, opts, fields, Z, args):
     """v and v̇ at the time τ of a reversal vector Z, from the orbit's first segment start."""
-    u, lam, tau = kind.split(Z, args[7])
-    p = ext.with_value(ext.with_value(args[0], fields[0], lam[0]), fields[1], lam[1])
+    u, lam, tau = kind.split(Z, args.T_fixed)
+    p = ext.with_value(ext.with_value(args.params, fields[0], lam[0]), fields[1], lam[1])
     y = flow_map(model, p, u[:model.dim], tau, **opts.flow)
     v, dv = jax.jvp(lambda y: model.velocity(y, p), (y,), (model.vector_field(0.0, y, p),))
     return jnp.stack([v, dv])
@@ -243,9 +255,8 @@ def _velocity_at(kind: CurveType, model, opts, fields, Z, args):
 def _H_bordered(kind: CurveType, model, opts, fields, Z, args):
     """(F, g) with g from the bordered system; differentiated by forward mode through it."""
     F, _, _, A = _matrices(kind, model, opts, fields, Z, args)
-    B, C, pick = args[4], args[5], args[6]
-    _, G, _ = _bordered(A, B, C)
-    return jnp.concatenate([F, kind.test_value(G, pick)])
+    _, G, _ = _bordered(A, args.B, args.C)
+    return jnp.concatenate([F, kind.test_value(G, args.pick)])
 
 
 @functools.partial(jax.custom_jvp, nondiff_argnums=(0, 1, 2, 3))
@@ -273,12 +284,12 @@ def _H_scalar_border_jvp(kind, model, opts, fields, primals, tangents):
     if isinstance(dZ, SymbolicZero):
         dZ = jnp.zeros_like(Z)
     F, _, _, A = _matrices(kind, model, opts, fields, Z, args)
-    V, G, W = _bordered(A, args[4], args[5])
+    V, G, W = _bordered(A, args.B, args.C)
     v, w = V[:, 0], W[:, 0]
     direction = v if v.size == Z.size - kind.n_extra else jnp.concatenate([v, jnp.zeros(1)])  # A may omit T
 
     def F_and_Fu_v(Z):
-        u, lam, _ = kind.split(Z, args[7])
+        u, lam, _ = kind.split(Z, args.T_fixed)
         return jax.jvp(lambda u: _shooting(model, opts, fields, u, lam, args), (u,), (direction,))
 
     _, (dF, dFu_v) = jax.jvp(F_and_Fu_v, (Z,), (dZ,))
@@ -298,7 +309,7 @@ def jacobian(kind: CurveType, model, opts, fields, Z, args):
 def info(kind: CurveType, model, opts, fields, Z, args):
     """At a point: the monodromy M, det F_u, V, G and W of the bordered system, and A."""
     F, Fu, M, A = _matrices(kind, model, opts, fields, Z, args)
-    V, G, W = _bordered(A, args[4], args[5])
+    V, G, W = _bordered(A, args.B, args.C)
     return M, jnp.linalg.det(Fu), V, G, W, A
 
 

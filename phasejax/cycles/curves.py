@@ -33,7 +33,7 @@ from . import _extended as ext
 from ..tracer import Advance, Problem, StepControl, trace
 from .continuation import Branch, ContinuationOptions, CycleBranch, continue_orbit
 from . import augmented
-from .augmented import CURVE_CLASSES, CurveType, Fold
+from .augmented import CURVE_CLASSES, CurveArgs, CurveType, Fold
 from .floquet import multipliers_of
 from .shooting import (PeriodicOrbit, ShootingOptions, angle_shift, device_params, orbit_sampled_velocity,
                        orbit_samples_outside, vector_field_at)
@@ -141,8 +141,9 @@ class _Curve(Problem):
             return float(self.T_fixed)
         return float(Z[self.model.dim * self.kind.segments(Z.size, self.model.dim)])
 
-    def args(self):
-        return (self.params, self.shift, self.ref, self.ref_direction, self.B, self.C, self.pick, self.T_fixed)
+    def args(self) -> CurveArgs:
+        return CurveArgs(self.params, self.shift, self.ref, self.ref_direction, self.B, self.C, self.pick,
+                         self.T_fixed)
 
     def correct(self, Z_from, Z_pred, normal):
         Z, ok, _, steps = augmented.correct(self.kind, self.model, self.sh, self.fields, self.opts.chord,
@@ -163,7 +164,7 @@ class _Curve(Problem):
     def info(self, Z):
         if not self.kind.borders:  # the fold system's matrices give M and det F_u
             u, lam, _ = self.kind.split(jnp.asarray(Z), self.T_fixed)
-            args = self.args()[:4] + (jnp.zeros((u.size, 1)), jnp.zeros((u.size, 1)), self.pick, self.T_fixed)
+            args = self.args()._replace(B=jnp.zeros((u.size, 1)), C=jnp.zeros((u.size, 1)))
             return augmented.info(CURVE_CLASSES["fold"], self.model, self.sh, self.fields, jnp.concatenate([u, lam]),
                                   args)
         return augmented.info(self.kind, self.model, self.sh, self.fields, jnp.asarray(Z), self.args())
