@@ -361,7 +361,8 @@ def _every_write_step(tmp_path, job_file) -> list[tuple[str, int]]:
 
 
 @pytest.mark.parametrize("every", [False, pytest.param(True, marks=[pytest.mark.slow, pytest.mark.skipif(
-    not NIGHTLY, reason="two runs per write step, ~940 runs, over half an hour: PHASEJAX_NIGHTLY=1")])], ids=["kinds", "every"])
+    not NIGHTLY, reason="two runs per write step, ~940 runs, over half an hour: PHASEJAX_NIGHTLY=1")])],
+    ids=["kinds", "every"])
 def test_a_full_disk_at_every_kind_of_write_step_resumes_to_the_identical_dataset(reference, tmp_path, capsys,
                                                                                   monkeypatch, every):
     from phasejax.cli import main
