@@ -168,7 +168,7 @@ def _scaled_step(h, scale):
     return scale * h
 
 
-def _rk_step(f, y, h, tableau: ButcherTableau, rows: bool, k1=None):
+def rk_step(f, y, h, tableau: ButcherTableau, rows: bool, k1=None):
     """One explicit Runge–Kutta step of `tableau` from y, unrolled over its static
     coefficients; `f` gives the rates at a state. `rows`: the state is a tuple
     of (n,) rows (the batched kernel's structure of arrays), else one array.
@@ -330,7 +330,7 @@ class RungeKutta(AbstractEngine):
             too_long = ~(wanted <= max_steps)  # also NaN
             n = jnp.where(too_long, 1, jnp.maximum(1, wanted)).astype(jnp.int32)
             h = duration / n
-            stepped = jax.lax.fori_loop(0, n, lambda _, y: _rk_step(f, y, h, tableau, rows=False), y)
+            stepped = jax.lax.fori_loop(0, n, lambda _, y: rk_step(f, y, h, tableau, rows=False), y)
             return jnp.where(too_long, jnp.nan, stepped)
 
         def finite(y):
@@ -489,7 +489,7 @@ def _rk_kernel(model: AbstractModel, tableau: ButcherTableau, n_window: int, bou
 
     def step(_, carry):
         u, status, steps = carry
-        new = _rk_step(f, u, dt, tableau, rows=True)
+        new = rk_step(f, u, dt, tableau, rows=True)
         alive = status == Status.OK
         off = model.outside_domain_rows(new, params)
         largest = functools.reduce(jnp.maximum, [jnp.abs(new[i]) for i in unbounded])

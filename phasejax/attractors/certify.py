@@ -232,13 +232,13 @@ def _mirrored(model, cert: Certificate, twin_state: np.ndarray, mirrors) -> Cert
     """The certificate of a mirror twin from its partner's: the mirror image of the refined orbit,
     same period and multipliers, opposite winding; None when no mirror map takes the orbit to
     the twin's sampled state (then the twin is shot itself)."""
-    from .group import _apply
+    from .group import map_states
 
     if cert.orbit is None or cert.samples is None:
         return None
     target = np.asarray(twin_state)
     for mirror in mirrors:
-        images = _apply(mirror, cert.samples)
+        images = map_states(mirror, cert.samples)
         if _passes_near(model, images, target, slack=0.05):
             state = np.asarray(mirror(jnp.asarray(cert.state)))
             orbit = dataclasses.replace(cert.orbit, state=state, segments=state[None], winding=-cert.orbit.winding)

@@ -38,7 +38,7 @@ def _compiled(state_map):
     return jax.jit(jax.vmap(state_map))
 
 
-def _apply(state_map, ys: np.ndarray) -> np.ndarray:
+def map_states(state_map, ys: np.ndarray) -> np.ndarray:
     """state_map on every row; rows padded to a fixed count so one compile serves all orbits."""
     n = len(ys)
     padded = np.concatenate([ys, np.repeat(ys[-1:], MAX_ORBIT_POINTS - n, axis=0)]) if n < MAX_ORBIT_POINTS else ys
@@ -89,7 +89,7 @@ def _spacing(model: AbstractModel, orbit: np.ndarray) -> float:
 
 def _images(model: AbstractModel, orbit: np.ndarray, maps) -> _OrbitImages:
     orbit = _thin(orbit)
-    return _OrbitImages([embed(model, _apply(g, orbit)) for g in maps], _spacing(model, orbit))
+    return _OrbitImages([embed(model, map_states(g, orbit)) for g in maps], _spacing(model, orbit))
 
 
 def _hausdorff(za: np.ndarray, zb: np.ndarray) -> float:
@@ -224,7 +224,7 @@ def group_records(model: AbstractModel, mapped, cells: list[np.ndarray], orbit_s
         again = []
         for (c, members), lead in zip(pending, leads):
             orbit = orbits[lead] if mapped.kinds[lead].is_periodic else r.state[lead][None]
-            images = _OrbitImages([embed(model, _apply(g, orbit)) for g in maps],
+            images = _OrbitImages([embed(model, map_states(g, orbit)) for g in maps],
                                   _spacing(model, orbit) if len(orbit) > 1 else 0.0)
             inside = np.zeros(len(members), dtype=bool)
             inside[0] = True
@@ -267,8 +267,8 @@ def symmetry_classes(model: AbstractModel, reps: list[Outcome],
                     continue
                 if a.features.orbit is None or b.features.orbit is None:
                     continue
-                # thin before mapping: `_apply` is compiled for orbits of at most MAX_ORBIT_POINTS
-                image, orbit = _apply(mirror, _thin(a.features.orbit)), b.features.orbit
+                # thin before mapping: `map_states` is compiled for orbits of at most MAX_ORBIT_POINTS
+                image, orbit = map_states(mirror, _thin(a.features.orbit)), b.features.orbit
                 if orbit_distance(model, image, orbit, maps) <= options.orbit_tol + _spacing(model, orbit):
                     classes[j] = classes[i]
     # renumber 0, 1, 2, ... in order of first appearance

@@ -63,7 +63,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..flow import RungeKutta, Status, _rk_step, host_devices
+from ..flow import RungeKutta, Status, host_devices, rk_step
 from ..models import AbstractModel
 from .detect import VELOCITY_TOL
 #: an orbit whose actuator range is below this fraction of its range J periods earlier is still shrinking
@@ -266,7 +266,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         rest, unchanged within a block."""
         u, fu, params = h["u"], h["fu"], cold["params"]
         alive = (h["status"] == Status.OK) & (cold["traj"] >= 0)
-        new = _rk_step(lambda v: rates(v, params), u, dt, s.engine.tableau, rows=True, k1=fu)
+        new = rk_step(lambda v: rates(v, params), u, dt, s.engine.tableau, rows=True, k1=fu)
         fnew = rates(new, params)
         off = model.outside_domain_rows(new, params)
         largest = functools.reduce(jnp.maximum, [jnp.abs(new[i]) for i in unbounded])
