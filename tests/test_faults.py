@@ -180,6 +180,10 @@ def test_edited_attributes_are_refused(finished):
     _edit(finished, registry="{not json")
     with pytest.raises(ConfigError, match="damaged"):
         run_job(parse_job(JOB), finished.parent, log=lambda _: None)
+    for junk in ("[1]", "{not json", 3):  # the resume's fingerprint: damage, not a crash
+        _edit(finished, registry=attrs["registry"], fingerprint=junk)
+        with pytest.raises(ConfigError, match="attribute 'fingerprint' unreadable"):
+            run_job(parse_job(JOB), finished.parent, log=lambda _: None)
 
 
 @pytest.mark.parametrize("file,text", [("n_r/.zarray", "{not json"), ("label/.zattrs", "[1]"),

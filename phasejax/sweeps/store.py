@@ -235,9 +235,12 @@ class TileStore:
         if differences:
             more = f" (and {len(differences) - 3} more)" if len(differences) > 3 else ""
             raise ConfigError(f"{path} holds the result of a different job config ({'; '.join(differences[:3])}"
-                              f"{more}): remove it, or write this job elsewhere with --out")
+                              f"{more}): rerun with --restart to compute it afresh, or write this job elsewhere "
+                              "with --out")
         try:
             stored_print = json.loads(attrs.get("fingerprint", "{}"))
+            if not isinstance(stored_print, dict):
+                raise ValueError("not a JSON object")
         except (TypeError, ValueError):
             raise _damaged(path, "attribute 'fingerprint' unreadable") from None
         changed = [(FINGERPRINT_NAMES.get(name, name), _short(stored_print.get(name)), _short(value))
