@@ -38,9 +38,8 @@ def estimate(job) -> dict:
         cells = 1
         trajectories = ic.x.linspace[2] * ic.y.linspace[2]
     # a job's search is fixed-step (the config refuses an adaptive engine there)
-    rate = RK4_RATE.get(job.model, min(RK4_RATE.values()))
     steps = trajectories * mapping.max_time / mapping.solver.dt
-    parts = {"integration": steps / rate}
+    parts = {"integration": steps / _rate(job.model)}
     if job.certify:
         parts["certification"] = cells * CERTIFY_S_PER_CELL if job.kind == "phase_diagram" else 60.0
     borders = getattr(job, "borders", None)
@@ -62,8 +61,13 @@ def search_estimate(model_name: str, dim: int, n: int, max_time: float, dt: floa
     """{'seconds', 'bytes'}: the worst case of one attractor search of n trajectories (every
     one running its whole max_time at the conservative RK4 rate; `model_name` a registered
     model's, else the slowest rate)."""
-    rate = RK4_RATE.get(model_name, min(RK4_RATE.values()))
-    return {"seconds": n * max_time / dt / rate, "bytes": n * (BYTES_PER_TRAJECTORY + BYTES_PER_COORDINATE * dim)}
+    return {"seconds": n * max_time / dt / _rate(model_name),
+            "bytes": n * (BYTES_PER_TRAJECTORY + BYTES_PER_COORDINATE * dim)}
+
+
+def _rate(model_name: str) -> float:
+    """RK4 trajectory-steps per second of a registered model; the slowest rate for any other."""
+    return RK4_RATE.get(model_name, min(RK4_RATE.values()))
 
 
 def memory_limit() -> int:
