@@ -98,10 +98,10 @@ class _HopfCurve(Problem):
 
     grow_below = math.inf  # the step grows after every success
 
-    def __init__(self, system, params, v_ref, w_ref, a_range, log_eps_range, step):
+    def __init__(self, system, params, v_ref, w_ref, a_range, log_eps_range):
         self.system, self.params = system, params
         self.v_ref, self.w_ref = v_ref, w_ref
-        self.a_range, self.log_eps_range, self.step = a_range, log_eps_range, step
+        self.a_range, self.log_eps_range = a_range, log_eps_range
 
     def predict(self, z, t, h):
         norm = np.linalg.norm(t[-2:])
@@ -143,7 +143,7 @@ class _HopfCurve(Problem):
 
 def _trace(system, params, z0, v_ref, w_ref, direction, a_range, log_eps_range, step, max_points):
     """Points from z0 (excluded) in one direction; True as second value if the curve closed."""
-    curve = _HopfCurve(system, params, v_ref, w_ref, a_range, log_eps_range, step)
+    curve = _HopfCurve(system, params, v_ref, w_ref, a_range, log_eps_range)
     t = direction * _tangent(system, params, z0, v_ref, w_ref)
     control = StepControl(step, 1e-4 * step, step, max_points, max_turn=None)
     points, _, reason = trace(curve, z0, z0, t, control)
