@@ -68,7 +68,8 @@ import numpy as np
 
 from ._exported import filter_jit
 from ._display import html_table, value_text
-from .models._base import AbstractModel, AbstractParams, ParameterError
+from .errors import ParameterError, check_value
+from .models._base import AbstractModel, AbstractParams
 
 
 class Status(enum.IntEnum):
@@ -81,11 +82,6 @@ class Status(enum.IntEnum):
     @property
     def label(self) -> str:
         return self.name.lower()
-
-
-def _check_finite_positive(name, value):
-    if not (math.isfinite(value) and value > 0):
-        raise ParameterError(name, value, "finite and > 0")
 
 
 # -- Butcher tableaus: a fixed-step explicit Runge–Kutta method as data ---------
@@ -232,7 +228,7 @@ class AbstractEngine(abc.ABC):
 
     def __post_init__(self):
         for name in ("dt", "divergence_bound"):
-            _check_finite_positive(name, getattr(self, name))
+            check_value(name, getattr(self, name))
         if self.max_steps < 1:
             raise ParameterError("max_steps", self.max_steps, "an integer >= 1")
 
@@ -409,7 +405,7 @@ def Solver(method: str = "rk4", *, dt: float = 0.01, rtol: float = 1e-8, atol: f
     (`renorm_every` unused). For another diffrax solver or controller build
     `Diffrax(solver=..., controller=...)` directly."""
     for name, value in (("rtol", rtol), ("atol", atol)):  # checked for every method, as a job file's are
-        _check_finite_positive(name, value)
+        check_value(name, value)
     if method in TABLEAUS:
         return RungeKutta(tableau=TABLEAUS[method], dt=dt, max_steps=max_steps, divergence_bound=divergence_bound,
                           renorm_every=renorm_every)
@@ -614,15 +610,14 @@ def check_run(model: AbstractModel, y0, t0: float, t1: float, window: float | No
         raise ParameterError(
             "y0", f"shape {y0.shape}", f"shape (..., {model.dim}) with state ({', '.join(model.state_names)})"
         )
-    if not np.all(np.isfinite(y0)):
-        raise ParameterError("y0", y0[~np.isfinite(y0)].flat[0].item(), "finite numbers")
+    check_value("y0", y0, "any")
     if not (math.isfinite(t0) and math.isfinite(t1) and t1 > t0):
         raise ParameterError("t1", t1, f"finite and > t0 = {t0}")
     n_window = 0
     if window is not None:
         if not (math.isfinite(window) and 0 < window <= t1 - t0):
             raise ParameterError("window", window, f"> 0 and <= t1 - t0 = {t1 - t0}")
-        _check_finite_positive("save_dt", save_dt)
+        check_value("save_dt", save_dt)
         if not window / save_dt <= MAX_WINDOW_SAMPLES:  # a save_dt of 1e-300 overflowed int() here
             raise ParameterError("save_dt", save_dt, f">= window / {MAX_WINDOW_SAMPLES:.0e} = "
                                                      f"{window / MAX_WINDOW_SAMPLES:g} (at most that many samples)")

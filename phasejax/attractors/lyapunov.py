@@ -27,7 +27,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..models import AbstractModel, ParameterError
+from ..errors import ParameterError, check_value
+from ..models import AbstractModel
 
 
 @dataclasses.dataclass(frozen=True)
@@ -90,10 +91,8 @@ def lyapunov_spectrum(model: AbstractModel, params, state, *, time: float = 2000
     if not 1 <= k <= model.dim:
         raise ParameterError("k", k, f"an integer from 1 to {model.dim}")
     for name, value in (("time", time), ("dt", dt), ("reorthonormalise", reorthonormalise)):
-        if not (math.isfinite(value) and value > 0):
-            raise ParameterError(name, value, "a finite number > 0")
-    if not (math.isfinite(transient) and transient >= 0):
-        raise ParameterError("transient", transient, "a finite number >= 0")
+        check_value(name, value)
+    check_value("transient", transient, ">=0")
     steps_per_block = max(1, int(round(reorthonormalise / dt)))
     block_time = steps_per_block * dt
     jp = jax.tree_util.tree_map(jnp.asarray, params)

@@ -13,7 +13,6 @@ largest-Lyapunov-exponent estimate (two nearby copies, renormalised every
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import equinox as eqx
@@ -22,7 +21,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..flow import AbstractEngine, RungeKutta, Status, flow_map, integrate, padded_take
-from ..models import AbstractModel, ParameterError
+from ..errors import ParameterError, check_value
+from ..models import AbstractModel
 from .classify import Outcome
 from .detect import VELOCITY_TOL, Features, orbit_mean_velocity
 from .kinds import Kind
@@ -50,9 +50,7 @@ class GroupingOptions:
 
     def __post_init__(self):
         for name in ("feature_tol", "orbit_tol", "fast_match", "irregular_tol"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ParameterError(name, value, "a finite number > 0")
+            check_value(name, getattr(self, name), scalar=True)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -87,9 +85,7 @@ class MappingOptions:
     def __post_init__(self):
         for name in ("t_transient", "window", "save_dt", "max_time", "settle_tol", "hysteresis",
                      "lyapunov_time", "lyapunov_segment", "lyapunov_tol"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ParameterError(name, value, "a finite number > 0")
+            check_value(name, getattr(self, name), scalar=True)
         if self.t_transient + self.window > self.max_time:
             raise ParameterError("max_time", self.max_time,
                                  f">= t_transient + window = {self.t_transient + self.window}")

@@ -40,7 +40,8 @@ import optimistix as optx
 from .._exported import filter_jit
 from .._display import html_table, value_text
 from ..flow import Solver, flow_map
-from ..models import AbstractModel, ParameterError
+from ..errors import ParameterError, check_value
+from ..models import AbstractModel
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,9 +64,7 @@ class ShootingOptions:
         if self.n_segments < 1:
             raise ParameterError("n_segments", self.n_segments, "an integer >= 1")
         for name in ("rtol", "atol", "newton_tol", "dt"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ParameterError(name, value, "finite and > 0")
+            check_value(name, getattr(self, name))
 
     @property
     def flow(self) -> dict:
@@ -207,10 +206,8 @@ def shoot_batch(model: AbstractModel, params, states, periods, windings, *,
     windings = np.asarray(windings, dtype=int).reshape(n)
     if n == 0:
         return []
-    if not np.all(np.isfinite(periods) & (periods > 0)):
-        raise ParameterError("period", periods.tolist(), "finite and > 0 for every orbit")
-    if not np.all(np.isfinite(states)):
-        raise ParameterError("state", states[~np.isfinite(states)].flat[0].item(), "finite numbers for every orbit")
+    check_value("period", periods)
+    check_value("state", states, "any")
     params = params.broadcast((n,))
     shifts = np.stack([np.asarray(angle_shift(model, int(w))) for w in windings])
     out: list[PeriodicOrbit | None] = [None] * n
@@ -251,10 +248,8 @@ def shoot(model: AbstractModel, params, state, period: float, winding: int = 0, 
     state = np.asarray(state, dtype=float)
     if state.shape != (model.dim,):
         raise ParameterError("state", f"shape {state.shape}", f"shape ({model.dim},)")
-    if not np.all(np.isfinite(state)):  # Newton from inf ran to its iteration limit (found by hypothesis)
-        raise ParameterError("state", state[~np.isfinite(state)].flat[0].item(), "finite numbers")
-    if not (math.isfinite(period) and period > 0):
-        raise ParameterError("period", period, "finite and > 0")
+    check_value("state", state, "any")  # Newton from inf ran to its iteration limit (found by hypothesis)
+    check_value("period", period)
     shift = angle_shift(model, int(winding))
     jp = jax_params(params)
     segments = initial_segments(model, params, state, period, options.n_segments, options)

@@ -23,14 +23,14 @@ periodic v_b has once per period, unlike a zero crossing).
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
 from ..attractors.kinds import Kind
 from ..attractors.mapping import MappingOptions, map_initial_conditions
 from ..flow import Solver, Status, integrate
-from ..models import AbstractModel, AbstractParams, ParameterError
+from ..errors import ParameterError, check_value
+from ..models import AbstractModel, AbstractParams
 from ..protocols import integrate_schedule
 
 
@@ -90,8 +90,7 @@ def switching_experiment(model: AbstractModel, params: AbstractParams, y0, befor
     t_switch = np.atleast_1d(np.asarray(t_switch, dtype=float))
     if t_switch.ndim != 1 or not np.all(np.isfinite(t_switch)) or np.any(t_switch < 0):
         raise ParameterError("t_switch", t_switch.tolist(), "finite times >= 0 (s after the settling)")
-    if not (math.isfinite(settle) and settle >= 0):
-        raise ParameterError("settle", settle, "finite and >= 0")
+    check_value("settle", settle, ">=0")
     solver = options.solver
     if not solver.adaptive:  # the schedule runs on the RK4 step grid: report the times it used
         t_switch = np.round(solver.dt * np.round((settle + t_switch) / solver.dt) - settle, 9)

@@ -16,8 +16,9 @@ from __future__ import annotations
 import importlib
 import math
 
+from ..errors import ParameterError
 from . import spec
-from .spec import MODEL_NAMES, ParameterError
+from .spec import MODEL_NAMES
 
 _LAZY = {"AbstractModel": "._base", "AbstractParams": "._base", "Quantity": "._base", "Barrel": ".barrel",
          "BarrelParams": ".barrel", "FixedRod": ".fixed_rod", "FixedRodParams": ".fixed_rod"}

@@ -33,7 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._display import html_table, value_text, with_units
-from .spec import ParameterError, check_value
+from ..errors import ParameterError, check_value
 
 StateMap = Callable[[jnp.ndarray], jnp.ndarray]
 

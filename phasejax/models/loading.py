@@ -18,7 +18,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
-from .spec import ParameterError
+from ..errors import ParameterError
 
 #: What a model spec may be, in the words of the error messages.
 SPEC_FORMS = "package.module:ClassName or path/to/file.py:ClassName"

@@ -9,31 +9,10 @@ same fields and defaults; a test keeps the two in step.
 
 from __future__ import annotations
 
-import numpy as np
+from ..errors import COMPARE, ParameterError, check_value  # noqa: F401  (COMPARE: re-exported)
 
 G = 9.81
 
-
-class ParameterError(ValueError):
-    """A parameter value outside what the model allows.
-
-    The message names the field, the value and the allowed range, e.g.
-    ``a = -1.0 is not allowed: a must be > 0``.
-    """
-
-    def __init__(self, field: str, value, allowed: str):
-        self.field = field
-        self.value = value
-        self.allowed = allowed
-        super().__init__(f"{field} = {value!r} is not allowed: {field} must be {allowed}")
-
-
-#: Each constraint's test and the words that name it.
-COMPARE = {
-    ">0": (lambda v: v > 0, "> 0"),
-    ">=0": (lambda v: v >= 0, ">= 0"),
-    "any": (lambda v: np.ones_like(v, dtype=bool), "a finite number"),
-}
 
 FIXED_ROD_DEFAULTS = {"a": 1.9, "eps": 0.25, "omega2": 200.0, "gamma": 2.0 * 200.0**0.5, "R": 1.0,
                       "phi0": 0.0, "g": G}
@@ -94,16 +73,6 @@ def default_values(model: str) -> dict[str, float]:
 
 def state_names(model: str) -> tuple[str, ...]:
     return _spec(model)[2]
-
-
-def check_value(name: str, value, constraint: str) -> None:
-    """Raise `ParameterError` if `value` (a number or an array) is not finite or breaks `constraint`."""
-    value = np.asarray(value, dtype=float)
-    check, allowed = COMPARE[constraint]
-    bad = ~(np.isfinite(value) & check(value))
-    if np.any(bad):
-        shown = value.item() if value.ndim == 0 else value[bad].flat[0].item()
-        raise ParameterError(name, shown, allowed if allowed.startswith("a ") else f"finite and {allowed}")
 
 
 def check_values(model: str, values: dict) -> None:

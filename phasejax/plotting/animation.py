@@ -31,6 +31,8 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
+from ..errors import check_value  # noqa: E402
+
 #: What `draw_barrel_animation` can write, by suffix.
 FORMATS = {".gif": "GIF (pillow)", ".mp4": "MP4 (ffmpeg)"}
 
@@ -118,8 +120,7 @@ def draw_barrel_animation(model, params, t, ys, path, *, fps: float = 20.0, titl
     ys = np.asarray(ys, dtype=float)
     if ys.ndim != 2 or ys.shape[1] != model.dim or len(t) != len(ys) or len(t) < 1:
         raise ValueError(f"ys must have shape (n, {model.dim}) with n = len(t) >= 1, not {ys.shape}")
-    if not math.isfinite(fps) or fps <= 0:
-        raise ValueError(f"fps = {fps!r} is not allowed: it must be > 0")
+    check_value("fps", fps)
     phi, x, R, alphas = _pose(model, ys, params)  # x: (n, K) ball positions
     K = len(alphas)
     X = -R * (phi - phi[0])  # the axis, rolling without slipping; 0 at the first frame
@@ -232,12 +233,9 @@ def animate_barrel(model, params, y0, t1: float, path, *, fps: float = 20.0, fra
     if not model.rolls or getattr(model, "pose", None) is None:
         raise ValueError(f"model {model.name!r} cannot be animated: only the barrels can (see the module docstring)")
     path = check_output(path)
-    if not (math.isfinite(t1) and t1 > 0):
-        raise ValueError(f"t1 = {t1!r} is not allowed: it must be finite and > 0")
-    if not (math.isfinite(settle) and settle >= 0):
-        raise ValueError(f"settle = {settle!r} is not allowed: it must be finite and >= 0")
-    if not (math.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps = {fps!r} is not allowed: it must be > 0")
+    check_value("t1", t1)
+    check_value("settle", settle, ">=0")
+    check_value("fps", fps)
     frames = int(round(t1 * fps)) + 1 if frames is None else int(frames)
     if frames < 2:
         raise ValueError(f"frames = {frames!r} is not allowed: it must be >= 2")
