@@ -11,10 +11,13 @@ import time
 import numpy as np
 
 from .._display import html_table, text_table, value_text
-from ..models import AbstractModel, ParameterError
+from ..errors import check_value
+from ..models import AbstractModel
 from ..models._base import GENERIC_VELOCITY, Quantity
+from .certify import SEED_ONLY, CertifyOptions, certify_cells, wrapped_state
+from .certify import certified_catalogue  # noqa: F401  (importable from here, as it was defined here)
 from .classify import Outcome
-from .group import group_records, same_motion_group, symmetry_classes
+from .group import group_records, symmetry_classes
 from .kinds import Kind
 from .mapping import GroupingOptions, MappingOptions, MappingResult, map_initial_conditions, orbit_sampler
 from .sampling import default_box, sample_box
@@ -128,16 +131,6 @@ class Catalogue:
         }
 
 
-SEED_ONLY = "reached from the seed states only: its basin missed the sample"
-
-
-def _wrap_state(model: AbstractModel, state) -> list[float]:
-    state = np.array(state, dtype=float)
-    for i in model.angle_indices:
-        state[i] = np.mod(state[i], 2 * math.pi)
-    return [float(v) for v in state]
-
-
 def _attractor(model, rep: Outcome, count: int, n: int, symmetry_class: int) -> Attractor:
     f = rep.features
     settled = rep.p is not None
@@ -150,7 +143,7 @@ def _attractor(model, rep: Outcome, count: int, n: int, symmetry_class: int) -> 
         period=float(f.period) if settled else None,
         amplitude=float(f.amplitude) if settled or irregular else None,
         count=count, basin_fraction=fraction, basin_fraction_se=math.sqrt(fraction * (1 - fraction) / n),
-        symmetry_class=symmetry_class, state=_wrap_state(model, f.state) if f.state is not None else [],
+        symmetry_class=symmetry_class, state=wrapped_state(model, f.state) if f.state is not None else [],
     )
 
 
@@ -182,66 +175,6 @@ def _catalogues(model, params, mapped: MappingResult, cells: list[np.ndarray], c
     grouped = group_records(model, mapped, cells, orbit_sampler(model, params, mapped, options), options.grouping)
     return [_assemble(model, p, mapped, rows, clusters, reps, seed, stats, options.grouping)
             for p, rows, (clusters, reps) in zip(cell_params, cells, grouped)]
-
-
-def certified_catalogue(model: AbstractModel, cat: Catalogue, certs: dict, notes: dict, options,
-                        wall: float) -> Catalogue:
-    """`cat` with each entry's certificate applied (`certify.py`): refined
-    period, state and p:q where Newton converged, verdict and multipliers; then
-    the entries that refined to one orbit merged (basins added; the larger
-    basin names the merged entry), classes renumbered in order of appearance."""
-    from .certify import NOT_CONVERGED, same_orbit
-
-    atts = [dataclasses.replace(a) for a in cat.attractors]
-    for k, a in enumerate(atts):
-        c = certs.get(k)
-        a.note = "; ".join(filter(None, [a.note, notes.get(k)])) or None
-        if c is None:
-            continue
-        a.certified, a.max_multiplier, a.trivial_multiplier_error = c.verdict, c.max_multiplier, c.trivial_error
-        a.leading_eigenvalue = c.leading_real
-        if c.verdict == NOT_CONVERGED or c.state is None:
-            continue
-        a.state = _wrap_state(model, c.state)
-        if c.orbit is not None:
-            a.multipliers = [[float(z.real), float(z.imag)] for z in c.multipliers]
-            a.period = c.period
-            a.mean_velocity = c.orbit.mean_velocity(model)
-            if c.q and (abs(c.winding), c.q) != (a.p, a.q):
-                a.p, a.q = abs(c.winding), c.q
-                a.label = f"{a.p}:{a.q}"
-    # merge: the entry with the larger basin absorbs the other
-    maps = same_motion_group(model)
-    into = list(range(len(atts)))
-    order = sorted(range(len(atts)), key=lambda k: -atts[k].count)
-    def samples(k):
-        return None if certs.get(k) is None else certs[k].samples
-
-    for x, i in enumerate(order):
-        if into[i] != i or samples(i) is None:
-            continue
-        for j in order[x + 1:]:
-            if into[j] == j and samples(j) is not None and atts[i].direction == atts[j].direction \
-                    and same_orbit(model, certs[j], certs[i], samples(i), maps, options):
-                into[j] = i
-    keep = [k for k in range(len(atts)) if into[k] == k]
-    n = cat.n_ic
-    for k in keep:
-        a = atts[k]
-        a.count = sum(atts[j].count for j in range(len(atts)) if into[j] == k)
-        a.basin_fraction = a.count / n
-        a.basin_fraction_se = math.sqrt(a.basin_fraction * (1 - a.basin_fraction) / n)
-        if a.count and a.note == SEED_ONLY:  # merged with an entry the sample did reach
-            a.note = None
-    new_index = {k: i for i, k in enumerate(keep)}
-    labels = np.array([new_index[into[k]] for k in cat.labels], dtype=int) if len(cat.labels) else cat.labels
-    merged = [atts[k] for k in keep]
-    class_ids: dict[int, int] = {}
-    for a in merged:
-        a.symmetry_class = class_ids.setdefault(a.symmetry_class, len(class_ids))
-    stats = dict(cat.stats, certify_wall_s=round(wall, 3), merged_entries=len(atts) - len(keep))
-    return dataclasses.replace(cat, attractors=merged, labels=labels, stats=stats, certified=True,
-                               n_r_sampled=cat.n_r)
 
 
 def _stats(mapped, wall: float) -> dict:
@@ -279,8 +212,7 @@ def catalogue(model: AbstractModel, params, initial_conditions=None, *, n_ic: in
     n_sampled = len(y0)
     if seeds is not None:
         seeds = np.asarray(seeds, dtype=float).reshape(-1, model.dim)
-        if not np.all(np.isfinite(seeds)):
-            raise ParameterError("seeds", seeds[~np.isfinite(seeds)].flat[0].item(), "finite numbers")
+        check_value("seeds", seeds, "any")
         y0 = np.concatenate([y0, seeds])
     start = time.perf_counter()
     mapped = map_initial_conditions(model, params, y0, options,
@@ -315,8 +247,6 @@ def _sampled_basins(cat: Catalogue, n_sampled: int) -> Catalogue:
 
 
 def _certify(model, cell_params, cats, certify):
-    from .certify import CertifyOptions, certify_cells
-
     return certify_cells(model, cell_params, cats, options=certify if isinstance(certify, CertifyOptions)
                          else CertifyOptions())
 

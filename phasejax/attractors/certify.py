@@ -63,8 +63,10 @@ from ..bifurcations.equilibria import find_equilibria
 from ..cycles.floquet import floquet_batch, stacked_params
 from ..cycles.shooting import PeriodicOrbit, ShootingOptions, angle_shift, jax_params, shoot_batch
 from ..flow import flow_map, padded_take
-from ..models import AbstractModel, ParameterError
+from ..errors import ParameterError, check_value
+from ..models import AbstractModel
 from .detect import embed
+from .group import map_states, same_motion_group
 from .kinds import Kind
 
 STABLE, UNSTABLE, NOT_CONVERGED = "stable", "unstable", "not_converged"
@@ -92,9 +94,7 @@ class CertifyOptions:
 
     def __post_init__(self):
         for name in ("dt", "newton_tol", "period_tol", "multiplier_tol", "minimal_tol", "max_period"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ParameterError(name, value, "finite and > 0")
+            check_value(name, getattr(self, name))
         if self.max_newton < 1:
             raise ParameterError("max_newton", self.max_newton, "an integer >= 1")
 
@@ -232,8 +232,6 @@ def _mirrored(model, cert: Certificate, twin_state: np.ndarray, mirrors) -> Cert
     """The certificate of a mirror twin from its partner's: the mirror image of the refined orbit,
     same period and multipliers, opposite winding; None when no mirror map takes the orbit to
     the twin's sampled state (then the twin is shot itself)."""
-    from .group import map_states
-
     if cert.orbit is None or cert.samples is None:
         return None
     target = np.asarray(twin_state)
@@ -301,13 +299,79 @@ def _reduce_periods(model, certs: list[Certificate], opts: CertifyOptions) -> No
                                samples=certs[k].samples)
 
 
+SEED_ONLY = "reached from the seed states only: its basin missed the sample"
+
+
+def wrapped_state(model: AbstractModel, state) -> list[float]:
+    """`state` as a list of floats, each angle coordinate wrapped into [0, 2π)."""
+    state = np.array(state, dtype=float)
+    for i in model.angle_indices:
+        state[i] = np.mod(state[i], 2 * math.pi)
+    return [float(v) for v in state]
+
+
+def certified_catalogue(model: AbstractModel, cat, certs: dict, notes: dict, options, wall: float):
+    """`cat` (a `Catalogue`) with each entry's certificate applied (above): refined
+    period, state and p:q where Newton converged, verdict and multipliers; then
+    the entries that refined to one orbit merged (basins added; the larger
+    basin names the merged entry), classes renumbered in order of appearance."""
+    atts = [dataclasses.replace(a) for a in cat.attractors]
+    for k, a in enumerate(atts):
+        c = certs.get(k)
+        a.note = "; ".join(filter(None, [a.note, notes.get(k)])) or None
+        if c is None:
+            continue
+        a.certified, a.max_multiplier, a.trivial_multiplier_error = c.verdict, c.max_multiplier, c.trivial_error
+        a.leading_eigenvalue = c.leading_real
+        if c.verdict == NOT_CONVERGED or c.state is None:
+            continue
+        a.state = wrapped_state(model, c.state)
+        if c.orbit is not None:
+            a.multipliers = [[float(z.real), float(z.imag)] for z in c.multipliers]
+            a.period = c.period
+            a.mean_velocity = c.orbit.mean_velocity(model)
+            if c.q and (abs(c.winding), c.q) != (a.p, a.q):
+                a.p, a.q = abs(c.winding), c.q
+                a.label = f"{a.p}:{a.q}"
+    # merge: the entry with the larger basin absorbs the other
+    maps = same_motion_group(model)
+    into = list(range(len(atts)))
+    order = sorted(range(len(atts)), key=lambda k: -atts[k].count)
+    def samples(k):
+        return None if certs.get(k) is None else certs[k].samples
+
+    for x, i in enumerate(order):
+        if into[i] != i or samples(i) is None:
+            continue
+        for j in order[x + 1:]:
+            if into[j] == j and samples(j) is not None and atts[i].direction == atts[j].direction \
+                    and same_orbit(model, certs[j], certs[i], samples(i), maps, options):
+                into[j] = i
+    keep = [k for k in range(len(atts)) if into[k] == k]
+    n = cat.n_ic
+    for k in keep:
+        a = atts[k]
+        a.count = sum(atts[j].count for j in range(len(atts)) if into[j] == k)
+        a.basin_fraction = a.count / n
+        a.basin_fraction_se = math.sqrt(a.basin_fraction * (1 - a.basin_fraction) / n)
+        if a.count and a.note == SEED_ONLY:  # merged with an entry the sample did reach
+            a.note = None
+    new_index = {k: i for i, k in enumerate(keep)}
+    labels = np.array([new_index[into[k]] for k in cat.labels], dtype=int) if len(cat.labels) else cat.labels
+    merged = [atts[k] for k in keep]
+    class_ids: dict[int, int] = {}
+    for a in merged:
+        a.symmetry_class = class_ids.setdefault(a.symmetry_class, len(class_ids))
+    stats = dict(cat.stats, certify_wall_s=round(wall, 3), merged_entries=len(atts) - len(keep))
+    return dataclasses.replace(cat, attractors=merged, labels=labels, stats=stats, certified=True,
+                               n_r_sampled=cat.n_r)
+
+
 def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
                   options: CertifyOptions = CertifyOptions()) -> list:
     """Certify the catalogues of many cells together (cell c at `cell_params[c]`);
     returns new catalogues, entries merged and certified. One batched solve
     serves every fixpoint, one every cycle, of all the cells."""
-    from .catalogue import certified_catalogue
-
     start = time.perf_counter()
     if not catalogues:
         return []
