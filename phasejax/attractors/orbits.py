@@ -1,11 +1,21 @@
-"""Starting a periodic orbit from the attractor catalogue: ``mode="1:1"`` takes
-the catalogue entry with that p:q label (direction +1 where there are two) as
-the guess and refines it by shooting."""
+"""Periodic orbits started from the attractor search: ``seed_orbit(model,
+params, "1:1")`` takes the catalogue entry with that p:q label (direction +1
+where there are two) as the guess and refines it by shooting;
+`orbit_from_state` shoots from wherever one trajectory settles.
+
+These sit above both the catalogue and shooting (`phasejax.cycles.shooting`,
+which certification uses too); `phasejax.cycles` re-exports `seed_orbit` and
+`find_entry` on first use."""
 
 from __future__ import annotations
 
-from ..models import AbstractModel, ParameterError
-from .shooting import DEFAULT_SHOOTING, PeriodicOrbit, ShootingOptions, shoot
+import numpy as np
+
+from ..cycles.shooting import DEFAULT_SHOOTING, PeriodicOrbit, ShootingOptions, shoot
+from ..errors import ParameterError
+from ..models import AbstractModel
+from .catalogue import catalogue as run_catalogue
+from .mapping import MappingOptions, map_initial_conditions
 
 
 def find_entry(cat, mode: str, direction: int = 1):
@@ -26,8 +36,6 @@ def seed_orbit(model: AbstractModel, params, mode: str, *, direction: int = 1, n
     at `params` unless `cat` is given). The winding p is the entry's p times its
     direction (a leftward rotation winds φ by −2πp)."""
     if cat is None:
-        from ..attractors import catalogue as run_catalogue  # attractors imports cycles (certification)
-
         cat = run_catalogue(model, params, n_ic=n_ic, seed=seed)
     entry = find_entry(cat, mode, direction)
     winding = (entry.p or 0) * (entry.direction if entry.direction else 1)
@@ -39,13 +47,9 @@ def seed_orbit(model: AbstractModel, params, mode: str, *, direction: int = 1, n
 def orbit_from_state(model: AbstractModel, params, y0, *, mapping=None,
                      options: ShootingOptions = DEFAULT_SHOOTING) -> PeriodicOrbit:
     """Shoot from wherever the trajectory from `y0` settles: the attractor search
-    (`phasejax.attractors.mapping`) integrates it until it is periodic, and its
+    (`mapping.py`) integrates it until it is periodic, and its
     window's period, winding and state are the guess. A `ParameterError` on
     `y0` if it settles on no periodic orbit."""
-    import numpy as np
-
-    from ..attractors.mapping import MappingOptions, map_initial_conditions
-
     y0 = np.asarray(y0, dtype=float).reshape(1, model.dim)
     outcome = map_initial_conditions(model, params, y0, mapping or MappingOptions()).outcomes[0]
     if not outcome.kind.is_periodic or not outcome.features.period:

@@ -51,7 +51,7 @@ def _common(f):
 
 def _seed(model, a, eps, mode, y0, sense, n_ic, seed, segments, set_, yes, *, max_newton=20):
     from ..cycles import ShootingOptions, seed_orbit
-    from ..cycles.seeding import orbit_from_state
+    from ..attractors.orbits import orbit_from_state
     from ._states import parse_state
 
     from ..attractors import MappingOptions

@@ -7,7 +7,9 @@
   multiplier error, stability;
 - `continue_orbit(model, params, orbit, param, bounds)`: pseudo-arclength
   continuation with fold, period-doubling and torus points located;
-- `seed_orbit(model, params, "1:1")`: the start taken from the attractor catalogue;
+- `seed_orbit(model, params, "1:1")`: the start taken from the attractor catalogue
+  (`phasejax.attractors.orbits`: it runs the catalogue, which certifies with
+  this package's shooting, so it is loaded on first use, not with the package);
 - `continue_special_point` / `special_point_curves`: folds, period doublings,
   torus points and period-blowup ends continued in a second parameter
   (`SpecialCurve`).
@@ -15,12 +17,27 @@
 Method and measured precision: docs/cycles.md.
 """
 
+import importlib
+
 from .continuation import Branch, BranchPoint, ContinuationOptions, continue_orbit
 from .curves import CurveOptions, SpecialCurve, continue_special_point, relocate, special_point_curves
 from .floquet import Floquet, floquet, monodromy
-from .seeding import find_entry, seed_orbit
 from .shooting import PeriodicOrbit, ShootingOptions, orbit_samples, shoot
 from .special import SpecialPoint
+
+#: names of the layer above (the attractor search), loaded on first use
+_LAZY = {"find_entry": "phasejax.attractors.orbits", "seed_orbit": "phasejax.attractors.orbits"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "Branch",
