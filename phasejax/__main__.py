@@ -1,0 +1,5 @@
+"""`python -m phasejax ...`: the command line, as the `phasejax` script runs it."""
+
+from .cli import main
+
+main()
