@@ -145,7 +145,8 @@ def test_the_exponent_of_a_weierstrass_boundary_is_two_minus_its_dimension(dimen
 
 def test_default_eps():
     assert default_eps((80, 120)) == [1, 2, 3, 4, 6, 8]
-    assert default_eps((5, 6)) == [1]
+    assert default_eps((5, 6)) == [1] and default_eps((2, 50)) == []
+    assert math.isnan(uncertainty_exponent(np.zeros((2, 50), int)).alpha)
     # on a small map one ε only: no exponent, no error
     exponent = uncertainty_exponent(newton_basins(12))
     assert exponent.eps == (1,) and math.isnan(exponent.alpha) and math.isnan(exponent.alpha_stderr)

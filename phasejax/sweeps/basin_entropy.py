@@ -44,9 +44,9 @@ import math
 
 import numpy as np
 
-#: Daza et al.'s box of 5 × 5 cells
+#: the box of `basin_entropy` and of the basin jobs: 5 × 5 cells
 BOX_SIZE = 5
-#: the default ε of the uncertainty exponent go up to this fraction of the map's shorter side
+#: the default ε of the uncertainty exponent reach this fraction of the map's shorter side
 MAX_EPS_FRACTION = 0.1
 
 
@@ -140,7 +140,10 @@ def basin_entropy(labels, box_size: int = BOX_SIZE) -> BasinEntropy:
 
 def default_eps(shape) -> list[int]:
     """ε from 1 cell to a tenth of the map's shorter side, about evenly spaced in log ε
-    (1, 2, 3, 4, 6, 8 on an 80 × 120 map); just [1] on a map under 20 cells a side."""
+    (1, 2, 3, 4, 6, 8 on an 80 × 120 map); just [1] on a map under 20 cells a side, none
+    under 3 (no cell has neighbours on both sides)."""
+    if min(shape) < 3:
+        return []
     largest = max(1, int(min(shape) * MAX_EPS_FRACTION))
     return sorted({int(round(e)) for e in np.geomspace(1, largest, 8)})
 
@@ -172,6 +175,8 @@ def uncertainty_exponent(labels, eps=None) -> UncertaintyExponent:
     """α from f(ε) ∝ ε^α over `eps` (cells; default `default_eps`), fitted where f > 0 (module docstring)."""
     arr = _labels(labels)
     steps = default_eps(arr.shape) if eps is None else eps
+    if len(steps) == 0 and eps is None:
+        return UncertaintyExponent(math.nan, math.nan, (), (), 0)
     fraction, n_cells = uncertain_fraction(arr, steps)
     used = fraction > 0
     x, y = np.log(np.asarray(steps, float)[used]), np.log(fraction[used])
