@@ -146,6 +146,28 @@ def test_run_summary_groups_classes_by_kind():
     assert group_classes([]) == "none"
 
 
+def test_run_summary_of_basin_entropy_and_the_uncertainty_exponent():
+    from phasejax.cli.jobs import basin_uncertainty
+
+    entropy = {"box_size": 5, "n_boxes": 384, "n_boundary_boxes": 77, "basin_entropy": 0.1004,
+               "basin_entropy_stderr": 0.0121, "boundary_basin_entropy": 0.5007, "boundary_basin_entropy_stderr": 0.02}
+    exponent = {"alpha": 0.9, "alpha_stderr": 0.05, "eps": [1, 2, 3, 4, 6, 8]}
+    assert basin_uncertainty(entropy, exponent) == (
+        "basin entropy in boxes of 5 × 5 pixels: S_b = 0.100 ± 0.012, S_bb = 0.501 ± 0.020 (77 of 384 boxes on a "
+        "boundary; S_bb ≤ log 2: no conclusion on the boundary)\n"
+        "uncertainty exponent over ε = 1–8 pixels: α = 0.900 ± 0.050; boundary dimension 2 − α = 1.100")
+    # S_bb > log 2 = 0.693 counts where it is more than two standard errors above it
+    assert "S_bb > log 2: the boundary is fractal" in basin_uncertainty(
+        entropy | {"boundary_basin_entropy": 0.74}, exponent)
+    assert "by less than two standard errors: no conclusion" in basin_uncertainty(
+        entropy | {"boundary_basin_entropy": 0.72}, exponent)
+    lines = basin_uncertainty(entropy | {"n_boundary_boxes": 0, "boundary_basin_entropy": None,
+                                         "boundary_basin_entropy_stderr": None},
+                              {"alpha": None, "alpha_stderr": None, "eps": [1]})
+    assert "S_bb = undefined (0 of 384 boxes on a boundary; no box holds two classes)" in lines
+    assert lines.endswith("uncertainty exponent over ε = 1 pixel: α = undefined")
+
+
 @pytest.mark.parametrize("name", ["job.zarr", "job.nc"])
 def test_plot_writes_beside_the_dataset(capsys, tmp_path, monkeypatch, name):
     import phasejax.plotting.sweeps

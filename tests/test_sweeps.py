@@ -16,6 +16,7 @@ import zarr
 from phasejax.config import ConfigError, parse_job
 from phasejax.plotting.sweeps import plot_dataset
 from phasejax.sweeps import export_netcdf, open_dataset, run_job
+from phasejax.sweeps.basin_entropy import basin_entropy
 
 MAPPING = {"t_transient": 60, "window": 30, "max_time": 180}
 PHASE = {"kind": "phase_diagram", "name": "small", "model": "barrel1",
@@ -148,6 +149,17 @@ def test_basin_map(tmp_path):
     for name, v in zip(names, ds["class_mean_velocity"].values):
         if name.split(" ")[0] == "rolling":
             assert name.split()[2] in "+-" and np.sign(v) == (1 if name.split()[2] == "+" else -1)
+    # the map's basin entropy and uncertainty exponent, as the module computes them from the stored labels
+    entropy = basin_entropy(ds["label"].values, 5)
+    assert float(ds["basin_entropy"]) == pytest.approx(entropy.basin_entropy)
+    assert ds["boundary_basin_entropy"].attrs["n_boundary_boxes"] == entropy.n_boundary_boxes
+    assert ds["basin_entropy"].attrs["box_size"] == 5 and ds["basin_entropy"].attrs["n_boxes"] == 1
+    assert summary["basin_entropy"]["basin_entropy"] == pytest.approx(float(ds["basin_entropy"]))
+    assert list(ds["uncertainty_eps"].values) == summary["uncertainty_exponent"]["eps"] == [1]
+    assert np.isnan(float(ds["uncertainty_exponent"])) and summary["uncertainty_exponent"]["alpha"] is None
+    back = open_dataset(export_netcdf(ds, tmp_path / "slice.nc"))
+    for name in ("basin_entropy", "boundary_basin_entropy", "uncertain_fraction"):
+        xr.testing.assert_identical(back[name], ds[name])
     [figure] = plot_dataset(ds, tmp_path)
     assert figure.name == "slice.png" and figure.stat().st_size > 10_000
 

@@ -199,7 +199,7 @@ def model_and_params(model: str, a, eps, set_):
 ASCII_FALLBACKS = {"⟨": "<", "⟩": ">", "±": "+/-", "×": "x", "−": "-", "–": "-", "—": "-", "…": "...", "→": "->",
                    "≤": "<=", "≥": ">=", "≈": "~", "²": "^2", "³": "^3", "·": "*", "°": "deg", "ε": "eps",
                    "ω": "omega", "φ": "phi", "θ": "theta", "μ": "mu", "λ": "lambda", "κ": "kappa", "τ": "tau",
-                   "γ": "gamma", "ψ": "psi", "β": "beta", "Δ": "Delta"}
+                   "γ": "gamma", "ψ": "psi", "β": "beta", "Δ": "Delta", "α": "alpha"}
 
 
 def _fallback(err: UnicodeError):

@@ -125,7 +125,36 @@ def run(job_file, out_dir, netcdf, no_figures, json_output, yes, restart, quiet)
     if "certified" in summary:
         print("certified attractor slots: " + ", ".join(f"{k} {v}" for k, v in summary["certified"].items())
               + f"; cells whose n_r certification changed: {summary['cells_n_r_changed_by_certification']}")
+    if "basin_entropy" in summary:
+        print(basin_uncertainty(summary["basin_entropy"], summary["uncertainty_exponent"]))
     print("classes: " + group_classes(summary["classes"]))
+
+
+def _pm(value, error, digits=3) -> str:
+    if value is None:
+        return "undefined"
+    return f"{value:.{digits}f}" + ("" if error is None else f" ± {error:.{digits}f}")
+
+
+def basin_uncertainty(entropy: dict, exponent: dict) -> str:
+    """A basin map's summary lines for its basin entropy and uncertainty exponent (docs/robustness.md)."""
+    size, s_bb, error = entropy["box_size"], entropy["boundary_basin_entropy"], entropy["boundary_basin_entropy_stderr"]
+    if s_bb is None:
+        verdict = "no box holds two classes"
+    elif s_bb - math.log(2) > 2 * (error or 0):
+        verdict = "S_bb > log 2: the boundary is fractal"
+    elif s_bb > math.log(2):
+        verdict = "S_bb > log 2 by less than two standard errors: no conclusion on the boundary"
+    else:
+        verdict = "S_bb ≤ log 2: no conclusion on the boundary"
+    eps = exponent["eps"]
+    span = f"ε = {eps[0]}–{eps[-1]} pixels" if len(eps) > 1 else f"ε = {eps[0]} pixel" if eps else "no ε"
+    dimension = "" if exponent["alpha"] is None else f"; boundary dimension 2 − α = {2 - exponent['alpha']:.3f}"
+    return (f"basin entropy in boxes of {size} × {size} pixels: S_b = "
+            f"{_pm(entropy['basin_entropy'], entropy['basin_entropy_stderr'])}, S_bb = "
+            f"{_pm(entropy['boundary_basin_entropy'], entropy['boundary_basin_entropy_stderr'])} "
+            f"({entropy['n_boundary_boxes']} of {entropy['n_boxes']} boxes on a boundary; {verdict})\n"
+            f"uncertainty exponent over {span}: α = {_pm(exponent['alpha'], exponent['alpha_stderr'])}{dimension}")
 
 
 def figure_beside(dataset: Path) -> Path:

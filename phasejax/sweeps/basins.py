@@ -9,11 +9,14 @@ fixed, at one parameter point. Rows are computed in tiles of about
 attractors are matched to the classes found before by mode family, direction
 and features
 (`classes.ClassRegistry` with `fold_mirror=False`: a left and a right 1:1
-mode are different basins).
+mode are different basins). Once every row is in, the map's basin entropy,
+boundary basin entropy and uncertainty exponent are derived from the labels
+(`basin_entropy.py`, docs/robustness.md).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -21,6 +24,7 @@ import numpy as np
 import xarray as xr
 
 from ..models import get_model
+from .basin_entropy import BOX_SIZE, basin_entropy, uncertainty_exponent
 from .classes import NO_CLASS, ClassRegistry
 from .phase_diagram import STATUS_DOC, TRAJECTORIES_PER_TILE, certify_options, mapping_options
 from .provenance import provenance
@@ -112,7 +116,59 @@ def run_basins(job, directory, *, log=print, progress=None, restart=False) -> tu
                 "tiles": len(sweep.tiles), "tiles_computed_now": run.tiles_computed_now, "wall_s": round(run.wall, 2),
                 "trajectories_per_s": round(run.trajectories / run.wall, 1) if run.trajectories else None,
                 "classes": {str(n): round(float(f), 4)
-                            for n, f in zip(ds["class"].values, ds["basin_fraction"].values)}}
+                            for n, f in zip(ds["class"].values, ds["basin_fraction"].values)},
+                **_uncertainty_summary(ds["label"].values)}
+
+
+def _measures(label: np.ndarray):
+    """The label map's basin entropy, in boxes of `BOX_SIZE` pixels (the shorter side on a
+    smaller map), and its uncertainty exponent (`basin_entropy.py`)."""
+    return basin_entropy(label, min(BOX_SIZE, *label.shape)), uncertainty_exponent(label)
+
+
+def _uncertainty_summary(label: np.ndarray) -> dict:
+    """The run summary's `basin_entropy` and `uncertainty_exponent`, as JSON has them (NaN as None)."""
+    entropy, exponent = _measures(label)
+    plain = lambda d: {k: None if isinstance(v, float) and math.isnan(v) else list(v) if isinstance(v, tuple) else v
+                       for k, v in d.items()}
+    return {"basin_entropy": plain(dataclasses.asdict(entropy)) | {"fractal_boundary": entropy.fractal_boundary},
+            "uncertainty_exponent": plain(dataclasses.asdict(exponent))}
+
+
+def _uncertainty(label: np.ndarray) -> xr.Dataset:
+    """The dataset's variables of `_measures` (docs/jobs.md)."""
+    entropy, exponent = _measures(label)
+    boxes = {"units": "nat", "box_size": entropy.box_size, "n_boxes": entropy.n_boxes,
+             "n_boundary_boxes": entropy.n_boundary_boxes}
+    error = {"units": "nat", "description": "the spread of the boxes' entropies / sqrt(boxes averaged); "
+                                            "NaN with fewer than two"}
+    return xr.Dataset({
+        "basin_entropy": ((), entropy.basin_entropy,
+                          {"long_name": "basin entropy S_b: mean Gibbs entropy of the boxes of box_size x box_size "
+                                        "pixels", **boxes}),
+        "basin_entropy_stderr": ((), entropy.basin_entropy_stderr, {"long_name": "standard error of S_b", **error}),
+        "boundary_basin_entropy": ((), entropy.boundary_basin_entropy,
+                                   {"long_name": "boundary basin entropy S_bb: the mean over the boxes holding more "
+                                                 "than one class", **boxes,
+                                    "description": "S_bb > log 2: a fractal boundary (a sufficient condition); "
+                                                   "NaN: no box holds two classes"}),
+        "boundary_basin_entropy_stderr": ((), entropy.boundary_basin_entropy_stderr,
+                                          {"long_name": "standard error of S_bb", **error}),
+        "uncertainty_exponent": ((), exponent.alpha,
+                                 {"long_name": "uncertainty exponent alpha: uncertain_fraction ~ eps^alpha",
+                                  "units": "1", "description": "1: a smooth boundary, below 1 a fractal one (of "
+                                  "box-counting dimension 2 - alpha); NaN: fewer than two eps with uncertain pixels"}),
+        "uncertainty_exponent_stderr": ((), exponent.alpha_stderr,
+                                        {"long_name": "standard error of alpha, from the residuals of its fit",
+                                         "units": "1", "description": "NaN: fewer than three eps fitted"}),
+        "uncertain_fraction": ("uncertainty_eps", np.array(exponent.fraction, float),
+                               {"long_name": "fraction of the pixels tested whose class differs from that of a "
+                                             "pixel eps rows or columns away", "units": "1",
+                                "n_pixels": exponent.n_cells,
+                                "description": "the same pixels at every eps: those at least max(eps) pixels "
+                                               "from every edge"}),
+    }, coords={"uncertainty_eps": ("uncertainty_eps", np.array(exponent.eps, np.int32),
+                                   {"long_name": "distance eps of the uncertainty exponent", "units": "pixels"})})
 
 
 def _derived(ds: xr.Dataset, registry: ClassRegistry, model) -> xr.Dataset:
@@ -120,7 +176,7 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry, model) -> xr.Dataset:
     n_class = len(registry.names)
     velocity = [math.nan if f[0] is None else float(f[0]) for f in registry.features]
     period = [math.nan if f[1] is None else float(f[1]) for f in registry.features]
-    return xr.Dataset({
+    return xr.merge([xr.Dataset({
         "basin_fraction": ("class", np.array([(label == k).mean() for k in range(n_class)]),
                            {"long_name": "fraction of the slice's pixels in each basin", "units": "1"}),
         "class_mean_velocity": ("class", np.array(velocity),
@@ -130,4 +186,4 @@ def _derived(ds: xr.Dataset, registry: ClassRegistry, model) -> xr.Dataset:
                                  "description": "NaN: not a motion with a mean velocity"}),
         "class_period": ("class", np.array(period), {"long_name": "period", "units": "s",
                                                      "description": "NaN: not periodic"}),
-    }, coords={"class": ("class", list(registry.names), {"long_name": "attractor class"})})
+    }, coords={"class": ("class", list(registry.names), {"long_name": "attractor class"})}), _uncertainty(label)])
