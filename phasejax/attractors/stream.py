@@ -221,9 +221,9 @@ def _counted_periods(k, k_max: int):
 
 
 #: the lane carry's entries that a step changes
-_HOT = ("u", "fu", "status", "steps", "slot_y", "slot_t", "slot_w", "slot_amin", "slot_amax", "slot_vmin", "slot_vmax",
-        "slot_swing", "slot_wind", "n_slot", "overflow", "amin", "amax", "vmin", "vmax", "swing", "wind",
-        "zdir", "zext", "zlow", "zhigh", "emin", "emax")
+_HOT = ("u", "fu", "status", "steps", "amin", "amax", "vmin", "vmax", "swing", "zdir", "zext", "zlow", "zhigh")
+#: what a step writes to its row of the block's buffer
+_BUFFER = ("buf_y", "buf_f", "buf_amin", "buf_amax", "buf_vmin", "buf_vmax", "buf_swing")
 
 
 def _records_buffer(layout: _Layout, n: int, dtype):
@@ -260,10 +260,14 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
 
     # -- one step of every lane ------------------------------------------------
 
-    def step(_, h, cold):
-        """One step of every lane. `h` holds the hot entries as tuples of (n,) rows (a
-        structure of arrays: XLA fuses rows far better than stacked arrays); `cold` the
-        rest, unchanged within a block."""
+    def step(i, h, cold):
+        """One step of every lane, kept lean: the Runge–Kutta step, the status checks,
+        the running extremes and the zig-zag filter (each a few operations a lane), and
+        the step's state and rates written to row i of the block's buffer. Where the
+        section was crossed is found afterwards from the buffer (`crossings`), once a
+        block and only at the few steps that crossed. `h` holds the hot entries as tuples
+        of (n,) rows (a structure of arrays: XLA fuses rows far better than stacked
+        arrays); `cold` the rest, unchanged within a block."""
         u, fu, params = h["u"], h["fu"], cold["params"]
         alive = (h["status"] == Status.OK) & (cold["traj"] >= 0)
         new = rk_step(lambda v: rates(v, params), u, dt, s.engine.tableau, rows=True, k1=fu)
@@ -275,23 +279,15 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
                            jnp.where(alive & bad, jnp.int8(Status.NON_FINITE), h["status"]))
         moving = alive & (status == Status.OK)
         keep = lambda a, b: jnp.where(moving, a, b)  # noqa: E731
-        out = dict(status=status, steps=h["steps"] + moving, u=tuple(map(keep, new, u)), fu=tuple(map(keep, fnew, fu)))
-        y = new[:dim]
+        u1, f1 = tuple(map(keep, new, u)), tuple(map(keep, fnew, fu))
+        out = dict(status=status, steps=h["steps"] + moving, u=u1, fu=f1)
+        y = u1[:dim]
+        sec = layout.section
+        crossed = moving & cold["level_set"] & (u[sec] < cold["level"]) & (y[sec] >= cold["level"])
 
-        # section crossing on the step's Hermite interpolant
-        sec, level = layout.section, cold["level"]
-        s0, s1 = u[sec] - level, new[sec] - level
-        crossed = moving & cold["level_set"] & (s0 < 0) & (s1 >= 0)
-        theta = jnp.clip(s0 / jnp.where(s0 != s1, s0 - s1, 1.0), 0.0, 1.0)
-        for _ in range(2):
-            value = _hermite(u[sec], new[sec], fu[sec], fnew[sec], dt, theta) - level
-            slope = _hermite_slope(u[sec], new[sec], fu[sec], fnew[sec], dt, theta)
-            theta = jnp.clip(theta - value / jnp.where(slope == 0, 1.0, slope), 0.0, 1.0)
-        y_cross = tuple(_hermite(u[i], new[i], fu[i], fnew[i], dt, theta) for i in range(dim))
-        t_cross = (h["steps"] + theta) * dt
-
-        # what happens between returns: extremes, swings, winding of (x_1, x_2)
-        xs = [y[i] for i in layout.actuators]
+        # the extremes since the last return (a return closes its interval with this
+        # step's values, then starts the next from them), swings, and the buffer
+        xs = [y[a] for a in layout.actuators]
         v = velocity(y, params)
         amin = [jnp.minimum(a, x) for a, x in zip(h["amin"], xs)]
         amax = [jnp.maximum(a, x) for a, x in zip(h["amax"], xs)]
@@ -313,33 +309,74 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             zdir.append(jnp.where(up, 1.0, jnp.where(down, -1.0, jnp.where(flip, -d, d))))
             zlow.append(lo)
             zhigh.append(hi)
-        wind = h["wind"]
-        if K >= 2:
-            a0, b0 = u[layout.actuators[0]], u[layout.actuators[1]]
-            a1, b1 = new[layout.actuators[0]], new[layout.actuators[1]]
-            through = moving & ((b0 < 0) != (b1 < 0))
-            frac = b0 / jnp.where(b0 != b1, b0 - b1, 1.0)
-            wind = wind + jnp.where(through & (a0 + frac * (a1 - a0) > 0), jnp.where(b1 >= 0, 1, -1), 0)
-
-        # a return closes the interval: it goes into the next free slot
-        n_slot = h["n_slot"]
-        w_cross = y_cross[layout.winding] if layout.winding is not None else t_cross
-        closing = dict(slot_y=y_cross, slot_t=(t_cross,), slot_w=(w_cross,), slot_amin=amin, slot_amax=amax,
-                       slot_swing=swing, slot_vmin=(vmin,), slot_vmax=(vmax,), slot_wind=(wind,))
-        for name, values in closing.items():
-            rows, width = h[name], len(values)
-            out[name] = tuple(jnp.where(crossed & (n_slot == i // width), values[i % width], rows[i])
-                              for i in range(len(rows)))
-        out["overflow"] = h["overflow"] | (crossed & (n_slot >= R))
-        out["n_slot"] = n_slot + crossed
+        written = dict(buf_y=y, buf_f=f1[:dim], buf_amin=amin, buf_amax=amax, buf_vmin=(vmin,), buf_vmax=(vmax,),
+                       buf_swing=swing)
+        for name, rows in written.items():
+            out[name] = tuple(b.at[i].set(r) for b, r in zip(h[name], rows))
         out["amin"] = tuple(jnp.where(crossed, x, a) for x, a in zip(xs, amin))
         out["amax"] = tuple(jnp.where(crossed, x, a) for x, a in zip(xs, amax))
         out["vmin"], out["vmax"] = jnp.where(crossed, v, vmin), jnp.where(crossed, v, vmax)
-        out["swing"], out["wind"] = tuple(swing), wind  # running totals: a return keeps them
+        out["swing"] = tuple(swing)  # running totals: a return keeps them
         out.update(zdir=tuple(zdir), zext=tuple(zext), zlow=tuple(zlow), zhigh=tuple(zhigh))
-        out["emin"] = tuple(jnp.where(moving, jnp.minimum(e, x), e) for e, x in zip(h["emin"], y))
-        out["emax"] = tuple(jnp.where(moving, jnp.maximum(e, x), e) for e, x in zip(h["emax"], y))
         return out
+
+    def crossings(c, y_start, f_start, steps_start):
+        """The block's section returns, read from its buffer: the first `slots` upward
+        crossings of each lane, each located on the cubic Hermite interpolant of its step
+        (both ends' rates are in the buffer), with the extremes, swings and winding
+        since the return before. Fills the slot entries that `add_return` reads."""
+        sec, level = layout.section, c["level"]
+        ys, fs = c["buf_y"], c["buf_f"]  # tuples of (B, n)
+        before = lambda rows, first: jnp.concatenate([first[None], rows[:-1]], axis=0)  # noqa: E731
+        s1 = ys[sec] - level[None]
+        s0 = before(ys[sec], y_start[sec]) - level[None]
+        crossed = c["level_set"][None] & (s0 < 0) & (s1 >= 0)  # (B, n); a stopped lane's state stays put
+        count = jnp.cumsum(crossed, axis=0, dtype=jnp.int32)
+        n_cross = count[-1]
+        if K >= 2:  # crossings of (x_1, x_2) through the half-line x_2 = 0 < x_1, signed
+            a1, b1 = ys[layout.actuators[0]], ys[layout.actuators[1]]
+            a0, b0 = before(a1, y_start[layout.actuators[0]]), before(b1, y_start[layout.actuators[1]])
+            frac = b0 / jnp.where(b0 != b1, b0 - b1, 1.0)
+            through = ((b0 < 0) != (b1 < 0)) & (a0 + frac * (a1 - a0) > 0)
+            wind_run = c["wind"][None] + jnp.cumsum(jnp.where(through, jnp.where(b1 >= 0, 1, -1), 0), axis=0,
+                                                    dtype=jnp.int32)
+        else:
+            wind_run = jnp.broadcast_to(c["wind"][None], crossed.shape)
+        at = lambda rows, idx: jnp.take_along_axis(rows, idx[None], axis=0)[0]  # noqa: E731
+        slots = {name: [] for name in ("slot_y", "slot_t", "slot_w", "slot_amin", "slot_amax", "slot_vmin",
+                                       "slot_vmax", "slot_swing", "slot_wind")}
+        for r in range(R):
+            idx = jnp.argmax(count > r, axis=0).astype(jnp.int32)  # the (r+1)-th crossing's step (0 if none)
+            prev = jnp.maximum(idx - 1, 0)
+            first = idx == 0
+            y0 = [jnp.where(first, y_start[k], at(ys[k], prev)) for k in range(dim)]
+            f0 = [jnp.where(first, f_start[k], at(fs[k], prev)) for k in range(dim)]
+            y1 = [at(ys[k], idx) for k in range(dim)]
+            f1 = [at(fs[k], idx) for k in range(dim)]
+            a0, a1 = y0[sec] - level, y1[sec] - level
+            theta = jnp.clip(a0 / jnp.where(a0 != a1, a0 - a1, 1.0), 0.0, 1.0)
+            for _ in range(2):
+                value = _hermite(y0[sec], y1[sec], f0[sec], f1[sec], dt, theta) - level
+                slope = _hermite_slope(y0[sec], y1[sec], f0[sec], f1[sec], dt, theta)
+                theta = jnp.clip(theta - value / jnp.where(slope == 0, 1.0, slope), 0.0, 1.0)
+            y_cross = [_hermite(y0[k], y1[k], f0[k], f1[k], dt, theta) for k in range(dim)]
+            t_cross = (steps_start + idx + theta) * dt
+            slots["slot_y"].append(jnp.stack(y_cross))
+            slots["slot_t"].append(t_cross)
+            slots["slot_w"].append(y_cross[layout.winding] if layout.winding is not None else t_cross)
+            for name in ("amin", "amax", "swing"):
+                slots["slot_" + name].append(jnp.stack([at(rows, idx) for rows in c["buf_" + name]])
+                                             if K else jnp.zeros((0, idx.shape[0]), c["slot_" + name].dtype))
+            slots["slot_vmin"].append(at(c["buf_vmin"][0], idx))
+            slots["slot_vmax"].append(at(c["buf_vmax"][0], idx))
+            slots["slot_wind"].append(at(wind_run, idx))
+        c = dict(c, **{name: jnp.stack(values) for name, values in slots.items()})
+        c["n_slot"] = n_cross
+        c["overflow"] = n_cross > R
+        c["wind"] = wind_run[-1]
+        c["emin"] = jnp.minimum(c["emin"], jnp.stack([jnp.min(rows, axis=0) for rows in ys]))
+        c["emax"] = jnp.maximum(c["emax"], jnp.stack([jnp.max(rows, axis=0) for rows in ys]))
+        return c
 
     # -- bookkeeping between blocks ----------------------------------------------
 
@@ -595,10 +632,18 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         # per-k counters would be copied at every step.
         cold = {name: value for name, value in c.items() if name not in _HOT}
         hot = {name: tuple(c[name].reshape(-1, c[name].shape[-1])) if c[name].ndim > 1 else c[name] for name in _HOT}
+        n = c["traj"].shape[0]
+        rows = lambda count, dtype=c["u"].dtype: tuple(jnp.zeros((s.block, n), dtype) for _ in range(count))  # noqa: E731
+        hot.update(buf_y=rows(dim), buf_f=rows(dim), buf_amin=rows(K), buf_amax=rows(K), buf_vmin=rows(1),
+                   buf_vmax=rows(1), buf_swing=rows(K, jnp.int32))
         hot = jax.lax.fori_loop(0, s.block, lambda i, h: step(i, h, cold), hot)
+        buffers = {name: hot.pop(name) for name in _BUFFER}
         hot = {name: jnp.stack(rows).reshape(c[name].shape) if c[name].ndim > 1 else rows
                for name, rows in hot.items()}
-        return block_end(({**cold, **hot}, out, written, taken))
+        after = crossings({**cold, **hot, **buffers}, c["u"][:dim], c["fu"][:dim], c["steps"])
+        for name in _BUFFER:
+            del after[name]
+        return block_end((after, out, written, taken))
 
     zero = jnp.zeros((), jnp.int32)
     state = jax.lax.while_loop(cond, body, (carry, out, zero, zero))
