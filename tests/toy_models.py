@@ -478,3 +478,28 @@ class AllAngles(AbstractModel):
 
     def vector_field(self, t, s, p):
         return jnp.stack([jnp.ones_like(s[0]) * p.omega, jnp.ones_like(s[1]) * p.omega2])
+
+
+class DoubleWellParams(AbstractParams):
+    rate: float = 1.0  # how fast y relaxes
+
+
+class DoubleWell(AbstractModel):
+    """ẋ = x − x³, ẏ = −rate · y: the gradient flow of x⁴/4 − x²/2 + rate · y²/2, two stable
+    rests at (±1, 0) (eigenvalues −2 and −rate) and a saddle at the origin. The basins are
+    the half-planes x > 0 and x < 0, so from (1, 0) the smallest change of x that lands in
+    the other rest's basin is exactly −1 (to just past x = 0), and no change of y alone
+    leaves. Sampling box (−1, 1)² (the default): widths 2."""
+
+    name: ClassVar[str] = "double_well"
+
+    @property
+    def state_names(self):
+        return ("x", "y")
+
+    def default_params(self):
+        return DoubleWellParams()
+
+    def vector_field(self, t, s, p):
+        x, y = s[0], s[1]
+        return jnp.stack([x - x ** 3, -p.rate * y])

@@ -1,0 +1,158 @@
+"""Minimal kicks between attractors against closed forms (a double well, the subcritical
+Hopf normal form), the barrel's mirror symmetry, and a second integrator."""
+
+import math
+
+import numpy as np
+import pytest
+
+import phasejax
+from phasejax.attractors import MappingOptions, catalogue
+from phasejax.attractors.kicks import KickOptions, directions, minimal_kicks
+from phasejax.models import ParameterError
+from toy_models import DoubleWell, HopfParams, SubcriticalHopf
+
+SHORT = MappingOptions(t_transient=20.0, window=40.0, max_time=300.0, lyapunov_time=100.0)
+# radii 0.9 · 2^-j: no bisection midpoint lands exactly on a boundary at a dyadic size
+WELL_KICKS = dict(n_radii=6, max_size=0.9, bisections=10)
+
+
+def _entry_at(cat, x: float) -> int:
+    return next(i for i, a in enumerate(cat.attractors) if a.kind == "fixpoint" and abs(a.state[0] - x) < 1e-6)
+
+
+@pytest.fixture(scope="module")
+def well():
+    model = DoubleWell()
+    params = model.default_params()
+    cat = catalogue(model, params, [[0.5, 0.3], [-0.5, -0.2]], options=SHORT)
+    return model, params, cat, _entry_at(cat, 1.0), _entry_at(cat, -1.0)
+
+
+def test_double_well_fatal_shock_in_x_is_the_distance_to_the_boundary(well):
+    """From the rest at x = 1 the basin ends at x = 0: the smallest change of x that leaves
+    is Δx = −1, of size 1/2 in the box's width 2, and it lands in the rest at x = −1."""
+    model, params, cat, right, left = well
+    result = minimal_kicks(model, params, cat, options=KickOptions(coords=("x",), **WELL_KICKS), mapping=SHORT)
+    assert result.widths == [2.0] and result.coords == ("x",)
+    (row,) = [r for r in result.rows if r.source == right]
+    fatal = row.fatal
+    assert 0 < fatal.tolerance < 1e-3
+    assert 0.5 < fatal.size <= 0.5 + fatal.tolerance  # a verified kick crosses x = 0
+    assert fatal.kick == pytest.approx([-2 * fatal.size, 0.0])
+    assert fatal.state == pytest.approx([1.0, 0.0], abs=1e-6) and fatal.phase == 0.0
+    assert fatal.lands_in == result.names[left]
+    assert row.to[left].size == fatal.size
+    # the mirror image x ↦ −x: from the rest at −1, the same size the other way
+    (mirror,) = [r for r in result.rows if r.source == left]
+    assert mirror.fatal.size == pytest.approx(fatal.size, abs=fatal.tolerance)
+    assert mirror.fatal.kick[0] == pytest.approx(-fatal.kick[0], abs=2 * fatal.tolerance)
+
+
+def test_double_well_kicks_in_y_alone_never_leave(well):
+    model, params, cat, right, left = well
+    result = minimal_kicks(model, params, cat, options=KickOptions(coords=("y",), **WELL_KICKS), mapping=SHORT)
+    for row in result.rows:
+        assert row.fatal.size is None and row.fatal.kick is None and row.fatal.lands_in is None
+        assert all(kick.size is None for kick in row.to.values())
+    assert result.stats["search_calls"] == 1  # nothing to bisect
+
+
+def test_double_well_two_coordinate_kicks_find_the_x_direction(well):
+    """With kicks in (x, y) the shortest way out is still along −x: any tilt by θ needs
+    1/cos θ times the size."""
+    model, params, cat, right, left = well
+    result = minimal_kicks(model, params, cat, mode="fixpoint",
+                           options=KickOptions(coords=("x", "y"), n_dir=8, **WELL_KICKS), mapping=SHORT)
+    (row,) = [r for r in result.rows if r.source == right]
+    assert 0.5 < row.fatal.size <= 0.5 + row.fatal.tolerance
+    assert row.fatal.kick == pytest.approx([-2 * row.fatal.size, 0.0], abs=1e-12)
+
+
+@pytest.fixture(scope="module")
+def hopf():
+    """r' = r (μ + r² − r⁴) at μ = −0.2: the rest at 0 inside the unstable cycle r_u, the
+    stable cycle r_s outside it; box (−1, 1)², widths 2."""
+    model, params = SubcriticalHopf(), HopfParams(mu=-0.2)
+    cat = catalogue(model, params, [[0.1, 0.0], [0.9, 0.0]], options=SHORT)
+    result = minimal_kicks(model, params, cat, options=KickOptions(n_dir=8, n_phase=4, n_radii=6, max_size=0.9),
+                           mapping=SHORT)
+    root = math.sqrt(1 + 4 * params.mu)
+    radii = math.sqrt((1 - root) / 2), math.sqrt((1 + root) / 2)
+    kinds = [a.kind for a in cat.attractors]
+    return model, result, kinds.index("fixpoint"), kinds.index("cycle"), radii
+
+
+def test_hopf_from_the_rest_the_smallest_kick_reaches_the_unstable_cycle(hopf):
+    model, result, rest, cycle, (r_u, r_s) = hopf
+    (row,) = [r for r in result.rows if r.source == rest]
+    kick = row.to[cycle]
+    assert r_u / 2 < kick.size <= r_u / 2 + kick.tolerance
+    assert np.hypot(*kick.kick) == pytest.approx(2 * kick.size)
+    assert row.fatal.size == kick.size and row.fatal.lands_in == result.names[cycle]
+
+
+def test_hopf_from_the_cycle_the_smallest_kick_is_the_nearest_ray_into_the_unstable_disc(hopf):
+    """From y on the circle r_s, along the unit vector u, the kick first enters |y| < r_u at
+    t = −y·u − √((y·u)² − r_s² + r_u²); the phases are 4 points a quarter turn apart (θ' = ω)."""
+    model, result, rest, cycle, (r_u, r_s) = hopf
+    (row,) = [r for r in result.rows if r.source == cycle]
+    start = np.array(result.catalogue.attractors[cycle].state)
+    assert np.hypot(*start) == pytest.approx(r_s, rel=1e-6)
+    theta0 = math.atan2(start[1], start[0])
+    best = math.inf
+    for k in range(4):
+        y = r_s * np.array([math.cos(theta0 + k * math.pi / 2), math.sin(theta0 + k * math.pi / 2)])
+        for u in directions(8, 2):
+            along = float(y @ u)
+            if along < 0 and along ** 2 > r_s ** 2 - r_u ** 2:
+                best = min(best, (-along - math.sqrt(along ** 2 - r_s ** 2 + r_u ** 2)) / 2)  # box width 2
+    fatal = row.fatal
+    assert math.isfinite(best)
+    assert best - 1e-6 < fatal.size <= best + fatal.tolerance + 1e-6
+    assert fatal.lands_in == result.names[rest] and row.to[rest].size == fatal.size
+
+
+@pytest.fixture(scope="module")
+def barrel_on_mode(barrel1):
+    params = barrel1.default_params().replace(a=1.9, eps=0.25)
+    cat = catalogue(barrel1, params, n_ic=64)
+    result = minimal_kicks(barrel1, params, cat, mode="0:1",
+                           options=KickOptions(coords=("dphi", "x"), n_dir=4, n_phase=2, n_radii=5, bisections=6))
+    return params, result
+
+
+def test_barrel_on_mode_kicks_into_both_rolling_directions_alike(barrel_on_mode):
+    """The 0:1 orbit (φ = π/2, φ' = 0) is its own mirror image, and the mirror sends a kick
+    +Δφ' to −Δφ': the smallest kicks into a rolling mode and into its twin are equal."""
+    params, result = barrel_on_mode
+    (row,) = result.rows
+    by_name = {result.names[t]: k for t, k in row.to.items()}
+    for label in ("1:1", "1:3"):
+        plus, minus = by_name[f"rolling {label} +"], by_name[f"rolling {label} -"]
+        assert plus.size is not None and plus.size == pytest.approx(minus.size, abs=1e-12)
+        assert plus.kick[1] == pytest.approx(-minus.kick[1], abs=1e-12)
+
+
+def test_barrel_fatal_shock_is_a_threshold_for_a_second_integrator(barrel1, barrel_on_mode):
+    """0.95 times the fatal kick stays on the 0:1 mode (⟨v_b⟩ = 0), 1.05 times goes where the
+    kicks say: Tsit5 at 1e-8, 400 s, ⟨v_b⟩ over the last 60 s."""
+    params, result = barrel_on_mode
+    (row,) = result.rows
+    fatal = row.fatal
+    assert fatal.tolerance < 0.02 * fatal.size
+    kicked = np.array(fatal.state) + np.outer([0.95, 1.05], fatal.kick)
+    run = phasejax.integrate(barrel1, params, kicked, t1=400.0, window=60.0,
+                             solver=phasejax.Solver(method="tsit5", rtol=1e-8, atol=1e-8))
+    assert np.all(run.status == phasejax.Status.OK)
+    velocity = np.asarray(barrel1.mean_velocity(run.window[:, 0], run.window[:, -1], 60.0, params))
+    landed = next(a for a, name in zip(result.catalogue.attractors, result.names) if name == fatal.lands_in)
+    assert abs(velocity[0]) < 1e-3
+    assert velocity[1] == pytest.approx(landed.mean_velocity, rel=0.01)
+
+
+def test_python_options_refuse_bad_values():
+    with pytest.raises(ParameterError, match="n_dir = 0"):
+        KickOptions(n_dir=0)
+    with pytest.raises(ParameterError, match="coords = 'q' is not allowed.*a coordinate of double_well"):
+        KickOptions(coords=("q",)).kicked(DoubleWell())
