@@ -1,6 +1,7 @@
 """Minimal kicks between attractors against closed forms (a double well, the subcritical
 Hopf normal form), the barrel's mirror symmetry, and a second integrator."""
 
+import json
 import math
 
 import numpy as np
@@ -9,6 +10,7 @@ import pytest
 import phasejax
 from phasejax.attractors import MappingOptions, catalogue
 from phasejax.attractors.kicks import KickOptions, directions, minimal_kicks
+from phasejax.cli import main
 from phasejax.models import ParameterError
 from toy_models import DoubleWell, HopfParams, SubcriticalHopf
 
@@ -149,6 +151,53 @@ def test_barrel_fatal_shock_is_a_threshold_for_a_second_integrator(barrel1, barr
     landed = next(a for a, name in zip(result.catalogue.attractors, result.names) if name == fatal.lands_in)
     assert abs(velocity[0]) < 1e-3
     assert velocity[1] == pytest.approx(landed.mean_velocity, rel=0.01)
+
+
+def run_cli(capsys, *args):
+    with pytest.raises(SystemExit) as exit_info:
+        main(list(args))
+    out, err = capsys.readouterr()
+    return exit_info.value.code, out, err
+
+
+def test_cli_json(capsys, well):
+    code, out, err = run_cli(capsys, "kicks", "--model", "toy_models:DoubleWell", "--n-ic", "8", "--coords", "x",
+                             "--n-radii", "6", "--max-size", "0.9", "--json")
+    assert code == 0
+    result = json.loads(out)
+    assert set(result) == {"model", "params", "coords", "widths", "kicks", "stats"}
+    assert result["coords"] == ["x"] and result["widths"] == [2.0]
+    assert {"wall_s", "trajectories"} <= set(result["stats"])
+    assert len(result["kicks"]) == 2
+    for entry in result["kicks"]:
+        assert entry["attractor"]["kind"] == "fixpoint" and entry["attractor"]["certified"] == "stable"
+        fatal = entry["minimal_fatal_shock"]
+        assert set(fatal) >= {"size", "kick", "state", "phase", "lands_in"}
+        assert 0.5 < fatal["size"] <= 0.5 + fatal["tolerance"]
+        assert fatal["kick"][0] == pytest.approx(-2 * np.sign(entry["attractor"]["state"][0]) * fatal["size"])
+        (to,) = entry["to"]
+        assert set(to) >= {"label", "kind", "size", "kick", "state", "phase"}
+        assert to["size"] == fatal["size"] and fatal["lands_in"] == to["name"]
+
+
+BAD_INPUT = [
+    (["--coords", "x,z"], "--coords = 'x,z'", "'z' must be a coordinate of double_well: x, y"),
+    (["--coords", "x,x"], "--coords = 'x,x'", "distinct"),
+    (["--n-dir", "0"], "--n-dir = 0", "integer >= 1"),
+    (["--n-phase", "-2"], "--n-phase = -2", "integer >= 1"),
+    (["--n-radii", "0"], "--n-radii = 0", "integer >= 1"),
+    (["--max-size", "0"], "--max-size = 0.0", "> 0"),
+    (["--mode", "blob"], "--mode = 'blob'", "a p:q label (e.g. 1:1) or the kind"),
+    (["--mode", "1:1", "--n-ic", "8"], "--mode = '1:1'", "of the catalogue: 0:0, fixpoint"),
+]
+
+
+@pytest.mark.parametrize("args,named,allowed", BAD_INPUT, ids=[" ".join(c[0]) for c in BAD_INPUT])
+def test_cli_bad_input_exits_2_with_one_line(capsys, args, named, allowed):
+    code, out, err = run_cli(capsys, "kicks", "--model", "toy_models:DoubleWell", *args)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("phasejax: error: ")
+    assert named in err and allowed in err
 
 
 def test_python_options_refuse_bad_values():
