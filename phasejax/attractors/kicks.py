@@ -97,8 +97,6 @@ class KickOptions:
             object.__setattr__(self, "coords", tuple(self.coords))
             if not self.coords:
                 raise ParameterError("coords", self.coords, "at least one state coordinate")
-            if len(set(self.coords)) != len(self.coords):
-                raise ParameterError("coords", ",".join(self.coords), "distinct state coordinates")
 
     def kicked(self, model: AbstractModel) -> tuple[int, ...]:
         """The indices of the kicked coordinates; a `ParameterError` naming a coordinate the model lacks."""
@@ -107,6 +105,8 @@ class KickOptions:
         unknown = [c for c in self.coords if c not in model.state_names]
         if unknown:
             raise ParameterError("coords", unknown[0], f"a coordinate of {model.name}: {', '.join(model.state_names)}")
+        if len(set(self.coords)) != len(self.coords):
+            raise ParameterError("coords", ",".join(self.coords), "distinct state coordinates")
         return tuple(model.state_names.index(c) for c in self.coords)
 
 

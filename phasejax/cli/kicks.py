@@ -77,6 +77,8 @@ def kicks(model, a, eps, mode, coords, n_dir, n_phase, n_radii, max_size, n_ic, 
         raise CliError(f"{OPTION_OF_FIELD[err.field]} = {shown!r} is not allowed: {what} {err.allowed}") from None
     mapping = MappingOptions()
     guard_search("--n-ic", n_ic, model, m, mapping, yes)
+    per_source = len(directions(n_dir, len(kicked))) * n_phase * n_radii
+    _guard_kicks(model, m, per_source, (n_dir, n_phase, n_radii), mapping, yes)  # one attractor's, before any work
     with Bar("catalogue: trajectories settled", n_ic, quiet=quiet) as bar:
         cat = catalogue(m, params, n_ic=n_ic, seed=seed, options=mapping,
                         progress=(lambda stage, done, total: bar.update(done, stage)) if bar.enabled else None)
@@ -84,8 +86,7 @@ def kicks(model, a, eps, mode, coords, n_dir, n_phase, n_radii, max_size, n_ic, 
         sources = select(cat, mode)
     except ParameterError as err:
         raise CliError(f"--mode = {mode!r} is not allowed: it must be {err.allowed}") from None
-    _guard_kicks(model, m, len(sources) * len(directions(n_dir, len(kicked))) * n_phase * n_radii, n_dir, mapping,
-                 yes)
+    _guard_kicks(model, m, len(sources) * per_source, (n_dir, n_phase, n_radii), mapping, yes)
     with Bar("kick searches", 1 + options.bisections, quiet=quiet) as bar:
         result = minimal_kicks(m, params, cat, mode=mode, options=options, mapping=mapping,
                                progress=(lambda stage, done, total: bar.update(done, stage)) if bar.enabled else None)
@@ -100,15 +101,15 @@ def kicks(model, a, eps, mode, coords, n_dir, n_phase, n_radii, max_size, n_ic, 
     _table(model, params, result, max_size)
 
 
-def _guard_kicks(model_name: str, model, n: int, n_dir: int, mapping, yes: bool) -> None:
+def _guard_kicks(model_name: str, model, n: int, counts: tuple[int, int, int], mapping, yes: bool) -> None:
     """Refuse a grid of n kicked trajectories estimated beyond 30 min or half the memory, unless --yes."""
     from ..sweeps.cost import refusal, search_estimate
 
     why = refusal(search_estimate(model_name, model.dim, n, mapping.max_time, mapping.solver.dt))
     if why is not None and not yes:
-        raise CliError(f"--n-dir = {n_dir} is not allowed without --yes: the {n} kicked trajectories are estimated "
-                       f"to take {why}: rerun with --yes to run them anyway, or make --n-dir, --n-phase or --n-radii "
-                       "smaller")
+        raise CliError(f"--n-dir x --n-phase x --n-radii = {' x '.join(map(str, counts))} is not allowed without "
+                       f"--yes: the {n} kicked trajectories are estimated to take {why}: rerun with --yes to run "
+                       "them anyway, or make one of them smaller")
 
 
 def _table(model: str, params, result, max_size: float) -> None:
