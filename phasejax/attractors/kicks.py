@@ -26,10 +26,12 @@ space of C (C of one coordinate: u = ±1; two: u at angles 2πk/n_dir; more: the
 states of A evenly spaced in time over one period of its catalogue orbit
 (integrated from the catalogue's state by the search's own engine), with radii
 r = max_size · 2^−j, j = 0 … n_radii − 1, all go through one call of the
-attractor search (`map_initial_conditions`). For each target the pairs
-(direction, phase) first reaching it at the smallest radius r are bisected in
+attractor search (`map_initial_conditions`). For each target every pair
+(direction, phase) first reaching it at the smallest radius r is bisected in
 r between r/2 and r (one search call per bisection step, all targets and all
-attractors of the request together), `bisections` times: the reported size is
+attractors of the request together; after each step a pair whose lower end is
+no longer below the best upper end is dropped, as it cannot end below it),
+`bisections` times: the reported size is
 the upper end of the last bracket, a kick verified to reach the target, within
 r · 2^−(bisections+1) of a kick along the same ray that did not. It is the
 smallest kick *found*: an upper bound of the true minimum over all directions
@@ -74,19 +76,18 @@ FATAL = "fatal"
 class KickOptions:
     """What kicks are tried (module docstring): `coords`, the state coordinates kicked
     (None: every one); `n_dir` directions, `n_phase` states along the orbit, `n_radii`
-    radii halving from `max_size` (in the box-scaled norm); `refine`, the (direction,
-    phase) pairs bisected per target; `bisections`, the bisection steps."""
+    radii halving from `max_size` (in the box-scaled norm); `bisections`, the bisection
+    steps."""
 
     coords: tuple[str, ...] | None = None
     n_dir: int = 16
     n_phase: int = 16
     n_radii: int = 8
     max_size: float = 1.0
-    refine: int = 8
     bisections: int = 8
 
     def __post_init__(self):
-        for name in ("n_dir", "n_phase", "n_radii", "refine"):
+        for name in ("n_dir", "n_phase", "n_radii"):
             value = getattr(self, name)
             if not (isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= 1):
                 raise ParameterError(name, value, "an integer >= 1")
@@ -365,7 +366,7 @@ def minimal_kicks(model: AbstractModel, params, cat: Catalogue | None = None, *,
         left = (landed != s) & ~judge.undecided(landed)
         for target in [FATAL] + [t for t in targets if t != s]:
             hit = left if target == FATAL else landed == target
-            brackets += _first_brackets(row, target, hit, landed, radii, options.refine)
+            brackets += _first_brackets(row, target, hit, landed, radii)
     for step in range(options.bisections):
         mids = np.array([0.5 * (b.lo + b.hi) for b in brackets])
         states = np.array([orbits[b.row][b.phase] + kick_vector(units[b.direction], m)
@@ -378,6 +379,7 @@ def minimal_kicks(model: AbstractModel, params, cat: Catalogue | None = None, *,
                 b.hi, b.landed = m, int(code)
             else:
                 b.lo = m
+        brackets = _pruned(brackets)
         if progress is not None:
             progress("bisection", 2 + step, planned)
 
@@ -401,19 +403,26 @@ def minimal_kicks(model: AbstractModel, params, cat: Catalogue | None = None, *,
                       kicked, [float(w) for w in widths], rows, stats)
 
 
-def _first_brackets(row: int, target, hit: np.ndarray, landed: np.ndarray, radii: np.ndarray,
-                    refine: int) -> list[_Bracket]:
+def _pruned(brackets: list[_Bracket]) -> list[_Bracket]:
+    """The brackets that can still give their target's smallest kick: a bracket whose `lo`
+    is at or above the best `hi` of its (source, target) can only end above it."""
+    best: dict[tuple, float] = {}
+    for b in brackets:
+        best[b.row, b.target] = min(best.get((b.row, b.target), np.inf), b.hi)
+    return [b for b in brackets if b.lo < best[b.row, b.target]]
+
+
+def _first_brackets(row: int, target, hit: np.ndarray, landed: np.ndarray, radii: np.ndarray) -> list[_Bracket]:
     """Brackets for the (direction, phase) pairs whose first radius reaching the target
     (`hit`, shape (dir, phase, radius)) is the smallest of all, r: only they can give the
-    smallest kick found, since bisection keeps each pair within its bracket (r_prev, r]
-    and the others' start above r. At most `refine` of them, evenly spread over the ties."""
+    smallest kick found, since bisection keeps each pair within its bracket (r/2, r]
+    and the others' start above r."""
     reaches = hit.any(axis=2)
     if not reaches.any():
         return []
     first = np.where(reaches, np.argmax(hit, axis=2), len(radii))
     j = int(first.min())
     pairs = np.argwhere(first == j)
-    pairs = pairs[np.unique(np.linspace(0, len(pairs) - 1, min(refine, len(pairs))).round().astype(int))]
     lo = radii[j - 1] if j > 0 else 0.0
     return [_Bracket(row, target, int(d), int(k), float(lo), float(radii[j]), int(landed[d, k, j]))
             for d, k in pairs]
