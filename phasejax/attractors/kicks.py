@@ -200,7 +200,8 @@ def directions(n_dir: int, n_coords: int) -> np.ndarray:
         return np.array([[1.0], [-1.0]])[:min(n_dir, 2)]
     if n_coords == 2:
         angle = 2 * np.pi * np.arange(n_dir) / n_dir
-        return np.stack([np.cos(angle), np.sin(angle)], axis=1)
+        units = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+        return np.where(np.abs(units) < 1e-12, 0.0, units)  # cos(π/2) is 6e-17: the axes exactly
     axes = np.concatenate([np.eye(n_coords), -np.eye(n_coords)])
     extra = np.random.default_rng(0).normal(size=(max(0, n_dir - len(axes)), n_coords))
     extra /= np.linalg.norm(extra, axis=1, keepdims=True)
