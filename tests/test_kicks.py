@@ -9,7 +9,7 @@ import pytest
 
 import phasejax
 from phasejax.attractors import MappingOptions, catalogue
-from phasejax.attractors.kicks import KickOptions, directions, minimal_kicks
+from phasejax.attractors.kicks import KickOptions, directions, landings, minimal_kicks
 from phasejax.cli import main
 from phasejax.models import ParameterError
 from toy_models import DoubleWell, HopfParams, SubcriticalHopf
@@ -151,6 +151,20 @@ def test_barrel_fatal_shock_is_a_threshold_for_a_second_integrator(barrel1, barr
     landed = next(a for a, name in zip(result.catalogue.attractors, result.names) if name == fatal.lands_in)
     assert abs(velocity[0]) < 1e-3
     assert velocity[1] == pytest.approx(landed.mean_velocity, rel=0.01)
+
+
+def test_barrel_a_kick_past_the_rods_end_has_diverged(barrel1, barrel_on_mode):
+    """A kicked state with the ball past its rod's end (|x| > R = 1) is outside the model's
+    domain: diverged, although integrated from there the actuator would pull the ball back
+    within the first step."""
+    params, result = barrel_on_mode
+    on = next(a for a, name in zip(result.catalogue.attractors, result.names) if name == "cycle 0:1")
+    states = np.array([on.state] * 3)
+    states[1, 2] = states[2, 2] = 1.001
+    states[2, 3] = -1.0  # moving back onto the rod
+    assert landings(barrel1, params, result.catalogue, states) == ["cycle 0:1", "diverged", "diverged"]
+    run = phasejax.integrate(barrel1, params, states[2:], t1=0.02)
+    assert run.status[0] == phasejax.Status.OK and run.final_state[0, 2] < 1.0  # what the search alone would see
 
 
 def run_cli(capsys, *args):

@@ -249,7 +249,19 @@ class _Judge:
         return np.isin(codes, bad)
 
     def __call__(self, states: np.ndarray) -> np.ndarray:
-        """The destination code of each state (n, dim): a catalogue index, or an unlisted one."""
+        """The destination code of each state (n, dim): a catalogue index, or an unlisted one.
+        A state outside the model's domain (a ball past its rod's end) has left it: `diverged`,
+        not integrated (the search checks the domain after each step, and a ball started just
+        past the end can be pulled back onto the rod within the first one)."""
+        codes = np.zeros(len(states), dtype=int)
+        off = np.asarray(self.model.outside_domain(jnp.asarray(states.T), self.params), dtype=bool) \
+            if len(states) else np.zeros(0, dtype=bool)
+        if off.any():
+            codes[off] = self._code(Kind.DIVERGED)
+        codes[~off] = self._integrated(states[~off])
+        return codes
+
+    def _integrated(self, states: np.ndarray) -> np.ndarray:
         if len(states) == 0:
             return np.zeros(0, dtype=int)
         seeds = np.array([self.entries[i].state for i in self.seeded], dtype=float).reshape(-1, self.model.dim)
@@ -265,18 +277,26 @@ class _Judge:
         codes = np.empty(len(y0), dtype=int)
         for members, rep in zip(clusters, reps):
             led = members[members < len(seeds)]
-            codes[members] = self.seeded[int(led.min())] if led.size else self._code(rep)
+            codes[members] = self.seeded[int(led.min())] if led.size else self._code(rep.kind, rep.label,
+                                                                                     rep.direction)
         return codes[len(seeds):]
 
-    def _code(self, rep) -> int:
-        if not rep.kind.is_attractor:  # the catalogue bins these by kind alone
+    def _code(self, kind: Kind, label=None, direction: int = 0) -> int:
+        if not kind.is_attractor:  # the catalogue bins these by kind alone
             for i, a in enumerate(self.entries):
-                if a.kind is rep.kind:
+                if a.kind is kind:
                     return i
-        name = _name(rep.kind, rep.label, rep.direction)
+        name = _name(kind, label, direction)
         if name not in self.unlisted:
             self.unlisted.append(name)
         return len(self.entries) + self.unlisted.index(name)
+
+
+def landings(model: AbstractModel, params, cat: Catalogue, states, mapping: MappingOptions = MappingOptions()):
+    """Where each of `states` (n, dim) goes, by the rule the kicks use: the name of a
+    catalogue entry (`entry_names`), or of an attractor the catalogue did not list."""
+    judge = _Judge(model, params.validate(), cat, mapping)
+    return [judge.name(int(code)) for code in judge(np.asarray(states, dtype=float).reshape(-1, model.dim))]
 
 
 @dataclasses.dataclass
