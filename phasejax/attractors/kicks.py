@@ -79,7 +79,7 @@ class KickOptions:
     radii halving from `max_size` (in the box-scaled norm); `bisections`, the bisection
     steps."""
 
-    coords: tuple[str, ...] | None = None
+    coords: tuple[str, ...] | None = None  # a string is read as comma-separated names
     n_dir: int = 16
     n_phase: int = 16
     n_radii: int = 8
@@ -95,7 +95,8 @@ class KickOptions:
             raise ParameterError("bisections", self.bisections, "an integer >= 0")
         check_value("max_size", self.max_size, scalar=True)
         if self.coords is not None:
-            object.__setattr__(self, "coords", tuple(self.coords))
+            names = self.coords.split(",") if isinstance(self.coords, str) else self.coords
+            object.__setattr__(self, "coords", tuple(names))
             if not self.coords:
                 raise ParameterError("coords", self.coords, "at least one state coordinate")
 
@@ -390,9 +391,9 @@ def minimal_kicks(model: AbstractModel, params, cat: Catalogue | None = None, *,
             brackets += _first_brackets(row, target, hit, landed, radii)
     for step in range(options.bisections):
         mids = np.array([0.5 * (b.lo + b.hi) for b in brackets])
-        states = np.array([orbits[b.row][b.phase] + kick_vector(units[b.direction], m)
-                           for b, m in zip(brackets, mids)]).reshape(-1, model.dim)
-        landed = judge(states)
+        kicked_states = np.array([orbits[b.row][b.phase] + kick_vector(units[b.direction], m)
+                                  for b, m in zip(brackets, mids)]).reshape(-1, model.dim)
+        landed = judge(kicked_states)
         for b, m, code in zip(brackets, mids, landed):
             reached = (code != sources[b.row] and not judge.undecided(np.array([code]))[0]) if b.target == FATAL \
                 else code == b.target
