@@ -6,13 +6,16 @@ with a fixed-step Runge–Kutta engine (`flow.RungeKutta`: its tableau, its step
 the model's integration coordinates, a structure-of-arrays batch). What a
 recorded window was used for is kept in each lane's loop carry instead:
 
-- **Poincaré returns.** Every step checks for an upward crossing of the model's
-  section (`section_index` through `section_level`) between the step's two
-  ends and locates it on the cubic Hermite interpolant of the step (both ends'
-  vector fields are at hand: the step's first stage and the next one's), so a
-  section point is accurate to O(dt⁴). The last `k_max` returns (state, time,
-  winding angle, and what the actuators and the velocity did since the return
-  before) sit in a ring per lane. A section whose level the model leaves open
+- **Poincaré returns.** The steps of a block (`block` of them) write their
+  states into a buffer; after the block, the upward crossings of the model's
+  section (`section_index` through `section_level`) are found in it and each is
+  located on the cubic Hermite interpolant of its step (the rates at the step's
+  two ends evaluated again, at those steps only), so a section point is
+  accurate to O(dt⁴). The step itself stays as lean as the plain engine's: every
+  row a step writes costs a pass over the lanes, the crossings are a few steps in
+  tens. The last `k_max` returns (state, time, winding angle, and what the
+  actuators and the velocity did since the return before) sit in a shift
+  register per lane, newest first, so that reading "k returns back" is a slice. A section whose level the model leaves open
   (None) is at the midpoint of the section coordinate's range over the last one
   to two epochs (below), set when a lane starts and moved (the returns
   restarted) only when it leaves the central 80 % of that range.
@@ -196,7 +199,7 @@ def _fresh_lanes(layout: _Layout, n: int, params_like, dtype):
     zi = lambda *shape: jnp.zeros(shape + (n,), dtype=jnp.int32)  # noqa: E731
     u_dim = int(jax.eval_shape(layout.model.to_integration, jax.ShapeDtypeStruct((dim, 1), dtype)).shape[0])
     return dict(
-        u=z(u_dim), fu=z(u_dim), steps=zi(), traj=zi() - 1, status=jnp.zeros((n,), jnp.int8),
+        u=z(u_dim), steps=zi(), traj=zi() - 1, status=jnp.zeros((n,), jnp.int8),
         params=jax.tree_util.tree_map(lambda leaf: jnp.zeros((n,), dtype=dtype), params_like),
         level=z(), level_set=jnp.zeros((n,), bool), count=zi(), overflow=jnp.zeros((n,), bool),
         ring_y=z(Lr, dim), ring_t=z(Lr), ring_w=z(Lr), ring_amin=z(Lr, K), ring_amax=z(Lr, K), ring_vmin=z(Lr),
@@ -221,9 +224,9 @@ def _counted_periods(k, k_max: int):
 
 
 #: the lane carry's entries that a step changes
-_HOT = ("u", "fu", "status", "steps", "amin", "amax", "vmin", "vmax", "swing", "zdir", "zext", "zlow", "zhigh")
+_HOT = ("u", "status", "steps", "swing", "zdir", "zext", "zlow", "zhigh")
 #: what a step writes to its row of the block's buffer
-_BUFFER = ("buf_y", "buf_f", "buf_amin", "buf_amax", "buf_vmin", "buf_vmax", "buf_swing")
+_BUFFER = ("buf_u", "buf_swing")
 
 
 def _records_buffer(layout: _Layout, n: int, dtype):
@@ -258,43 +261,37 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             return jnp.zeros_like(y_rows[0])
         return model.velocity(jnp.stack(y_rows, axis=-1), params)
 
+    def velocity_rows(y_rows, params):
+        """`velocity` of rows (B, n), the parameters' leaves (n,) broadcast over the block."""
+        if not layout.rolls:
+            return jnp.zeros_like(y_rows[0])
+        return model.velocity(jnp.stack(y_rows, axis=-1), jax.tree_util.tree_map(lambda leaf: leaf[None], params))
+
     # -- one step of every lane ------------------------------------------------
 
     def step(i, h, cold):
-        """One step of every lane, kept lean: the Runge–Kutta step, the status checks,
-        the running extremes and the zig-zag filter (each a few operations a lane), and
-        the step's state and rates written to row i of the block's buffer. Where the
-        section was crossed is found afterwards from the buffer (`crossings`), once a
-        block and only at the few steps that crossed. `h` holds the hot entries as tuples
-        of (n,) rows (a structure of arrays: XLA fuses rows far better than stacked
-        arrays); `cold` the rest, unchanged within a block."""
-        u, fu, params = h["u"], h["fu"], cold["params"]
+        """One step of every lane, as lean as the plain engine's: the Runge–Kutta step,
+        the status checks and the zig-zag filter (a state machine: it runs step by
+        step), and the state and the swing count written to row i of the block's
+        buffer. Everything else a return needs is read from the buffer once a block
+        (`crossings`): every row a step writes costs a pass over the lanes. `h` holds
+        the hot entries as tuples of (n,) rows (a structure of arrays: XLA fuses rows far
+        better than stacked arrays); `cold` the rest, unchanged within a block."""
+        u, params = h["u"], cold["params"]
         alive = (h["status"] == Status.OK) & (cold["traj"] >= 0)
-        new = rk_step(lambda v: rates(v, params), u, dt, s.engine.tableau, rows=True, k1=fu)
-        fnew = rates(new, params)
+        new = rk_step(lambda v: rates(v, params), u, dt, s.engine.tableau, rows=True)
         off = model.outside_domain_rows(new, params)
-        largest = functools.reduce(jnp.maximum, [jnp.abs(new[i]) for i in unbounded])
+        largest = functools.reduce(jnp.maximum, [jnp.abs(new[k]) for k in unbounded])
         bad = ~(largest <= bound)
         status = jnp.where(alive & off, jnp.int8(Status.OFF_ROD),
                            jnp.where(alive & bad, jnp.int8(Status.NON_FINITE), h["status"]))
         moving = alive & (status == Status.OK)
-        keep = lambda a, b: jnp.where(moving, a, b)  # noqa: E731
-        u1, f1 = tuple(map(keep, new, u)), tuple(map(keep, fnew, fu))
-        out = dict(status=status, steps=h["steps"] + moving, u=u1, fu=f1)
-        y = u1[:dim]
-        sec = layout.section
-        crossed = moving & cold["level_set"] & (u[sec] < cold["level"]) & (y[sec] >= cold["level"])
-
-        # the extremes since the last return (a return closes its interval with this
-        # step's values, then starts the next from them), swings, and the buffer
-        xs = [y[a] for a in layout.actuators]
-        v = velocity(y, params)
-        amin = [jnp.minimum(a, x) for a, x in zip(h["amin"], xs)]
-        amax = [jnp.maximum(a, x) for a, x in zip(h["amax"], xs)]
-        vmin, vmax = jnp.minimum(h["vmin"], v), jnp.maximum(h["vmax"], v)
+        u1 = tuple(jnp.where(moving, a, b) for a, b in zip(new, u))
+        out = dict(status=status, steps=h["steps"] + moving, u=u1)
         zdir, zext, zlow, zhigh, swing = [], [], [], [], []
         for a in range(K):
-            x, d, e, lo, hi, delta = xs[a], h["zdir"][a], h["zext"][a], h["zlow"][a], h["zhigh"][a], cold["delta"][a]
+            x, d, e, lo, hi, delta = (u1[layout.actuators[a]], h["zdir"][a], h["zext"][a], h["zlow"][a],
+                                      h["zhigh"][a], cold["delta"][a])
             active = moving & (delta > 0)
             unknown = active & (d == 0)
             lo = jnp.where(unknown, jnp.minimum(lo, x), lo)
@@ -309,33 +306,52 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             zdir.append(jnp.where(up, 1.0, jnp.where(down, -1.0, jnp.where(flip, -d, d))))
             zlow.append(lo)
             zhigh.append(hi)
-        written = dict(buf_y=y, buf_f=f1[:dim], buf_amin=amin, buf_amax=amax, buf_vmin=(vmin,), buf_vmax=(vmax,),
-                       buf_swing=swing)
-        for name, rows in written.items():
-            out[name] = tuple(b.at[i].set(r) for b, r in zip(h[name], rows))
-        out["amin"] = tuple(jnp.where(crossed, x, a) for x, a in zip(xs, amin))
-        out["amax"] = tuple(jnp.where(crossed, x, a) for x, a in zip(xs, amax))
-        out["vmin"], out["vmax"] = jnp.where(crossed, v, vmin), jnp.where(crossed, v, vmax)
-        out["swing"] = tuple(swing)  # running totals: a return keeps them
-        out.update(zdir=tuple(zdir), zext=tuple(zext), zlow=tuple(zlow), zhigh=tuple(zhigh))
+        out.update(swing=tuple(swing), zdir=tuple(zdir), zext=tuple(zext), zlow=tuple(zlow), zhigh=tuple(zhigh))
+        for name, rows in (("buf_u", u1), ("buf_swing", swing)):
+            out[name] = tuple(jax.lax.dynamic_update_index_in_dim(b, r, i, axis=0) for b, r in zip(h[name], rows))
         return out
 
-    def crossings(c, y_start, f_start, steps_start):
-        """The block's section returns, read from its buffer: the first `slots` upward
-        crossings of each lane, each located on the cubic Hermite interpolant of its step
-        (both ends' rates are in the buffer), with the extremes, swings and winding
-        since the return before. Fills the slot entries that `add_return` reads."""
-        sec, level = layout.section, c["level"]
-        ys, fs = c["buf_y"], c["buf_f"]  # tuples of (B, n)
+    def crossings(c, u_start, steps_start):
+        """The block's section returns, read from its buffer of states: the first `slots`
+        upward crossings of each lane, each located on the cubic Hermite interpolant of
+        its step (the rates at both ends evaluated again, at those steps only), with the
+        extremes of the actuators and the velocity over the interval it closes (a
+        return's step closes one interval and opens the next), the swing count and the
+        winding. Fills the slot entries that `add_return` reads, and the running
+        extremes of the interval still open."""
+        sec, level, params = layout.section, c["level"], c["params"]
+        us = c["buf_u"]  # tuple of (B, n)
+        ys = us[:dim]
         before = lambda rows, first: jnp.concatenate([first[None], rows[:-1]], axis=0)  # noqa: E731
         s1 = ys[sec] - level[None]
-        s0 = before(ys[sec], y_start[sec]) - level[None]
+        s0 = before(ys[sec], u_start[sec]) - level[None]
         crossed = c["level_set"][None] & (s0 < 0) & (s1 >= 0)  # (B, n); a stopped lane's state stays put
         count = jnp.cumsum(crossed, axis=0, dtype=jnp.int32)
         n_cross = count[-1]
+        opened = count - crossed  # returns before each step: the interval a step closes or lies in
+
+        # the extremes over each interval: the one a return closes holds its steps since
+        # the return before, that return's own step and, for the first, what the last block left open
+        xs = [ys[a] for a in layout.actuators]
+        v = velocity_rows(ys, params)
+        extremes = [("amin", jnp.minimum, jnp.inf, x, a) for a, x in enumerate(xs)]
+        extremes += [("amax", jnp.maximum, -jnp.inf, x, a) for a, x in enumerate(xs)]
+        extremes += [("vmin", jnp.minimum, jnp.inf, v, None), ("vmax", jnp.maximum, -jnp.inf, v, None)]
+
+        def over(j):
+            """(name, row) -> the extreme over interval j (j a (n,) array)."""
+            inside = (opened == j[None]) | (crossed & (count == j[None]))
+            first = j == 0
+            values = {}
+            for name, pick, empty, rows, a in extremes:
+                carried = c[name][a] if a is not None else c[name]
+                reduced = (jnp.min if pick is jnp.minimum else jnp.max)(jnp.where(inside, rows, empty), axis=0)
+                values[name, a] = pick(reduced, jnp.where(first, carried, empty))
+            return values
+
         if K >= 2:  # crossings of (x_1, x_2) through the half-line x_2 = 0 < x_1, signed
             a1, b1 = ys[layout.actuators[0]], ys[layout.actuators[1]]
-            a0, b0 = before(a1, y_start[layout.actuators[0]]), before(b1, y_start[layout.actuators[1]])
+            a0, b0 = before(a1, u_start[layout.actuators[0]]), before(b1, u_start[layout.actuators[1]])
             frac = b0 / jnp.where(b0 != b1, b0 - b1, 1.0)
             through = ((b0 < 0) != (b1 < 0)) & (a0 + frac * (a1 - a0) > 0)
             wind_run = c["wind"][None] + jnp.cumsum(jnp.where(through, jnp.where(b1 >= 0, 1, -1), 0), axis=0,
@@ -349,28 +365,34 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             idx = jnp.argmax(count > r, axis=0).astype(jnp.int32)  # the (r+1)-th crossing's step (0 if none)
             prev = jnp.maximum(idx - 1, 0)
             first = idx == 0
-            y0 = [jnp.where(first, y_start[k], at(ys[k], prev)) for k in range(dim)]
-            f0 = [jnp.where(first, f_start[k], at(fs[k], prev)) for k in range(dim)]
-            y1 = [at(ys[k], idx) for k in range(dim)]
-            f1 = [at(fs[k], idx) for k in range(dim)]
-            a0, a1 = y0[sec] - level, y1[sec] - level
+            u0 = tuple(jnp.where(first, u_start[k], at(us[k], prev)) for k in range(len(us)))
+            u1 = tuple(at(us[k], idx) for k in range(len(us)))
+            f0, f1 = rates(u0, params), rates(u1, params)
+            a0, a1 = u0[sec] - level, u1[sec] - level
             theta = jnp.clip(a0 / jnp.where(a0 != a1, a0 - a1, 1.0), 0.0, 1.0)
             for _ in range(2):
-                value = _hermite(y0[sec], y1[sec], f0[sec], f1[sec], dt, theta) - level
-                slope = _hermite_slope(y0[sec], y1[sec], f0[sec], f1[sec], dt, theta)
+                value = _hermite(u0[sec], u1[sec], f0[sec], f1[sec], dt, theta) - level
+                slope = _hermite_slope(u0[sec], u1[sec], f0[sec], f1[sec], dt, theta)
                 theta = jnp.clip(theta - value / jnp.where(slope == 0, 1.0, slope), 0.0, 1.0)
-            y_cross = [_hermite(y0[k], y1[k], f0[k], f1[k], dt, theta) for k in range(dim)]
+            y_cross = [_hermite(u0[k], u1[k], f0[k], f1[k], dt, theta) for k in range(dim)]
             t_cross = (steps_start + idx + theta) * dt
             slots["slot_y"].append(jnp.stack(y_cross))
             slots["slot_t"].append(t_cross)
             slots["slot_w"].append(y_cross[layout.winding] if layout.winding is not None else t_cross)
-            for name in ("amin", "amax", "swing"):
-                slots["slot_" + name].append(jnp.stack([at(rows, idx) for rows in c["buf_" + name]])
-                                             if K else jnp.zeros((0, idx.shape[0]), c["slot_" + name].dtype))
-            slots["slot_vmin"].append(at(c["buf_vmin"][0], idx))
-            slots["slot_vmax"].append(at(c["buf_vmax"][0], idx))
+            closed = over(jnp.full_like(idx, r))
+            for name in ("amin", "amax"):
+                slots["slot_" + name].append(jnp.stack([closed[name, a] for a in range(K)]) if K
+                                             else jnp.zeros((0, idx.shape[0]), c["slot_" + name].dtype))
+            slots["slot_swing"].append(jnp.stack([at(rows, idx) for rows in c["buf_swing"]]) if K
+                                       else jnp.zeros((0, idx.shape[0]), jnp.int32))
+            slots["slot_vmin"].append(closed["vmin", None])
+            slots["slot_vmax"].append(closed["vmax", None])
             slots["slot_wind"].append(at(wind_run, idx))
         c = dict(c, **{name: jnp.stack(values) for name, values in slots.items()})
+        still_open = over(n_cross)
+        for name in ("amin", "amax"):
+            c[name] = jnp.stack([still_open[name, a] for a in range(K)]) if K else c[name]
+        c["vmin"], c["vmax"] = still_open["vmin", None], still_open["vmax", None]
         c["n_slot"] = n_cross
         c["overflow"] = n_cross > R
         c["wind"] = wind_run[-1]
@@ -380,9 +402,10 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
 
     # -- bookkeeping between blocks ----------------------------------------------
 
-    def newest(ring, count, j):
-        """ring entries j = 1 … (the newest first) as gathered along the ring's first axis."""
-        index = jnp.mod(count[None] - j, layout.ring)  # (J, n)
+    def newest(ring, j):
+        """The ring's entries j (J, n) returns back (1: the newest), per lane. The ring is
+        kept newest first, so a fixed j is a slice (`ring[j - 1]`) and needs no gather."""
+        index = j - 1
         extra = ring.ndim - 2
         return jnp.take_along_axis(ring, index.reshape(index.shape[:1] + (1,) * extra + index.shape[1:]), axis=0)
 
@@ -398,7 +421,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         valid = (r < c["n_slot"]) & ~c["overflow"]
         count = c["count"]
         y_new = c["slot_y"][r]
-        prev = newest(c["ring_y"], count, ks)  # (L, dim, n)
+        prev = c["ring_y"][:L]  # (L, dim, n): the returns k = 1 … L back
         d = distance(prev, y_new[None])  # (L, n)
         have = ks <= count[None]
         match = have & (d < tol)
@@ -416,13 +439,10 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         c["gprev"] = jnp.where(full, gmax, c["gprev"])
         c["gmax"] = jnp.where(full, 0.0, gmax)
         c["gcnt"] = jnp.where(full, 0, gcnt)
-        head = jnp.where(valid, jnp.mod(count, layout.ring), layout.ring)  # beyond the ring: dropped
-        lanes = jnp.arange(count.shape[0])
         for name in ("y", "t", "w", "amin", "amax", "vmin", "vmax", "swing", "wind"):
             ring, slot = c["ring_" + name], c["slot_" + name][r]
-            value = slot.T if slot.ndim == 2 else slot
-            c["ring_" + name] = (ring.at[head, :, lanes] if ring.ndim == 3 else ring.at[head, lanes]).set(
-                value, mode="drop")
+            shifted = jnp.concatenate([slot[None], ring[:-1]], axis=0)  # the oldest entry drops out
+            c["ring_" + name] = jnp.where(valid.reshape((1,) * (ring.ndim - 1) + (-1,)), shifted, ring)
         c["count"] = count + valid.astype(jnp.int32)
         return c
 
@@ -444,7 +464,8 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         c["u"] = jnp.stack(tuple(model.renormalise(c["u"])))
         busy = (c["traj"] >= 0)
         alive = busy & (c["status"] == Status.OK)
-        c = jax.lax.fori_loop(0, R, lambda r, c: add_return(c, r), c)
+        # as many passes as the busiest lane made returns (most blocks: one or two of `slots`)
+        c = jax.lax.fori_loop(0, jnp.minimum(jnp.max(c["n_slot"]), R), lambda r, c: add_return(c, r), c)
         c = reset_returns(c, c["overflow"])
         c["n_slot"] = jnp.zeros_like(c["n_slot"])
         c["overflow"] = jnp.zeros_like(c["overflow"])
@@ -456,10 +477,10 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         # spanning an epoch (at least 2, as far as the ring reaches): a cycle still drifting
         # by δ a period (a slow decay) is J δ off, while round-off and interpolation jitter
         # stay what they are.
-        t_k = newest(c["ring_t"], c["count"], 1) - newest(c["ring_t"], c["count"], ks + 1)  # (L, n) k returns' time
+        t_k = c["ring_t"][:1] - c["ring_t"][1:L + 1]  # (L, n) k returns' time
         periods = jnp.ceil(epoch_steps * dt / jnp.where(t_k > 0, t_k, 1.0))
         back = (jnp.clip(periods, 2, jnp.maximum(L // ks, 1)) * ks + 1).astype(jnp.int32)  # (L, n)
-        drift = distance(newest(c["ring_y"], c["count"], back), newest(c["ring_y"], c["count"], 1)[0][None])
+        drift = distance(newest(c["ring_y"], back), c["ring_y"][:1])
         settled_k = (c["run"] >= 2 * ks) & (c["count"][None] >= back) & (drift < tol) & (t_k > 0)
         any_k = jnp.any(settled_k, axis=0)
         k = (jnp.argmax(settled_k, axis=0) + 1).astype(jnp.int32)  # (n,)
@@ -478,8 +499,8 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         def ranges_over(first, last):
             """(K, n): each actuator's range over the intervals first … last back (newest = 1)."""
             inside = ((ks >= first[None]) & (ks <= last[None]))[:, None]
-            return (jnp.max(jnp.where(inside, newest(c["ring_amax"], c["count"], ks), -jnp.inf), axis=0)
-                    - jnp.min(jnp.where(inside, newest(c["ring_amin"], c["count"], ks), jnp.inf), axis=0))
+            return (jnp.max(jnp.where(inside, c["ring_amax"][:L], -jnp.inf), axis=0)
+                    - jnp.min(jnp.where(inside, c["ring_amin"][:L], jnp.inf), axis=0))
 
         period_ranges = ranges_over(jnp.ones_like(k), k)  # over the last period
         # a spiral into a fixpoint repeats its shrinking returns to the tolerance too: it is
@@ -512,18 +533,18 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
 
         # the record of a lane that is done
         j = ks  # intervals back from the newest return, (L, 1)
-        last = newest(c["ring_y"], c["count"], 1)[0]  # (dim, n)
-        t_now, t_then = newest(c["ring_t"], c["count"], 1)[0], newest(c["ring_t"], c["count"], k[None] + 1)[0]
-        w_now, w_then = newest(c["ring_w"], c["count"], 1)[0], newest(c["ring_w"], c["count"], k[None] + 1)[0]
+        last = c["ring_y"][0]  # (dim, n)
+        t_now, t_then = c["ring_t"][0], newest(c["ring_t"], k[None] + 1)[0]
+        w_now, w_then = c["ring_w"][0], newest(c["ring_w"], k[None] + 1)[0]
         within = (j <= k[None])  # (L, n): the k intervals of the last period
-        amin = jnp.min(jnp.where(within[:, None], newest(c["ring_amin"], c["count"], j), jnp.inf), axis=0)
-        amax = jnp.max(jnp.where(within[:, None], newest(c["ring_amax"], c["count"], j), -jnp.inf), axis=0)
-        vmin = jnp.min(jnp.where(within, newest(c["ring_vmin"], c["count"], j), jnp.inf), axis=0)
-        vmax = jnp.max(jnp.where(within, newest(c["ring_vmax"], c["count"], j), -jnp.inf), axis=0)
+        amin = jnp.min(jnp.where(within[:, None], c["ring_amin"][:L], jnp.inf), axis=0)
+        amax = jnp.max(jnp.where(within[:, None], c["ring_amax"][:L], -jnp.inf), axis=0)
+        vmin = jnp.min(jnp.where(within, c["ring_vmin"][:L], jnp.inf), axis=0)
+        vmax = jnp.max(jnp.where(within, c["ring_vmax"][:L], -jnp.inf), axis=0)
         n_p = _counted_periods(k, L)
         back = (n_p * k + 1)[None]
-        swings = newest(c["ring_swing"], c["count"], 1)[0] - newest(c["ring_swing"], c["count"], back)[0]  # (K, n)
-        winds = (newest(c["ring_wind"], c["count"], 1)[0] - newest(c["ring_wind"], c["count"], back)[0]) // n_p
+        swings = c["ring_swing"][0] - newest(c["ring_swing"], back)[0]  # (K, n)
+        winds = (c["ring_wind"][0] - newest(c["ring_wind"], back)[0]) // n_p
         ranges = amax - amin  # (K, n)
         p = jnp.round((w_now - w_then) / (2 * math.pi)).astype(jnp.int32) if layout.winding is not None \
             else jnp.zeros_like(k)
@@ -606,8 +627,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         u0 = model.to_integration(y0)
         lane_params = jax.tree_util.tree_map(lambda q, old: jnp.where(take, q[source], old), queue_params,
                                              c["params"])
-        f0 = jnp.stack(tuple(rates(tuple(u0), lane_params)))
-        fresh.update(u=u0, fu=f0, traj=queue_index[source], params=lane_params,
+        fresh.update(u=u0, traj=queue_index[source], params=lane_params,
                      emin=y0, emax=y0, ep_start=y0, prev_start=y0)
         xs0 = jnp.stack([y0[i] for i in layout.actuators])
         v0 = velocity(tuple(y0), lane_params)
@@ -634,13 +654,12 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         hot = {name: tuple(c[name].reshape(-1, c[name].shape[-1])) if c[name].ndim > 1 else c[name] for name in _HOT}
         n = c["traj"].shape[0]
         rows = lambda count, dtype=c["u"].dtype: tuple(jnp.zeros((s.block, n), dtype) for _ in range(count))  # noqa: E731
-        hot.update(buf_y=rows(dim), buf_f=rows(dim), buf_amin=rows(K), buf_amax=rows(K), buf_vmin=rows(1),
-                   buf_vmax=rows(1), buf_swing=rows(K, jnp.int32))
+        hot.update(buf_u=rows(len(c["u"])), buf_swing=rows(K, jnp.int32))
         hot = jax.lax.fori_loop(0, s.block, lambda i, h: step(i, h, cold), hot)
         buffers = {name: hot.pop(name) for name in _BUFFER}
         hot = {name: jnp.stack(rows).reshape(c[name].shape) if c[name].ndim > 1 else rows
                for name, rows in hot.items()}
-        after = crossings({**cold, **hot, **buffers}, c["u"][:dim], c["fu"][:dim], c["steps"])
+        after = crossings({**cold, **hot, **buffers}, c["u"], c["steps"])
         for name in _BUFFER:
             del after[name]
         return block_end((after, out, written, taken))
