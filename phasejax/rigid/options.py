@@ -1,0 +1,80 @@
+"""The settings of the 3-D model that the reduced model has no counterpart for:
+the ground contact, MuJoCo's integrator, and the size of the drawn bodies.
+
+The defaults make the contact stiff and the friction high, so that the barrel
+rolls without slipping as the reduced model assumes (docs/rigid.md, "Contact"):
+
+- `friction` μ: Coulomb friction between barrel and ground. The one-rod 1:1 mode
+  at a = 1.9, ε = 0.25 needs |F_t|/N up to 1.50 to roll without slipping
+  (`phasejax.rigid.ground.required_friction`), so the default is 2.
+- `timeconst`, `dampratio`: MuJoCo's solref of the contact and of the rods' end
+  stops. The constraint relaxes like a damped oscillator of this time constant;
+  MuJoCo refuses time constants below two time steps, so the default is 2 dt.
+- `impedance` (d_min, d_max, width): MuJoCo's solimp. d is the fraction of the
+  force that would hold the constraint exactly; 0.99–0.999 leaves 0.1–1 % of
+  it soft.
+- `timestep`, `integrator`: MuJoCo's step and integrator. RK4 is the default: the
+  first-order integrators (Euler, implicitfast) are 10³ times further from the
+  reduced ODE at this step (docs/rigid.md, "Validation").
+- `cone`: the friction cone, "elliptic" (Coulomb's exactly) or "pyramidal".
+- `noslip_iterations`: MuJoCo's post-processing that removes the soft contact's
+  residual slip (0: off, the soft contact alone).
+- `ball_radius`, `barrel_length`: the drawn sphere of each ball (its inertia
+  (2/5) m r² is taken out of the barrel's, so the total is exact) and the
+  cylinder's length along its axis (contact and drawing only: the barrel's
+  inertia is set explicitly).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from ..models.spec import ParameterError
+
+INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
+CONES = ("elliptic", "pyramidal")
+
+
+@dataclasses.dataclass(frozen=True)
+class RigidOptions:
+    """Contact, integrator and body sizes of the MuJoCo barrel (module docstring)."""
+
+    friction: float = 2.0
+    timestep: float = 1e-3
+    timeconst: float = 2e-3
+    dampratio: float = 1.0
+    impedance: tuple[float, float, float] = (0.99, 0.999, 0.001)
+    integrator: str = "RK4"
+    cone: str = "elliptic"
+    noslip_iterations: int = 0
+    ball_radius: float = 0.05
+    barrel_length: float = 0.4
+
+    def replace(self, **changes) -> "RigidOptions":
+        unknown = sorted(set(changes) - {f.name for f in dataclasses.fields(self)})
+        if unknown:
+            allowed = ", ".join(f.name for f in dataclasses.fields(self))
+            raise ParameterError(unknown[0], changes[unknown[0]], f"one of {allowed}")
+        return dataclasses.replace(self, **changes)
+
+    def validate(self) -> "RigidOptions":
+        """Raise `ParameterError` naming the first setting out of range."""
+        for name in ("friction", "timestep", "timeconst", "dampratio", "ball_radius", "barrel_length"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ParameterError(name, value, "finite and > 0")
+        if self.timeconst < 2 * self.timestep:
+            raise ParameterError("timeconst", self.timeconst,
+                                 f">= 2 timestep = {2 * self.timestep:g} s (MuJoCo would raise it there itself)")
+        d_min, d_max, width = self.impedance
+        if not (0 < d_min <= d_max < 1 and width > 0):
+            raise ParameterError("impedance", self.impedance, "(d_min, d_max, width) with 0 < d_min <= d_max < 1 "
+                                 "and width > 0")
+        if self.integrator not in INTEGRATORS:
+            raise ParameterError("integrator", self.integrator, f"one of {', '.join(INTEGRATORS)}")
+        if self.cone not in CONES:
+            raise ParameterError("cone", self.cone, f"one of {', '.join(CONES)}")
+        if not (isinstance(self.noslip_iterations, int) and self.noslip_iterations >= 0):
+            raise ParameterError("noslip_iterations", self.noslip_iterations, "an integer >= 0")
+        return self
