@@ -118,9 +118,12 @@ class RigidBarrel:
         return self.map.from_mujoco(self.data)
 
     def energy(self) -> float:
-        """Kinetic + gravitational (MuJoCo's) + the actuator's potential (`observe.py`)."""
+        """Kinetic + gravitational (MuJoCo's) + the actuator's potential (`observe.py`; none
+        when the balls are not driven)."""
         with _controller.installed(self.controller):
             kinetic, potential = observe.mechanical_energy(self.mj_model, self.data)
+        if not self.controller.drives:
+            return kinetic + potential
         return kinetic + potential + observe.actuator_potential(self.state(), self.params, self.n_rods)
 
     def slip(self) -> float | None:
@@ -138,6 +141,9 @@ class RigidBarrel:
                 raise ParameterError(name, value, "finite and > 0")
         if window > t1:
             raise ParameterError("window", window, f"<= t1 = {t1:g}")
+        y0 = np.asarray(y0, dtype=float)
+        if y0.shape != (self.dim,) or not np.all(np.isfinite(y0)):
+            raise ParameterError("y0", y0.tolist(), f"{self.dim} finite numbers ({', '.join(self.model.state_names)})")
         n_steps = max(1, round(t1 / dt))
         every = max(1, round(save_dt / dt))
         first = n_steps - (round(window / dt) // every) * every  # the first sampled step

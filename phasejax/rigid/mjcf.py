@@ -99,7 +99,7 @@ def resting_depth(options, g: float) -> float:
 
     whatever the mass: starting there, the contact holds the barrel from the first step."""
     d_min, d_max, _ = options.impedance
-    return (1.0 - d_min) * g * (d_max * options.timeconst * options.dampratio) ** 2 / d_min
+    return (1.0 - d_min) * g * (d_max * options.contact_timeconst * options.dampratio) ** 2 / d_min
 
 
 def _num(value: float) -> str:
@@ -121,7 +121,7 @@ def barrel_mjcf(model, params, options) -> str:
     i_axis = barrel_axis_inertia(model, p, options)
     i_ball = ball_inertia(p, options)
     I_B = p["inertia_factor"] * p["M"] * R**2
-    stiff = f'solref="{_vec(options.timeconst, options.dampratio)}" solimp="{_vec(*options.impedance)}"'
+    stiff = f'solref="{_vec(options.contact_timeconst, options.dampratio)}" solimp="{_vec(*options.impedance)}"'
     mu = options.friction
 
     balls, rods, actuators = [], [], []
@@ -132,7 +132,7 @@ def barrel_mjcf(model, params, options) -> str:
         balls.append(
             f'      <body name="ball{k}">\n'
             f'        <joint name="ball{k}" type="slide" axis="{_vec(c, 0, s)}" limited="true" '
-            f'range="{_vec(-R, R)}" solreflimit="{_vec(options.timeconst, options.dampratio)}" '
+            f'range="{_vec(-R, R)}" solreflimit="{_vec(options.contact_timeconst, options.dampratio)}" '
             f'solimplimit="{_vec(*options.impedance)}"/>\n'
             f'        <inertial pos="0 0 0" mass="{_num(m)}" diaginertia="{_vec(i_ball, i_ball, i_ball)}"/>\n'
             f'        <geom name="ball{k}" type="sphere" size="{_num(options.ball_radius)}" rgba="0.8 0.2 0.1 1"/>\n'

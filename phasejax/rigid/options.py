@@ -9,7 +9,8 @@ rolls without slipping as the reduced model assumes (docs/rigid.md, "Contact"):
   (`phasejax.rigid.ground.required_friction`), so the default is 2.
 - `timeconst`, `dampratio`: MuJoCo's solref of the contact and of the rods' end
   stops. The constraint relaxes like a damped oscillator of this time constant;
-  MuJoCo refuses time constants below two time steps, so the default is 2 dt.
+  MuJoCo raises time constants below two time steps to 2 dt, and the default
+  (None) is that stiffest value, 2 dt.
 - `impedance` (d_min, d_max, width): MuJoCo's solimp. d is the fraction of the
   force that would hold the constraint exactly; 0.99–0.999 leaves 0.1–1 % of
   it soft.
@@ -42,7 +43,7 @@ class RigidOptions:
 
     friction: float = 2.0
     timestep: float = 1e-3
-    timeconst: float = 2e-3
+    timeconst: float | None = None
     dampratio: float = 1.0
     impedance: tuple[float, float, float] = (0.99, 0.999, 0.001)
     integrator: str = "RK4"
@@ -58,16 +59,32 @@ class RigidOptions:
             raise ParameterError(unknown[0], changes[unknown[0]], f"one of {allowed}")
         return dataclasses.replace(self, **changes)
 
+    @property
+    def contact_timeconst(self) -> float:
+        """The time constant in use: `timeconst`, or 2 `timestep` where it is None."""
+        return 2.0 * self.timestep if self.timeconst is None else self.timeconst
+
+    def as_dict(self) -> dict:
+        out = dataclasses.asdict(self)
+        out["timeconst"] = self.contact_timeconst
+        out["impedance"] = list(self.impedance)
+        return out
+
     def validate(self) -> "RigidOptions":
         """Raise `ParameterError` naming the first setting out of range."""
         for name in ("friction", "timestep", "timeconst", "dampratio", "ball_radius", "barrel_length"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            if name == "timeconst" and value is None:
+                continue
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ParameterError(name, value, "finite and > 0")
-        if self.timeconst < 2 * self.timestep:
+        if self.contact_timeconst < 2 * self.timestep:
             raise ParameterError("timeconst", self.timeconst,
                                  f">= 2 timestep = {2 * self.timestep:g} s (MuJoCo would raise it there itself)")
-        d_min, d_max, width = self.impedance
+        try:
+            d_min, d_max, width = (float(v) for v in self.impedance)
+        except (TypeError, ValueError):
+            d_min = d_max = width = math.nan
         if not (0 < d_min <= d_max < 1 and width > 0):
             raise ParameterError("impedance", self.impedance, "(d_min, d_max, width) with 0 < d_min <= d_max < 1 "
                                  "and width > 0")
@@ -75,6 +92,7 @@ class RigidOptions:
             raise ParameterError("integrator", self.integrator, f"one of {', '.join(INTEGRATORS)}")
         if self.cone not in CONES:
             raise ParameterError("cone", self.cone, f"one of {', '.join(CONES)}")
-        if not (isinstance(self.noslip_iterations, int) and self.noslip_iterations >= 0):
+        if isinstance(self.noslip_iterations, bool) or not (isinstance(self.noslip_iterations, int)
+                                                            and self.noslip_iterations >= 0):
             raise ParameterError("noslip_iterations", self.noslip_iterations, "an integer >= 0")
         return self
