@@ -206,8 +206,9 @@ def two_rod_reference():
 @pytest.mark.parametrize("name", ["barrel1", "barrel2"])
 def test_trajectory_follows_the_reduced_ode(name, one_rod_reference, two_rod_reference):
     """From the same state, 20 s (one rod, from rolling start 0,4,0,0,0) and 10 s (two rods, on their
-    1:3 at ε = 0.5): within 1e-3 in every coordinate. Measured: 1.8e-4 (one rod, in x') and less for
-    two rods; the soft contact sets it (its time constant halved, the difference halves)."""
+    1:3 at ε = 0.5): within 1e-3 in every coordinate. Measured: 1.8e-4 (one rod) and 3.2e-5 (two rods),
+    both in a ball's speed. The soft contact sets it: with its time constant halved the difference halves,
+    with MuJoCo's noslip pass it is 7 times smaller (scripts/rigid_validation.py)."""
     _mujoco()
     from phasejax.rigid import RigidBarrel
 
@@ -240,6 +241,34 @@ def test_the_modes_at_the_papers_point_keep_their_mean_velocity(label):
     assert result.mean_velocity(1.0) == pytest.approx(mean_velocity, abs=2e-4)
     assert result.mean_axis_velocity() == pytest.approx(result.mean_velocity(1.0), abs=1e-5)
     assert result.slip.max < 1e-4
+
+
+ROLLING_CYLINDER = """<mujoco><compiler inertiafromgeom="false"/>
+<option timestep="0.001" integrator="RK4" cone="elliptic"/>
+<default><geom contype="0" conaffinity="0"/></default>
+<worldbody><geom name="ground" type="plane" size="0 0 1"/>
+<body pos="0 0 1"><joint type="slide" axis="1 0 0"/><joint type="slide" axis="0 0 1"/>
+<joint type="hinge" axis="0 -1 0"/><inertial pos="0 0 0" mass="1" diaginertia="0.5 0.5 0.5"/>
+<geom name="shell" type="cylinder" size="1 0.2" zaxis="0 1 0"/></body></worldbody>
+<contact><pair geom1="ground" geom2="shell" condim="6" friction="2 2 0 0.01 0.01" solref="0.002 1"
+ solimp="0.99 0.999 0.001"/></contact></mujoco>"""
+
+
+def test_mujocos_own_rolling_friction_is_dry_so_the_hinge_damping_stands_for_psi():
+    """MuJoCo's rolling friction (condim 6, coefficient μ_r) brakes a rolling cylinder (M = 1 kg, R = 1 m,
+    I = ½ M R²) by the constant torque μ_r N: φ' falls linearly at μ_r M g / (I + M R²) = 0.0654 rad/s²,
+    whatever φ'. The reduced model's −Ψ φ' is viscous, so the MJCF uses the hinge's damping instead."""
+    mujoco = _mujoco()
+    model = mujoco.MjModel.from_xml_string(ROLLING_CYLINDER)
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = [0.0, -4e-7, 0.0], [-4.0, 0.0, 4.0]
+    speeds = []
+    for _ in range(4):
+        for _ in range(2000):
+            mujoco.mj_step(model, data)
+        speeds.append(data.qvel[2])
+    decelerations = -np.diff([4.0] + speeds) / 2.0
+    np.testing.assert_allclose(decelerations, 0.01 * 9.81 / 1.5, rtol=2e-3)  # viscous: falling with φ'
 
 
 def _energy_record(barrel, y0, steps):

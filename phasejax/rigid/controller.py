@@ -55,11 +55,14 @@ class Controller:
         self.act = [int(mj_model.actuator_actadr[i]) for i in self.neuron]
         self.constants = tuple(params[n] for n in ("a", "eps", "R", "m", "omega2", "gamma"))
         self.drives = drive
+        self.rods = tuple(zip(self.qpos, self.qvel, self.act, self.drive, self.neuron))
 
     def __call__(self, mj_model, data) -> None:
-        qpos, qvel, act, ctrl = data.qpos, data.qvel, data.act, data.ctrl
-        for i_x, i_v, i_b, i_drive, i_neuron in zip(self.qpos, self.qvel, self.act, self.drive, self.neuron):
-            db, force = neuron_and_force(qpos[i_x], qvel[i_v], act[i_b], *self.constants)
+        # .item() gives Python floats: their arithmetic is a few times faster than numpy scalars',
+        # and this runs four times a step
+        qpos, qvel, act, ctrl = data.qpos.item, data.qvel.item, data.act.item, data.ctrl
+        for i_x, i_v, i_b, i_drive, i_neuron in self.rods:
+            db, force = neuron_and_force(qpos(i_x), qvel(i_v), act(i_b), *self.constants)
             ctrl[i_neuron] = db
             ctrl[i_drive] = force if self.drives else 0.0
 

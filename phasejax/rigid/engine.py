@@ -52,8 +52,8 @@ class SlipRecord:
 class RigidResult:
     """A MuJoCo trajectory in the reduced coordinates, with the contact's records.
 
-    `window_t`, `window` (n, dim): the samples on [t1 − window, t1]; `axis_window` (n,):
-    the axis's position X there. `slip` covers every step, `slip_window` the steps of the
+    `window_t`, `window` (n, dim): the samples on [t1 − window, t1]; `axis_window` (n, 2):
+    where the axis was then, (X, Z) (Z: its height above R). `slip` covers every step, `slip_window` the steps of the
     window. `status` is "ok", or "non_finite" where MuJoCo reported an unstable or
     non-finite state (the trajectory stops there, at `t_final`)."""
 
@@ -83,7 +83,7 @@ class RigidResult:
         duration = self.window_t[-1] - self.window_t[0] if len(self.window_t) > 1 else 0.0
         if self.status != "ok" or duration <= 0:
             return None
-        return float(-(self.axis_window[-1] - self.axis_window[0]) / duration)
+        return float(-(self.axis_window[-1, 0] - self.axis_window[0, 0]) / duration)
 
 
 class RigidBarrel:
@@ -152,6 +152,12 @@ class RigidBarrel:
         data, m, smap = self.data, self.mj_model, self.map
         slip, slip_window = SlipRecord(), SlipRecord()
         times, states, axis = [], [], []
+
+        def sample():
+            times.append(data.time)
+            states.append(smap.from_mujoco(data))
+            axis.append(smap.axis(data)[:2])
+
         max_depth = airborne = at_stop = 0.0
         status, warnings = "ok", _instability_count(data)
         balls, R = smap.ball_pos, self.params["R"]
@@ -159,7 +165,7 @@ class RigidBarrel:
         start = time.perf_counter()
         with _controller.installed(self.controller):
             if first == 0:
-                times.append(data.time), states.append(smap.from_mujoco(data)), axis.append(smap.axis(data)[0])
+                sample()
             for step in range(1, n_steps + 1):
                 mujoco.mj_step(m, data)
                 v_c = observe.contact_point_velocity(data, smap)
@@ -178,14 +184,15 @@ class RigidBarrel:
                         break
                     checked = step
                 if step >= first and (step - first) % every == 0:
-                    times.append(data.time), states.append(smap.from_mujoco(data)), axis.append(smap.axis(data)[0])
+                    sample()
         wall = time.perf_counter() - start
         final = smap.from_mujoco(data)
         if status != "ok":  # MuJoCo has reset the state: what is left of it is no result
             final = np.full(self.dim, np.nan)
         return RigidResult(
-            window_t=np.asarray(times), window=np.asarray(states).reshape(-1, self.dim), axis_window=np.asarray(axis),
-            final_state=final, t_final=checked * dt, status=status, slip=slip, slip_window=slip_window,
+            window_t=np.asarray(times), window=np.asarray(states).reshape(-1, self.dim),
+            axis_window=np.asarray(axis).reshape(-1, 2), final_state=final, t_final=checked * dt, status=status,
+            slip=slip, slip_window=slip_window,
             max_penetration=max_depth, airborne_time=airborne, end_stop_time=at_stop, steps=step, wall_time=wall)
 
 

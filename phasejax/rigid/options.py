@@ -15,8 +15,8 @@ rolls without slipping as the reduced model assumes (docs/rigid.md, "Contact"):
   force that would hold the constraint exactly; 0.99–0.999 leaves 0.1–1 % of
   it soft.
 - `timestep`, `integrator`: MuJoCo's step and integrator. RK4 is the default: the
-  first-order integrators (Euler, implicitfast) are 10³ times further from the
-  reduced ODE at this step (docs/rigid.md, "Validation").
+  first-order integrators (Euler, implicitfast) end 6000 times further from the
+  reduced ODE after 20 s at this step (docs/rigid.md, "Validation").
 - `cone`: the friction cone, "elliptic" (Coulomb's exactly) or "pyramidal".
 - `noslip_iterations`: MuJoCo's post-processing that removes the soft contact's
   residual slip (0: off, the soft contact alone).
