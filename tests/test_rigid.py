@@ -133,8 +133,9 @@ def test_ground_force_at_rest_is_its_closed_form():
 
 # -- with MuJoCo ---------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name", ["barrel1", "barrel2"])
-def test_the_mujoco_model_has_the_reduced_equations_of_motion(name):
+@pytest.mark.parametrize("rod_angles", [(0.0,), (0.0, math.pi / 2), (0.0, math.pi / 3, 2 * math.pi / 3)],
+                         ids=["one rod", "two rods", "three rods"])
+def test_the_mujoco_model_has_the_reduced_equations_of_motion(rod_angles):
     """Restricted to rolling without slip (X' = −R φ', Z' = 0), MuJoCo's dynamics are the reduced
     model's: J^T M J q'' = J^T f with MuJoCo's mass matrix M and its forces f (gravity, Coriolis,
     centrifugal, the hinge's damping, the actuator), J the rolling map (φ', x') ↦ qvel. Exact up to
@@ -142,9 +143,10 @@ def test_the_mujoco_model_has_the_reduced_equations_of_motion(name):
     mujoco = _mujoco()
     import jax.numpy as jnp
 
+    from phasejax.models import Barrel
     from phasejax.rigid import RigidBarrel
 
-    model = get_model(name)
+    model = Barrel(rod_angles=rod_angles)
     params = model.default_params()
     barrel = RigidBarrel(model, params)
     data, mj_model, smap = barrel.data, barrel.mj_model, barrel.map
@@ -405,6 +407,20 @@ def test_slip_is_measured_where_friction_is_too_low(one_rod_reference):
     assert slid == pytest.approx(gained, rel=2e-3)
 
 
+def test_an_unstable_run_stops_as_non_finite_with_the_records_before_it():
+    """A stiffness MuJoCo's RK4 cannot follow at 10 ms (Ω² = 10⁶ s⁻²: ω dt = 10): MuJoCo warns within 30 ms;
+    the run stops as non_finite with no state and no ⟨v_b⟩, its records those of before the blow-up."""
+    _mujoco()
+    from phasejax.rigid import RigidBarrel, RigidOptions
+
+    model = get_model("barrel1")
+    params = model.default_params().replace(omega2=1e6, gamma=0.0)
+    result = RigidBarrel(model, params, RigidOptions(timestep=0.01)).run([0.0, 4.0, 0.1, 0.0, 0.0], 5.0, window=1.0)
+    assert result.status == "non_finite" and result.t_final < 5.0
+    assert np.all(np.isnan(result.final_state)) and result.mean_velocity(params.R) is None
+    assert result.slip.max == 0.0 and result.airborne_time == 0.0  # nothing recorded from the blown-up steps
+
+
 # -- the command --------------------------------------------------------------------------------
 
 def test_rigid_command_reports_as_simulate_does(capsys):
@@ -435,6 +451,8 @@ def test_rigid_command_reports_as_simulate_does(capsys):
     (["--model", "fixed_rod", "--y0", "0,0,0"], "--model = 'fixed_rod' is not allowed: model must be a rolling"),
     (["--model", "barrel2", "--y0", "0,4,0,0,0"], "--y0 = '0,4,0,0,0' is not allowed: barrel2 needs 8 numbers"),
     (["--model", "barrel1", "--y0", "0,4,0,0,0", "--friction", "0"], "--friction = 0.0 is not allowed"),
+    (["--model", "barrel1", "--y0", "0,4,0,0,0", "--timestep", "0.5"], "--timestep = 0.5 is not allowed: "
+     "timestep must be <= 0.01 s"),
     (["--model", "barrel1", "--y0", "0,4,0,0,0", "--t1", "-1"], "--t1 = -1.0 is not allowed"),
     (["--model", "barrel1", "--y0", "0,4,0,0,0", "--t1", "1e7"], "--t1 = 10000000.0 is not allowed without --yes"),
     (["--model", "barrel1", "--y0", "0,4,0,0,0", "--t1", "5", "--window", "10"], "--window = 10.0 is not allowed"),

@@ -8,7 +8,7 @@ import math
 
 import click
 
-from ._app import MODEL_HELP, OPTION_OF_FIELD, CliError, app, model_and_params, parse_floats
+from ._app import OPTION_OF_FIELD, CliError, app, model_and_params, parse_floats
 
 OPTION_OF_FIELD.update({"friction": "--friction", "timestep": "--timestep"})
 
@@ -24,7 +24,8 @@ def _floats(values) -> list:
 
 
 @app.command()
-@click.option("--model", required=True, help=MODEL_HELP + " Only the rolling barrels (barrel1, barrel2).")
+@click.option("--model", required=True, help="barrel1 or barrel2, or a Barrel of other rod angles as "
+              "package.module:ClassName or path/to/file.py:ClassName (docs/models.md).")
 @click.option("--y0", required=True, help="Initial state, comma-separated, in the model's order "
               "(barrel1: phi,dphi,x,dx,b; barrel2: phi,dphi,x1,dx1,b1,x2,dx2,b2): the barrel starts rolling "
               "without slip, resting on the ground.")
@@ -37,7 +38,7 @@ def _floats(values) -> list:
 @click.option("--friction", type=float, default=2.0, show_default=True,
               help="Coulomb friction coefficient between barrel and ground.")
 @click.option("--timestep", type=float, default=1e-3, show_default=True,
-              help="MuJoCo's step (s); the contact's time constant is twice it.")
+              help="MuJoCo's step (s), at most 0.01; the contact's time constant is twice it.")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE",
               help="Any other parameter (repeatable), e.g. --set psi=0.2.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")

@@ -38,6 +38,9 @@ class SlipRecord:
     total: float = 0.0
     steps: int = 0
 
+    def copy(self) -> "SlipRecord":
+        return dataclasses.replace(self)
+
     def add(self, speed: float) -> None:
         self.max = max(self.max, speed)
         self.total += speed
@@ -55,7 +58,8 @@ class RigidResult:
     `window_t`, `window` (n, dim): the samples on [t1 − window, t1]; `axis_window` (n, 2):
     where the axis was then, (X, Z) (Z: its height above R). `slip` covers every step, `slip_window` the steps of the
     window. `status` is "ok", or "non_finite" where MuJoCo reported an unstable or
-    non-finite state (the trajectory stops there, at `t_final`)."""
+    non-finite state: the trajectory stops there, and `t_final` and the records are
+    those of the last check before (every `CHECK_EVERY` steps) that found it sound."""
 
     window_t: np.ndarray
     window: np.ndarray
@@ -161,7 +165,9 @@ class RigidBarrel:
         max_depth = airborne = at_stop = 0.0
         status, warnings = "ok", _instability_count(data)
         balls, R = smap.ball_pos, self.params["R"]
-        step, checked = 0, 0  # checked: the last step at which the state was found sound
+        # checked: the last step at which the state was found sound; sound: the records then
+        step, checked = 0, 0
+        sound = (slip.copy(), slip_window.copy(), max_depth, airborne, at_stop)
         start = time.perf_counter()
         with _controller.installed(self.controller):
             if first == 0:
@@ -181,8 +187,10 @@ class RigidBarrel:
                 if step % CHECK_EVERY == 0 or step == n_steps:
                     if _instability_count(data) > warnings or not np.all(np.isfinite(data.qpos)):
                         status = "non_finite"
+                        slip, slip_window, max_depth, airborne, at_stop = sound
                         break
                     checked = step
+                    sound = (slip.copy(), slip_window.copy(), max_depth, airborne, at_stop)
                 if step >= first and (step - first) % every == 0:
                     sample()
         wall = time.perf_counter() - start

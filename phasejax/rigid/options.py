@@ -14,7 +14,7 @@ rolls without slipping as the reduced model assumes (docs/rigid.md, "Contact"):
 - `impedance` (d_min, d_max, width): MuJoCo's solimp. d is the fraction of the
   force that would hold the constraint exactly; 0.99–0.999 leaves 0.1–1 % of
   it soft.
-- `timestep`, `integrator`: MuJoCo's step and integrator. RK4 is the default: the
+- `timestep`, `integrator`: MuJoCo's step (at most 0.01 s) and integrator. RK4 is the default: the
   first-order integrators (Euler, implicitfast) end 6000 times further from the
   reduced ODE after 20 s at this step (docs/rigid.md, "Validation").
 - `cone`: the friction cone, "elliptic" (Coulomb's exactly) or "pyramidal".
@@ -34,6 +34,8 @@ import math
 from ..models.spec import ParameterError
 
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
+#: the coarsest MuJoCo step accepted (s)
+MAX_TIMESTEP = 0.01
 CONES = ("elliptic", "pyramidal")
 
 
@@ -78,6 +80,9 @@ class RigidOptions:
                 continue
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ParameterError(name, value, "finite and > 0")
+        if self.timestep > MAX_TIMESTEP:
+            raise ParameterError("timestep", self.timestep, f"<= {MAX_TIMESTEP:g} s (the reduced model's own RK4 step; "
+                                 "the contact's time constant follows it, and the actuator's period is 0.44 s)")
         if self.contact_timeconst < 2 * self.timestep:
             raise ParameterError("timeconst", self.timeconst,
                                  f">= 2 timestep = {2 * self.timestep:g} s (MuJoCo would raise it there itself)")
