@@ -8,9 +8,10 @@ and the threshold b_k (the activation of actuator `neuron{k}`):
     x_t   = 2R (y_k − ½),   x_t' = 2R a y_k (1 − y_k) (x_k' − b_k')
     F_k   = −m Ω² (x_k − x_t) − m Γ (x_k' − x_t')                → ctrl of drive{k} (force = ctrl)
 
-exactly the formulas of `phasejax.models.neuron`, written with `math` on
-Python floats: MuJoCo calls this at each of RK4's four stages, and a jax call
-there would cost a thousand times more than the arithmetic.
+exactly the formulas of `phasejax.models.neuron` (the tests hold MuJoCo's
+accelerations and act' to the reduced vector field's), written with `math` on
+Python floats rather than jax: MuJoCo calls this at each of RK4's four stages,
+a few microseconds each.
 
 MuJoCo has one control callback per process (`mjcb_control`); `installed`
 sets it for the duration of a block and restores the one before.
@@ -22,6 +23,9 @@ import contextlib
 import math
 
 import mujoco
+
+_JOINT = mujoco.mjtObj.mjOBJ_JOINT
+_ACT = mujoco.mjtObj.mjOBJ_ACTUATOR
 
 
 def sigmoid(z: float) -> float:
@@ -58,17 +62,13 @@ class Controller:
         self.rods = tuple(zip(self.qpos, self.qvel, self.act, self.drive, self.neuron))
 
     def __call__(self, mj_model, data) -> None:
-        # .item() gives Python floats: their arithmetic is a few times faster than numpy scalars',
-        # and this runs four times a step
+        # .item() hands Python floats to the arithmetic, not numpy scalars (slower per operation):
+        # this runs four times a step
         qpos, qvel, act, ctrl = data.qpos.item, data.qvel.item, data.act.item, data.ctrl
         for i_x, i_v, i_b, i_drive, i_neuron in self.rods:
             db, force = neuron_and_force(qpos(i_x), qvel(i_v), act(i_b), *self.constants)
             ctrl[i_neuron] = db
             ctrl[i_drive] = force if self.drives else 0.0
-
-
-_JOINT = mujoco.mjtObj.mjOBJ_JOINT
-_ACT = mujoco.mjtObj.mjOBJ_ACTUATOR
 
 
 def _id(mj_model, kind, name: str) -> int:

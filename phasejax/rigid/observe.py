@@ -12,10 +12,10 @@ ground's surface. MuJoCo's contact point lies halfway into the overlap of the
 two surfaces; its height is read from the contact.
 
 **Energy.** MuJoCo's kinetic energy and its gravitational potential
-(−Σ m g·z of every body) plus the actuator's potential of docs/model.md,
-m U(x_k, b_k) with U/m = Ω² [x²/2 + R x − (2R/a) log(1 + e^{a(x − b)})]: the
-sum is constant when Ψ = Γ = ε = 0 but for what the contact and the end stops
-dissipate.
+(Σ m g z over the bodies, z the height of each centre of mass above the
+ground) plus the actuator's potential of docs/model.md, m U(x_k, b_k) with
+U/m = Ω² [x²/2 + R x − (2R/a) log(1 + e^{a(x − b)})]: the sum is constant
+when Ψ = Γ = ε = 0 but for what the contact and the end stops dissipate.
 """
 
 from __future__ import annotations
