@@ -407,10 +407,12 @@ def test_slip_is_measured_where_friction_is_too_low(one_rod_reference):
     assert slid == pytest.approx(gained, rel=2e-3)
 
 
-def test_an_unstable_run_stops_as_non_finite_with_the_records_before_it():
+def test_an_unstable_run_stops_as_non_finite_with_the_records_before_it(tmp_path, monkeypatch):
     """A stiffness MuJoCo's RK4 cannot follow at 10 ms (Ω² = 10⁶ s⁻²: ω dt = 10): MuJoCo warns within 30 ms;
-    the run stops as non_finite with no state and no ⟨v_b⟩, its records those of before the blow-up."""
+    the run stops as non_finite with no state and no ⟨v_b⟩, its records those of before the blow-up, and
+    MuJoCo's warning in the result, not in a MUJOCO_LOG.TXT in the working folder."""
     _mujoco()
+    monkeypatch.chdir(tmp_path)
     from phasejax.rigid import RigidBarrel, RigidOptions
 
     model = get_model("barrel1")
@@ -419,6 +421,8 @@ def test_an_unstable_run_stops_as_non_finite_with_the_records_before_it():
     assert result.status == "non_finite" and result.t_final < 5.0
     assert np.all(np.isnan(result.final_state)) and result.mean_velocity(params.R) is None
     assert result.slip.max == 0.0 and result.airborne_time == 0.0  # nothing recorded from the blown-up steps
+    assert len(result.warnings) == 1 and "unstable" in result.warnings[0]
+    assert list(tmp_path.iterdir()) == []
 
 
 # -- the command --------------------------------------------------------------------------------

@@ -89,11 +89,14 @@ def rigid(model, y0, a, eps, t1, window, save_dt, friction, timestep, set_, json
         "airborne_time": result.airborne_time,
         "end_stop_time": result.end_stop_time,
         "wall_time": result.wall_time,
+        "mujoco_warnings": result.warnings,
     }
     if json_output:
         print(json.dumps(out))
         return
     print(f"model {model} in {out['engine']}, status {result.status}, t_final {result.t_final:g}")
+    for message in result.warnings:
+        print(f"MuJoCo: {message}")
     print("final state: " + ", ".join(f"{n}={v:.6g}" for n, v in zip(m.state_names, result.final_state)))
     if mean_velocity is not None:
         print(f"mean {m.velocity_quantity.name} over the last {window:g} s: "

@@ -12,6 +12,7 @@ the time in the air and at the rods' end stops.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
@@ -59,7 +60,8 @@ class RigidResult:
     where the axis was then, (X, Z) (Z: its height above R). `slip` covers every step, `slip_window` the steps of the
     window. `status` is "ok", or "non_finite" where MuJoCo reported an unstable or
     non-finite state: the trajectory stops there, and `t_final` and the records are
-    those of the last check before (every `CHECK_EVERY` steps) that found it sound."""
+    those of the last check before (every `CHECK_EVERY` steps) that found it sound.
+    `warnings` holds MuJoCo's warnings of the run, word for word."""
 
     window_t: np.ndarray
     window: np.ndarray
@@ -74,6 +76,7 @@ class RigidResult:
     end_stop_time: float
     steps: int
     wall_time: float
+    warnings: list[str] = dataclasses.field(default_factory=list)
 
     def mean_velocity(self, R: float) -> float | None:
         """⟨v_b⟩ = R (φ(end) − φ(start)) / duration over the window, as `phasejax simulate`."""
@@ -169,7 +172,7 @@ class RigidBarrel:
         step, checked = 0, 0
         sound = (slip.copy(), slip_window.copy(), max_depth, airborne, at_stop)
         start = time.perf_counter()
-        with _controller.installed(self.controller):
+        with _controller.installed(self.controller), _collected_warnings() as messages:
             if first == 0:
                 sample()
             for step in range(1, n_steps + 1):
@@ -201,7 +204,21 @@ class RigidBarrel:
             window_t=np.asarray(times), window=np.asarray(states).reshape(-1, self.dim),
             axis_window=np.asarray(axis).reshape(-1, 2), final_state=final, t_final=checked * dt, status=status,
             slip=slip, slip_window=slip_window,
-            max_penetration=max_depth, airborne_time=airborne, end_stop_time=at_stop, steps=step, wall_time=wall)
+            max_penetration=max_depth, airborne_time=airborne, end_stop_time=at_stop, steps=step, wall_time=wall,
+            warnings=messages)
+
+
+@contextlib.contextmanager
+def _collected_warnings():
+    """MuJoCo's warnings inside the block, as a list, instead of printed and appended to
+    MUJOCO_LOG.TXT in the working folder (its default)."""
+    messages: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        yield messages
+    finally:
+        mujoco.set_mju_user_warning(previous)
 
 
 def _instability_count(data) -> int:
