@@ -53,7 +53,7 @@ import sys
 class NoMuJoCo:
     def find_spec(self, name, path=None, target=None):
         if name == "mujoco" or name.startswith("mujoco."):
-            raise ImportError("No module named 'mujoco'")
+            raise ModuleNotFoundError("No module named 'mujoco'")
 sys.meta_path.insert(0, NoMuJoCo())
 """
 
