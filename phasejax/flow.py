@@ -41,10 +41,12 @@ Every trajectory ends with a `Status`:
 - ``max_steps``: ran out of solver steps before t1 (adaptive solvers only);
 - ``non_finite``: the state became non-finite, or a non-angle coordinate
   exceeded the engine's `divergence_bound` (the trajectory is stopped there);
-- ``off_rod``: a ball left its rod (|x_k| > R, `model.outside_domain`). The
-  trajectory is stopped at the end of the step on which it happened: outside
-  the barrel the model is not physics, and an end stop would invent dynamics
-  (and stiffness) that the paper's robots do not have;
+- ``off_rod`` (`Status.OUTSIDE_DOMAIN`): the state left the region where the
+  model holds (`model.outside_domain`; for the barrels a ball left its rod,
+  |x_k| > R). The trajectory is stopped at the end of the step on which it
+  happened: outside that region the model is not physics, and for the barrels
+  an end stop would invent dynamics (and stiffness) that the paper's robots do
+  not have;
 - ``solver_failed``: any other diffrax failure.
 
 Trajectories stopped early have `t_final < t1`; their window samples after
@@ -73,15 +75,28 @@ from .models._base import AbstractModel, AbstractParams
 
 
 class Status(enum.IntEnum):
+    """How a trajectory's integration ended (the list in the module docstring).
+
+    `OUTSIDE_DOMAIN` is decided by the model's `outside_domain` hook; `OFF_ROD`,
+    the barrels' name for it, is the same member (an alias)."""
+
     OK = 0
     MAX_STEPS = 1
     NON_FINITE = 2
-    OFF_ROD = 3
+    OUTSIDE_DOMAIN = 3
     SOLVER_FAILED = 4
+    OFF_ROD = 3
 
     @property
     def label(self) -> str:
-        return self.name.lower()
+        """The name printed, and stored in datasets and JSON (``ok``, …, ``off_rod``)."""
+        return _STATUS_LABELS[self]
+
+
+#: Status names as files, JSON and tables have always spelt them: a stored format,
+#: so OUTSIDE_DOMAIN keeps the barrels' word "off_rod" there.
+_STATUS_LABELS = {Status.OK: "ok", Status.MAX_STEPS: "max_steps", Status.NON_FINITE: "non_finite",
+                  Status.OUTSIDE_DOMAIN: "off_rod", Status.SOLVER_FAILED: "solver_failed"}
 
 
 # -- Butcher tableaus: a fixed-step explicit Runge–Kutta method as data ---------
@@ -490,7 +505,7 @@ def _rk_kernel(model: AbstractModel, tableau: ButcherTableau, n_window: int, bou
         off = model.outside_domain_rows(new, params)
         largest = functools.reduce(jnp.maximum, [jnp.abs(new[i]) for i in unbounded])
         bad = ~(largest <= bound)  # NaN fails every comparison
-        status = jnp.where(alive & off, jnp.int8(Status.OFF_ROD),
+        status = jnp.where(alive & off, jnp.int8(Status.OUTSIDE_DOMAIN),
                            jnp.where(alive & bad, jnp.int8(Status.NON_FINITE), status))
         return tree_map(lambda a, b: jnp.where(alive, a, b), new, u), status, steps + alive
 
@@ -586,7 +601,7 @@ def _diffrax_solve(model: AbstractModel, engine: Diffrax, n_window: int, params,
         status = jnp.select(
             [hit_outside, hit_diverged | ~jnp.all(jnp.isfinite(final)),
              sol.result == diffrax.RESULTS.successful, sol.result == diffrax.RESULTS.max_steps_reached],
-            [Status.OFF_ROD, Status.NON_FINITE, Status.OK, Status.MAX_STEPS],
+            [Status.OUTSIDE_DOMAIN, Status.NON_FINITE, Status.OK, Status.MAX_STEPS],
             Status.SOLVER_FAILED,
         )
         window = None

@@ -139,11 +139,34 @@ def test_statuses_blowup_off_rod_ok(barrel1, solver, time_tol):
     y0 = np.array([[0.0, 0.0, 0.0, 40.0, 0.0],   # thrown along the rod: leaves it
                    [0.0, 1.0, 0.1, 0.0, 0.0]])   # an ordinary start
     result = integrate(barrel1, barrel1.default_params(), y0, t1=5.0, window=1.0, save_dt=0.25, solver=solver)
-    assert result.status.tolist() == [Status.OFF_ROD, Status.OK]
+    assert result.status.tolist() == [Status.OUTSIDE_DOMAIN, Status.OK]
     assert result.t_final[0] < 0.1 and 1.0 < abs(result.final_state[0, 2]) < 1.1
     assert np.all(np.isnan(result.window[0])) and np.all(np.isfinite(result.window[1]))
     assert result.status_counts() == {"ok": 1, "max_steps": 0, "non_finite": 0, "off_rod": 1, "solver_failed": 0}
 
+
+class _Drift(_Blowup):
+    """du/dt = c on the interval |u| <= 1: from u(0) = 0 it leaves the domain at t = 1/|c|."""
+
+    name: ClassVar[str] = "drift"
+
+    def vector_field(self, t, y, p):
+        return p.c + 0.0 * y  # the shape of y
+
+    def outside_domain(self, y, params):
+        return jnp.abs(y[0]) > 1.0
+
+
+def test_a_model_of_its_own_domain_is_stopped_where_it_leaves_it():
+    """`outside_domain` of any model (not only a ball off its rod) stops a trajectory with
+    Status.OUTSIDE_DOMAIN, which files and tables name "off_rod" as they always have."""
+    result = integrate(_Drift(), _BlowupParams(c=np.array([2.0, -4.0, 0.25])), np.array([0.0]), t1=2.0)
+    assert result.status.tolist() == [Status.OUTSIDE_DOMAIN, Status.OUTSIDE_DOMAIN, Status.OK]
+    np.testing.assert_allclose(result.t_final, [0.5, 0.25, 2.0], atol=0.0101)  # t = 1/|c|, to within a step
+    np.testing.assert_allclose(result.final_state[2], [0.5], rtol=1e-12)
+    assert Status.OFF_ROD is Status.OUTSIDE_DOMAIN and Status["OFF_ROD"] is Status.OUTSIDE_DOMAIN
+    assert list(result.status_names) == ["off_rod", "off_rod", "ok"]
+    assert [s.label for s in Status] == ["ok", "max_steps", "non_finite", "off_rod", "solver_failed"]
 
 
 @pytest.mark.parametrize("solver", [Solver(), Solver(method="tsit5")], ids=["rk4", "tsit5"])

@@ -32,7 +32,7 @@ class Outcome:
 
 
 def from_status(status: int, features: Features) -> Outcome:
-    kind = Kind.DIVERGED if status in (Status.NON_FINITE, Status.OFF_ROD) else Kind.UNRESOLVED
+    kind = Kind.DIVERGED if status in (Status.NON_FINITE, Status.OUTSIDE_DOMAIN) else Kind.UNRESOLVED
     return Outcome(kind, features, status=int(status))
 
 

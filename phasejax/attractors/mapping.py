@@ -150,7 +150,7 @@ def _kinds(model: AbstractModel, params, r: Records, lyapunov: np.ndarray, opts:
     code = {kind: i for i, kind in enumerate(_KINDS)}
     kinds = np.full(n, code[Kind.UNRESOLVED])
     ok = r.status == Status.OK
-    kinds[np.isin(r.status, (Status.NON_FINITE, Status.OFF_ROD))] = code[Kind.DIVERGED]
+    kinds[np.isin(r.status, (Status.NON_FINITE, Status.OUTSIDE_DOMAIN))] = code[Kind.DIVERGED]
     fix = ok & (r.kind == FIXPOINT)
     per = ok & (r.kind == PERIODIC)
     kinds[fix] = code[Kind.FIXPOINT]

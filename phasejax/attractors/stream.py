@@ -275,7 +275,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         off = model.outside_domain_rows(new, params)
         largest = functools.reduce(jnp.maximum, [jnp.abs(new[i]) for i in unbounded])
         bad = ~(largest <= bound)
-        status = jnp.where(alive & off, jnp.int8(Status.OFF_ROD),
+        status = jnp.where(alive & off, jnp.int8(Status.OUTSIDE_DOMAIN),
                            jnp.where(alive & bad, jnp.int8(Status.NON_FINITE), h["status"]))
         moving = alive & (status == Status.OK)
         keep = lambda a, b: jnp.where(moving, a, b)  # noqa: E731

@@ -135,7 +135,7 @@ class AbstractModel(eqx.Module):
       `state_names`, `dim`, `angle_indices`: the coordinates, and which are angles.
       `default_params()`: the parameter pytree (an `AbstractParams`).
       `vector_field(t, y, params)`: dy/dt (flow, cycles, bifurcations).
-      `outside_domain(y, params)`: where the model stops holding (flow: `Status.OFF_ROD`).
+      `outside_domain(y, params)`: where the model stops holding (flow: `Status.OUTSIDE_DOMAIN`).
       `to_integration`, `from_integration`, `renormalise`, `integration_rates`,
       `outside_domain_rows`: other integration coordinates (flow's RK4 engine).
     Symmetries
