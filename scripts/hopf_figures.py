@@ -82,7 +82,7 @@ def main(argv=None):
     fig.savefig(out / "hopf_omega_l1.png", dpi=120)
     plt.close(fig)
 
-    box = hopf_curve(get_model("fixed_rod"), a_range=(0.5, 3.0), eps_range=(0.01, 1.5))
+    box = hopf_curve(get_model("fixed_rod"), ranges={"a": (0.5, 3.0), "eps": (0.01, 1.5)})
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     plot_hopf_curve({"fixed_rod": box}, ax=ax, log_eps=False,
                     title="Hopf curve in the phase-diagram box a ∈ [0.5, 3], ε ∈ [0.01, 1.5]")

@@ -253,6 +253,39 @@ def test_hopf_points_of_a_generic_model_and_parameter():
         hopf_points(model, model.default_params(), "nu", -1.0, 1.0)
 
 
+def test_hopf_curve_of_a_generic_model_in_its_own_plane():
+    """The normal form's Hopf curve in (μ, ω) is the line μ = 0, crossed at frequency ω
+    with l1 = 2σ/ω; ω on a log axis (`log`) is resolved evenly in log ω, edge to edge."""
+    model = NormalForm()
+    p = model.default_params()
+    curve = hopf_curve(model, p, ranges={"mu": (-1.0, 1.0), "omega": (0.5, 3.0)}, log=("omega",), step=0.1)
+    assert curve.params == ("mu", "omega") and curve.turns_in == () and len(curve.turning_points) == 0
+    mu, omega = curve.values["mu"], curve.values["omega"]
+    assert np.all(np.isfinite(mu)) and len(curve) == len(mu) > 15
+    np.testing.assert_allclose(mu, 0.0, atol=1e-10)
+    assert curve.mu is mu  # a parameter's values read as an attribute too
+    np.testing.assert_allclose(curve.omega, omega, rtol=1e-10)  # the crossing frequency is the parameter ω
+    np.testing.assert_allclose(curve.lyapunov, 2 * p.sigma / omega, rtol=1e-8)
+    assert sorted([omega[0], omega[-1]]) == pytest.approx([0.5, 3.0], rel=1e-12)
+    steps = np.abs(np.diff(np.log(omega)))
+    assert steps.max() <= 0.1 * (1 + 1e-9) and np.median(steps) == pytest.approx(0.1, rel=1e-6)
+    with pytest.raises(AttributeError, match="its parameters: mu, omega"):
+        curve.a  # noqa: B018
+
+
+@pytest.mark.parametrize("ranges,log,named,allowed", [
+    ({"mu": (-1.0, 1.0)}, None, "ranges = ('mu',)", "two parameters of NormalFormParams"),
+    ({"mu": (-1.0, 1.0), "nu": (0.5, 3.0)}, None, "ranges = ('mu', 'nu')", "two parameters of NormalFormParams"),
+    ({"mu": (-1.0, 1.0), "omega": (0.0, 3.0)}, ("omega",), "omega_range = (0.0, 3.0)", "0 < lo < hi (a log axis)"),
+    ({"mu": (1.0, -1.0), "omega": (0.5, 3.0)}, None, "mu_range = (1.0, -1.0)", "two finite numbers lo < hi"),
+    ({"mu": (-1.0, 1.0), "omega": (0.5, 3.0)}, ("nu",), "log = ('nu',)", "names of parameters"),
+])
+def test_hopf_curve_bad_box(ranges, log, named, allowed):
+    with pytest.raises(ParameterError) as err:
+        hopf_curve(NormalForm(), ranges=ranges, log=log)
+    assert named in str(err.value) and allowed in str(err.value)
+
+
 # -- the command line -------------------------------------------------------------
 
 

@@ -2,7 +2,8 @@
 
 - `find_equilibrium`, `off_mode`: equilibria, their eigenvalues and stability;
 - `hopf_points`: every Hopf point along a line in parameter space;
-- `hopf_curve`: the Hopf curve in the (a, ε) plane by pseudo-arclength continuation;
+- `hopf_curve`: the Hopf curve in a plane of two parameters (the barrels' (a, ε)) by
+  pseudo-arclength continuation;
 - `first_lyapunov_coefficient`: super- or subcritical, from the vector field's
   second and third derivatives.
 

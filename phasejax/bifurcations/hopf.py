@@ -33,6 +33,8 @@ from .equilibria import find_equilibrium
 from .lyapunov import first_lyapunov_coefficient
 from .system import HopfSystem, critical_eigenvector, critical_pair, plane_system, solve_fixed, solve_point
 
+#: the plane whose compiled corrector a cut shares with `hopf_curve`'s default box (the
+#: barrels' (a, ε)); a cut in any other parameter gets a one-parameter system of its own
 PLANE = ("a", "eps")
 
 
@@ -112,8 +114,7 @@ def _hopf_at(model, params, param, lo, hi, y_lo, psi_lo, lyapunov):
     if abs(lam_i.imag) < 1e-9 * scale or abs(lam_i - np.conj(lam_j)) > 1e-6 * scale:
         return None  # ±μ real: a neutral saddle, not a Hopf point
     lam, q = critical_eigenvector(eq.jacobian)
-    z, ok = _newton_on_line(model, params, param, eq.state, q, lam.imag, mid)
-    value = _value(model, param, z)
+    z, ok, value = _newton_on_line(model, params, param, eq.state, q, lam.imag, mid)
     if not ok or not (lo - 1e-6 <= value <= hi + 1e-6):
         return None
     state, omega = z[:model.dim], float(z[3 * model.dim])
@@ -123,13 +124,14 @@ def _hopf_at(model, params, param, lo, hi, y_lo, psi_lo, lyapunov):
 
 
 def _newton_on_line(model, params, param, state, q, omega, value):
-    """Newton on the Hopf defining system with `param` free, from an estimate.
+    """Newton on the Hopf defining system with `param` free, from an estimate:
+    (z, converged, the value of `param` at z).
 
-    For a and ε this is the (a, log ε) system of the curve with the other
-    coordinate held fixed, so that one compiled corrector serves cuts, curves
-    and turning points; any other parameter gets a system of its own."""
-    if param in PLANE:
-        system = plane_system(model)
+    For a parameter of `PLANE` (of a model that has both) this is the plane system
+    of the curve with the other coordinate held fixed, so that one compiled corrector
+    serves cuts, curves and turning points; any other parameter gets a system of its own."""
+    if param in PLANE and set(PLANE) <= set(params.field_names()):
+        system = plane_system(model, PLANE)
         values = (value, float(params.eps)) if param == "a" else (float(params.a), value)
         z0 = system.pack(state, q, omega, values)
         z, ok, _ = solve_fixed(system, as_arrays(params), z0, np.real(q), np.imag(q), PLANE.index(param) ^ 1)
@@ -137,13 +139,8 @@ def _newton_on_line(model, params, param, state, q, omega, value):
         system = HopfSystem(model, (param,), (param in model.log_scaled_params,))
         z, ok, _ = solve_point(system, as_arrays(params), system.pack(state, q, omega, (value,)),
                                np.real(q), np.imag(q))
-    return np.asarray(z), bool(ok)
-
-
-def _value(model, param, z):
-    """The value of `param` at z as packed by `_newton_on_line` (log-scaled ones as their log)."""
-    u = z[3 * model.dim + 1 + (PLANE.index(param) if param in PLANE else 0)]
-    return float(np.exp(u)) if param in model.log_scaled_params else float(u)
+    z = np.asarray(z)
+    return z, bool(ok), system.values(z)[system.free.index(param)]
 
 
 def hopf_points(model, params, param: str, lo: float, hi: float, *, n_scan: int = 201,

@@ -115,13 +115,13 @@ def correct(system: HopfSystem, params, z_pred, v_ref, w_ref, t_plane):
     return _result(sol)
 
 
-def plane_system(model) -> HopfSystem:
-    """The system with (a, ε) free, each in log where the model says it is naturally
-    log-scaled (`model.log_scaled_params`: ε for the barrels, so (a, log ε)): one
-    compiled corrector serves the curve, its turning points and Hopf points on cuts
-    at fixed a or fixed ε."""
-    plane = ("a", "eps")
-    return HopfSystem(model, plane, tuple(name in model.log_scaled_params for name in plane))
+def plane_system(model, plane: tuple[str, str], log: tuple[bool, bool] | None = None) -> HopfSystem:
+    """The system with the two parameters of `plane` free, each in log where `log` says
+    (default: where the model says it is naturally log-scaled, `model.log_scaled_params`:
+    the barrels' (a, ε) plane is (a, log ε)): one compiled corrector serves the curve,
+    its turning points and Hopf points on cuts at either parameter fixed."""
+    log = tuple(name in model.log_scaled_params for name in plane) if log is None else tuple(map(bool, log))
+    return HopfSystem(model, tuple(plane), log)
 
 
 def solve_fixed(system: HopfSystem, params, z0, v_ref, w_ref, k: int):

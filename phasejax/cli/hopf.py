@@ -66,10 +66,10 @@ def hopf(model, a, eps, curve, a_range, eps_range, n_scan, set_, plot, json_outp
     points, out = [], {"model": model}
     traced = None
     if curve:
-        traced = hopf_curve(m, params, a_range=a_range, eps_range=eps_range)
-        out["curve"] = {"a": _nulls(traced.a), "eps": _nulls(traced.eps), "omega": _nulls(traced.omega),
-                        "lyapunov": _nulls(traced.lyapunov)}
-        out["turning_points"] = [{"a": float(p[0]), "eps": float(p[1]), "extremal": w}
+        traced = hopf_curve(m, params, ranges={"a": a_range, "eps": eps_range})
+        out["curve"] = {**{name: _nulls(traced.values[name]) for name in traced.params},
+                        "omega": _nulls(traced.omega), "lyapunov": _nulls(traced.lyapunov)}
+        out["turning_points"] = [{**dict(zip(traced.params, map(float, p))), "extremal": w}
                                  for p, w in zip(traced.turning_points, traced.turns_in)]
     else:
         param, fixed, (lo, hi) = ("eps", "a", eps_range) if a is not None else ("a", "eps", a_range)
@@ -81,7 +81,7 @@ def hopf(model, a, eps, curve, a_range, eps_range, n_scan, set_, plot, json_outp
     if plot is not None:
         from ..plotting.hopf import plot_hopf_curve
 
-        traced = traced or hopf_curve(m, params, a_range=a_range, eps_range=eps_range)
+        traced = traced or hopf_curve(m, params, ranges={"a": a_range, "eps": eps_range})
         plot_hopf_curve({model: traced}, points=points, path=plot, title=f"Hopf curve of the off mode, {model}")
         print(f"wrote {plot}", file=sys.stderr)
     if json_output:

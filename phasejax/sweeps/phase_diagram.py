@@ -180,9 +180,10 @@ def _hopf_line(job, grid: _Grid):
     shared = {k: v for k, v in job.params.items() if k in model.default_params().field_names()}
     params = model.default_params().replace(**shared)
     a_axis, eps_axis = grid.axes[grid.names.index("a")], grid.axes[grid.names.index("eps")]
-    curve = hopf_curve(model, params, a_range=(float(a_axis.min()), float(a_axis.max())),
-                       eps_range=(float(eps_axis.min()), float(eps_axis.max())), lyapunov=False)
-    a, eps = np.asarray(curve.a, dtype=float), np.asarray(curve.eps, dtype=float)
+    curve = hopf_curve(model, params, ranges={"a": (float(a_axis.min()), float(a_axis.max())),
+                                              "eps": (float(eps_axis.min()), float(eps_axis.max()))},
+                       lyapunov=False)
+    a, eps = np.asarray(curve.values["a"], dtype=float), np.asarray(curve.values["eps"], dtype=float)
     gap = ~(np.isfinite(a) & np.isfinite(eps))  # NaN rows separate the curve's components
     component = np.cumsum(gap)[~gap]
     return a[~gap], eps[~gap], component.astype(np.int16)
