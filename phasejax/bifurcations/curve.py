@@ -277,7 +277,10 @@ def _checked_box(model, params, ranges, log):
     if len(names) != 2 or not set(names) <= set(fields):
         raise ParameterError("ranges", names, f"two parameters of {type(params).__name__} "
                                               f"({', '.join(fields)}), each with its (lo, hi)")
-    logged = tuple(n for n in fields if n in model.log_scaled_params) if log is None else tuple(log)
+    if log is None:
+        logged = tuple(n for n in fields if n in model.log_scaled_params)
+    else:
+        logged = (log,) if isinstance(log, str) else tuple(log)
     if not set(logged) <= set(fields):
         raise ParameterError("log", logged, f"names of parameters ({', '.join(fields)})")
     flags = tuple(n in logged for n in names)
