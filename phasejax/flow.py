@@ -725,7 +725,7 @@ def integrate(
     window_t, grid = solver._prepare(t0, t1, window, save_dt, n_window, dtype)
     for start, stop, size in chunk_spans(n, chunk_size):
         take = np.minimum(np.arange(start, start + size), n - 1)  # pad by repeating the last one
-        chunk_params = jax.tree_util.tree_map(lambda leaf: leaf[take], flat_params)  # noqa: B023
+        chunk_params = flat_params.take(take)
         m = stop - start
         out = solver._solve_chunk(model, n_window, grid, chunk_params, flat_y0[take])
         final[start:stop], t_final[start:stop], status[start:stop], n_steps[start:stop] = (o[:m] for o in out[:4])

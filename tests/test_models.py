@@ -122,3 +122,68 @@ def test_params_repr_shows_values():
     assert "array(11,) 1 .. 2" in repr(p.replace(a=np.linspace(1, 2, 11)))
     html = p._repr_html_()
     assert html.startswith("<table>") and "<td>inertia_factor</td><td>0.5</td>" in html
+
+
+# -- batches of parameter points: stack, take, with_value --------------------------------
+
+
+def _points(model, rng):
+    """Five parameter points of `model`, every field moved off its default."""
+    base = model.default_params()
+    return [base.replace(**{k: float(v) * rng.uniform(0.5, 1.5) for k, v in base.as_dict().items()})
+            for _ in range(5)]
+
+
+@pytest.mark.parametrize("name", ["barrel2", "stuart_landau"])
+def test_stack_and_take_are_inverse(name):
+    from toy_models import StuartLandau
+
+    model = StuartLandau() if name == "stuart_landau" else get_model(name)
+    points = _points(model, np.random.default_rng(0))
+    Params = type(points[0])
+    batch = Params.stack(points)
+    assert type(batch) is Params and batch.batch_shape() == (5,)
+    assert all(np.asarray(getattr(batch, k)).dtype == np.float64 for k in Params.field_names())
+    for i, p in enumerate(points):
+        assert batch.take(i).as_dict() == p.as_dict()
+    picked = batch.take(np.array([3, 0, 3]))  # a smaller batch, repeats included (padding)
+    assert picked.as_dict() == Params.stack([points[3], points[0], points[3]]).as_dict()
+    assert Params.stack(batch.take(i) for i in range(5)).as_dict() == batch.as_dict()
+    # the batch, vmapped, is each point alone
+    y = jnp.asarray(random_states(model, 5, seed=4))
+    alone = np.stack([model.vector_field(0.0, y[i], p) for i, p in enumerate(points)])
+    np.testing.assert_allclose(jax.vmap(lambda y, p: model.vector_field(0.0, y, p))(y, batch), alone, rtol=1e-12)
+
+
+def test_take_broadcasts_the_fields_and_indexes_a_grid():
+    grid = BarrelParams(a=np.array([1.0, 2.0, 3.0])[:, None], eps=np.array([0.1, 0.2]))  # (3, 2), the rest scalars
+    cell = grid.take((2, 1))
+    assert (float(cell.a), float(cell.eps), float(cell.psi)) == (3.0, 0.2, 0.3)
+    assert np.shape(cell.a) == () and isinstance(cell.a, np.floating)  # traced by compiled code, not static
+    row = grid.take(0)
+    np.testing.assert_array_equal(row.eps, [0.1, 0.2])
+    np.testing.assert_array_equal(row.a, [1.0, 1.0])
+
+
+def test_with_value_is_replace_for_one_field():
+    from toy_models import OscillatorParams
+
+    for p, name, value in [(BarrelParams(), "eps", 0.7), (OscillatorParams(), "omega", -3.0)]:
+        q = p.with_value(name, value)
+        assert type(q) is type(p) and q.as_dict() == p.replace(**{name: value}).as_dict()
+        assert getattr(p, name) != value  # the original is kept
+        traced = jax.jit(lambda v, p=p, name=name: getattr(p.with_value(name, v), name) * 2.0)(value)
+        assert float(traced) == 2.0 * value
+    with pytest.raises(ParameterError, match="nope = 1.0 is not allowed: nope must be one of a, eps"):
+        BarrelParams().with_value("nope", 1.0)
+
+
+def test_stack_refuses_no_points_and_mixed_classes():
+    from toy_models import OscillatorParams
+
+    with pytest.raises(ParameterError, match="points = '\\[\\]' is not allowed: points must be one or more"):
+        BarrelParams.stack([])
+    with pytest.raises(ParameterError, match="BarrelParams, OscillatorParams"):
+        BarrelParams.stack([BarrelParams(), OscillatorParams()])
+    with pytest.raises(ParameterError, match="one BarrelParams class"):
+        BarrelParams.stack([OscillatorParams()])

@@ -12,7 +12,7 @@ import numpy as np
 
 from .._display import html_table, text_table, value_text
 from ..errors import check_value
-from ..models import AbstractModel
+from ..models import AbstractModel, AbstractParams
 from ..models._base import GENERIC_VELOCITY, Quantity
 from .certify import SEED_ONLY, CertifyOptions, certify_cells, wrapped_state
 from .certify import certified_catalogue  # noqa: F401  (importable from here, as it was defined here)
@@ -260,9 +260,7 @@ def catalogue_cells(model: AbstractModel, cell_params: list, cell_y0: list[np.nd
     Each catalogue's stats hold the whole batch's mapping figures.
     """
     counts = [len(y) for y in cell_y0]
-    names = cell_params[0].field_names()
-    trajectory_params = cell_params[0].replace(**{
-        k: np.repeat([float(getattr(p, k)) for p in cell_params], counts) for k in names})
+    trajectory_params = AbstractParams.stack(cell_params).take(np.repeat(np.arange(len(counts)), counts))
     start = time.perf_counter()
     mapped = map_initial_conditions(model, trajectory_params, np.concatenate(cell_y0), options)
     stats = _stats(mapped, 0.0)
@@ -288,10 +286,8 @@ def catalogue_grid(model: AbstractModel, params, *, n_ic: int = 64, seed: int = 
     params = params.validate()
     shape = params.batch_shape()
     cells = math.prod(shape)
-    names = params.field_names()
     flat = params.broadcast(shape)
-    per_cell = [params.replace(**{k: float(np.asarray(getattr(flat, k)).reshape(cells)[c]) for k in names})
-                for c in range(cells)]
+    per_cell = [flat.take(np.unravel_index(c, shape)) for c in range(cells)]
     y0 = [sample_box(model, box if box is not None else default_box(model, p), n_ic, [seed, c])
           for c, p in enumerate(per_cell)]
     out = np.empty(cells, dtype=object)

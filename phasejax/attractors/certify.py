@@ -60,11 +60,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..bifurcations.equilibria import find_equilibria
-from ..cycles.floquet import floquet_batch, stacked_params
+from ..cycles.floquet import floquet_batch
 from ..cycles.shooting import PeriodicOrbit, ShootingOptions, angle_shift, jax_params, shoot_batch
 from ..flow import flow_map, padded_take
 from ..errors import ParameterError, check_value
-from ..models import AbstractModel
+from ..models import AbstractModel, AbstractParams
 from .detect import embed
 from .group import map_states, same_motion_group
 from .kinds import Kind
@@ -166,7 +166,7 @@ def _inside(model, params, states: np.ndarray) -> np.ndarray:
     # compiled each of the domain test's operations again (a few shapes now; no wall-time
     # gain was measurable, docs/performance.md)
     take = padded_take(K * n)
-    point = jax_params(_take(params.broadcast((K,)), take // n))  # row r is a state of cell r // n
+    point = jax_params(params.broadcast((K,)).take(take // n))  # row r is a state of cell r // n
     rows = np.nan_to_num(states.reshape(K * n, -1))[take]
     outside = np.asarray(_outside_rows(model, jnp.asarray(rows), point))[:K * n].reshape(K, n)
     return np.all(np.isfinite(states), axis=(1, 2)) & ~outside.any(axis=1)
@@ -194,7 +194,7 @@ def _orbit_samples(model, orbits: list[PeriodicOrbit], opts: ShootingOptions, n:
         take = group + [group[-1]] * (batch - len(group))
         ys = np.asarray(_samples_batch(model, opts, jnp.asarray(np.stack([o.state for o in take])),
                                        jnp.asarray([o.period for o in take]),
-                                       stacked_params(take), n))
+                                       AbstractParams.stack(o.params for o in take), n))
         out += list(ys[:len(group)])
     return out
 
@@ -206,7 +206,7 @@ def _cycle_certificates(model, params, jobs: list[_Job], opts: CertifyOptions) -
     cells = np.array([j.cell for j in jobs])
     periods = np.array([j.period for j in jobs])
     short = np.nonzero(periods <= opts.max_period)[0]
-    shot = shoot_batch(model, _take(params, cells[short]), np.stack([jobs[k].state for k in short]),
+    shot = shoot_batch(model, params.take(cells[short]), np.stack([jobs[k].state for k in short]),
                        periods[short], np.array([jobs[k].winding for k in short]), options=sh) if short.size else []
     orbits = [PeriodicOrbit(j.state, j.period, j.winding, j.state[None], False, math.inf, 0) for j in jobs]
     for k, o in zip(short, shot):
@@ -214,7 +214,7 @@ def _cycle_certificates(model, params, jobs: list[_Job], opts: CertifyOptions) -
     converged = [k for k, o in enumerate(orbits) if o.converged]
     samples = _orbit_samples(model, [orbits[k] for k in converged], sh)
     # no orbit converged (a tile of cells whose cycles all failed Newton): nothing to check
-    inside = _inside(model, _take(params, cells[converged]), np.asarray(samples).reshape(
+    inside = _inside(model, params.take(cells[converged]), np.asarray(samples).reshape(
         len(converged), -1, model.dim)) if converged else []
     good = [k for k, ok in zip(converged, inside) if ok]
     out = [Certificate(NOT_CONVERGED, state=o.state, period=o.period, winding=o.winding, q=j.q)
@@ -242,10 +242,6 @@ def _mirrored(model, cert: Certificate, twin_state: np.ndarray, mirrors) -> Cert
             orbit = dataclasses.replace(cert.orbit, state=state, segments=state[None], winding=-cert.orbit.winding)
             return dataclasses.replace(cert, state=state, winding=-cert.winding, orbit=orbit, samples=images)
     return None
-
-
-def _take(params, index):
-    return jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[np.asarray(index)], params)
 
 
 def _divisors_descending(g: int) -> list[int]:
@@ -277,7 +273,7 @@ def _reduce_periods(model, certs: list[Certificate], opts: CertifyOptions) -> No
         orbs = [certs[k].orbit for k, _ in take]
         ends = np.asarray(_flow_batch(model, sh, jnp.asarray(np.stack([o.state for o in orbs])),
                                       jnp.asarray([o.period / d for (_, d), o in zip(take, orbs)]),
-                                      stacked_params(orbs)))
+                                      AbstractParams.stack(o.params for o in orbs)))
         for row, (k, d) in enumerate(group):
             o = certs[k].orbit
             shift = np.asarray(angle_shift(model, 0)) if o.winding == 0 else \
@@ -375,8 +371,7 @@ def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
     start = time.perf_counter()
     if not catalogues:
         return []
-    names = cell_params[0].field_names()
-    params = cell_params[0].replace(**{k: np.array([float(getattr(p, k)) for p in cell_params]) for k in names})
+    params = AbstractParams.stack(cell_params)
     fix_jobs, cycle_jobs, probe_jobs, twins = [], [], [], []
     mirrors = model.mirror_maps()
     for c, cat in enumerate(catalogues):
@@ -399,12 +394,12 @@ def certify_cells(model: AbstractModel, cell_params: list, catalogues: list, *,
                 state = np.asarray(a.state)
                 turn = np.array(state)
                 turn[list(model.angle_indices)] += 2 * math.pi
-                per_turn = abs(float(model.mean_velocity(state, turn, 1.0, _take(params, c))))
+                per_turn = abs(float(model.mean_velocity(state, turn, 1.0, params.take(c))))
                 period = per_turn / abs(a.mean_velocity)
                 if math.isfinite(period) and 0 < period <= options.max_period:
                     probe_jobs.append(_Job(c, k, state, period, a.direction, 0))
     certs: dict[tuple[int, int], Certificate] = {}
-    for job, cert in zip(fix_jobs, _fixpoint_certificates(model, _take(params, [j.cell for j in fix_jobs]),
+    for job, cert in zip(fix_jobs, _fixpoint_certificates(model, params.take([j.cell for j in fix_jobs]),
                                                            fix_jobs) if fix_jobs else []):
         certs[(job.cell, job.entry)] = cert
     cycle_certs = _cycle_certificates(model, params, cycle_jobs + probe_jobs, options)

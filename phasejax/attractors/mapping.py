@@ -167,9 +167,7 @@ def _kinds(model: AbstractModel, params, r: Records, lyapunov: np.ndarray, opts:
     velocity = np.where(unsettled, r.window_velocity, 0.0)
     if model.rolls and per.any():
         rows = np.nonzero(per)[0]
-        velocity[rows] = orbit_mean_velocity(model, jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[rows],
-                                                                           params), r.state[rows], r.p[rows],
-                                             r.period[rows])
+        velocity[rows] = orbit_mean_velocity(model, params.take(rows), r.state[rows], r.p[rows], r.period[rows])
     directions = np.where(per, np.sign(r.p), 0).astype(int)
     irregular = chaotic | torus
     directions[irregular] = np.where(np.abs(velocity[irregular]) > VELOCITY_TOL, np.sign(velocity[irregular]), 0)
@@ -196,7 +194,7 @@ def map_initial_conditions(model: AbstractModel, params, y0: np.ndarray, opts: M
     lyapunov = np.full(n, np.nan)
     unsettled = np.nonzero((records.status == Status.OK) & (records.kind != FIXPOINT) & (records.kind != PERIODIC))[0]
     if unsettled.size:
-        lyapunov[unsettled] = largest_lyapunov(model, _take(params, unsettled), records.state[unsettled], opts)
+        lyapunov[unsettled] = largest_lyapunov(model, params.take(unsettled), records.state[unsettled], opts)
     kinds, directions, velocity = _kinds(model, params, records, lyapunov, opts)
     return MappingResult(records, kinds, directions, velocity, float(records.time.sum()), n * opts.max_time,
                          calls[0])
@@ -219,13 +217,9 @@ def orbit_sampler(model: AbstractModel, params, mapped: MappingResult, opts: Map
     def samples(rows):
         take = rows[padded_take(len(rows))]
         ys = _period_samples(model, opts.solver, jnp.asarray(mapped.records.state[take]),
-                             jnp.asarray(mapped.records.period[take]), _take(params, take))
+                             jnp.asarray(mapped.records.period[take]), params.take(take))
         return list(np.asarray(ys)[:len(rows)])
     return samples
-
-
-def _take(params, index):
-    return jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[index], params)
 
 
 def largest_lyapunov(model: AbstractModel, params, states: np.ndarray, opts: MappingOptions,
@@ -244,7 +238,7 @@ def largest_lyapunov(model: AbstractModel, params, states: np.ndarray, opts: Map
     that swing less than the ratio of the last total to the time does. NaN
     where either copy failed to integrate. `params` leaves have shape (n,)."""
     n = len(states)
-    params = jax.tree_util.tree_map(lambda leaf: np.concatenate([leaf, leaf]), params.broadcast((n,)))
+    params = params.broadcast((n,)).take(np.tile(np.arange(n), 2))  # each point twice: a trajectory and its copy
     direction = np.random.default_rng(0).normal(size=model.dim)
     direction /= np.linalg.norm(direction)
     base = np.array(states, dtype=float)

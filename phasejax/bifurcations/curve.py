@@ -181,7 +181,7 @@ def _seeds(model, params, names, ranges, log, n_cuts):
     for k in (0, 1):
         fixed, scanned = names[k], names[1 - k]
         for value in _cut_values(*ranges[k], n_cuts + 2, log[k])[1:-1]:
-            for p in hopf_points(model, params.replace(**{fixed: float(value)}), scanned, *ranges[1 - k],
+            for p in hopf_points(model, params.with_value(fixed, float(value)), scanned, *ranges[1 - k],
                                  n_scan=101, lyapunov=False):
                 point = (float(value), p.value) if k == 0 else (p.value, float(value))
                 seeds.append((point, p.state))

@@ -89,7 +89,7 @@ def find_equilibria(model, params, guesses, *, rtol: float = 1e-12, atol: float 
     for start in range(0, n, batch):
         idx = np.arange(start, min(start + batch, n))
         take = np.concatenate([idx, np.repeat(idx[-1:], batch - len(idx))])
-        p = as_arrays(jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[take], params))
+        p = as_arrays(params.take(take))
         y, ok, residual, jac = (np.asarray(v) for v in _solve_batch(model, p, jnp.asarray(guesses[take]), rtol, atol))
         for row in range(len(idx)):
             if not np.all(np.isfinite(jac[row])):

@@ -87,13 +87,13 @@ def _check_line(params, param, lo, hi, n_scan):
         raise ParameterError("n_scan", n_scan, f"between 2 and {MAX_SCAN} (a scan of 10^5 points resolves "
                                                "Hopf points 1e-5 of the range apart)")
     # both ends must be valid parameters (e.g. a > 0, ε ≥ 0)
-    params.replace(**{param: lo}).validate()
-    params.replace(**{param: hi}).validate()
+    params.with_value(param, lo).validate()
+    params.with_value(param, hi).validate()
 
 
 def _hopf_at(model, params, param, lo, hi, y_lo, psi_lo, lyapunov):
     """Refine one sign change of ψ in [lo, hi]; None for a neutral saddle or a failure."""
-    at = lambda v: params.replace(**{param: float(v)})
+    at = lambda v: params.with_value(param, float(v))
     y = y_lo
     # bisection on the sign of ψ, down to a bracket Newton cannot miss
     while hi - lo > 1e-6 * max(1.0, abs(lo)):
@@ -153,7 +153,7 @@ def hopf_points(model, params, param: str, lo: float, hi: float, *, n_scan: int 
     coefficient (NaN if `lyapunov` is False)."""
     _check_line(params, param, float(lo), float(hi), n_scan)
     values = scan_values(float(lo), float(hi), n_scan)
-    at = lambda v: params.replace(**{param: float(v)})
+    at = lambda v: params.with_value(param, float(v))
     y = np.asarray(model.equilibrium_guess(at(values[0])) if guess is None else guess, dtype=float)
     psi, states = [], []
     for v in values:

@@ -12,60 +12,32 @@ oriented along t_prev.
 
 from __future__ import annotations
 
-import functools
-
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
 from .._exported import filter_jit
+from ..models._base import replace_field
 from .shooting import ShootingOptions, return_residual
 
 
 def with_value(params, field: str, value):
-    """params with one field set to a (traced) value, the rest of the pytree kept.
-
-    The field's leaf is replaced in the flattened parameters (its index found once per
-    pytree structure): ~20 µs where `eqx.tree_at` takes ~150, and curves and
-    branches call this tens of thousands of times (docs/performance.md)."""
-    leaves, treedef = jax.tree.flatten(params)
-    index = _leaf_index(treedef, field)
-    if index is None:  # not a leaf of its own (a None field, a nested pytree): the general route
-        return eqx.tree_at(lambda p: getattr(p, field), params, value)
-    leaves[index] = value
-    return jax.tree.unflatten(treedef, leaves)
-
-
-class _Mark:
-    """A placeholder leaf that knows its index (no static field can hold one)."""
-
-    def __init__(self, index: int):
-        self.index = index
-
-
-@functools.cache
-def _leaf_index(treedef, field: str) -> int | None:
-    """The index among `treedef`'s leaves of attribute `field` of the root, or None (a static
-    field, a nested pytree, or a pytree class that will not unflatten placeholders)."""
-    try:
-        value = getattr(jax.tree.unflatten(treedef, [_Mark(i) for i in range(treedef.num_leaves)]), field, None)
-    except Exception:  # noqa: BLE001  (a user's pytree that checks its leaves: the general route)
-        return None
-    return value.index if isinstance(value, _Mark) else None
+    """params with one field set to a (traced) value, the rest of the pytree kept:
+    `phasejax.models._base.replace_field` (`AbstractParams.with_value` for parameters)."""
+    return replace_field(params, field, value)
 
 
 def _residual(model, opts, field, X, params, shift, ref, ref_direction):
-    return return_residual(model, opts, X[:-1], with_value(params, field, X[-1]), shift, ref, ref_direction)
+    return return_residual(model, opts, X[:-1], params.with_value(field, X[-1]), shift, ref, ref_direction)
 
 
 @filter_jit
 def reference(model, field: str, X, params):
     """The phase condition's reference point y_0 of X and unit flow direction there."""
     y0 = X[:model.dim]
-    f = model.vector_field(0.0, y0, with_value(params, field, X[-1]))
+    f = model.vector_field(0.0, y0, params.with_value(field, X[-1]))
     return y0, f / jnp.linalg.norm(f)
 
 

@@ -36,7 +36,6 @@ from jax.custom_derivatives import SymbolicZero
 
 from .._exported import filter_jit
 from ..flow import flow_map
-from . import _extended as ext
 from .floquet import monodromy_from_jacobian
 from .shooting import return_residual
 
@@ -59,7 +58,7 @@ class CurveArgs(NamedTuple):
 
 
 def _shooting(model, opts, fields, u, lam, args: CurveArgs):
-    p = ext.with_value(ext.with_value(args.params, fields[0], lam[0]), fields[1], lam[1])
+    p = args.params.with_value(fields[0], lam[0]).with_value(fields[1], lam[1])
     return return_residual(model, opts, u, p, args.shift, args.ref, args.ref_direction)
 
 
@@ -246,7 +245,7 @@ def _matrices(kind: CurveType, model, opts, fields, Z, args):
 def _velocity_at(kind: CurveType, model, opts, fields, Z, args):
     """v and v̇ at the time τ of a reversal vector Z, from the orbit's first segment start."""
     u, lam, tau = kind.split(Z, args.T_fixed)
-    p = ext.with_value(ext.with_value(args.params, fields[0], lam[0]), fields[1], lam[1])
+    p = args.params.with_value(fields[0], lam[0]).with_value(fields[1], lam[1])
     y = flow_map(model, p, u[:model.dim], tau, **opts.flow)
     v, dv = jax.jvp(lambda y: model.velocity(y, p), (y,), (model.vector_field(0.0, y, p),))
     return jnp.stack([v, dv])

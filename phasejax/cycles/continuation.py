@@ -192,7 +192,7 @@ class CycleBranch(Problem):
     def point(self, X, tangent_and_det) -> BranchPoint:
         tangent, orientation = tangent_and_det
         value = float(X[-1])
-        params = ext.with_value(self.params, self.field, jnp.asarray(value))
+        params = self.params.with_value(self.field, jnp.asarray(value))
         segments, T = np.asarray(X[:-2]).reshape(-1, self.dim), float(X[-2])
         orbit = PeriodicOrbit(segments[0], T, self.winding, segments, True, 0.0, 0, params)
         at, J = self._jacobian_at

@@ -130,8 +130,8 @@ class _Curve(Problem):
     def params_at(self, Z):
         lam = self.kind.lam_slice(Z)
         # numpy scalars: `jnp.asarray` of a float costs ~50 µs, and this runs at every evaluation
-        return ext.with_value(ext.with_value(self.params, self.fields[0], np.asarray(float(lam[0]))),
-                              self.fields[1], np.asarray(float(lam[1])))
+        return self.params.with_value(self.fields[0], np.asarray(float(lam[0]))).with_value(
+            self.fields[1], np.asarray(float(lam[1])))
 
     def lam(self, Z):
         return self.kind.lam_slice(Z).astype(float)
@@ -389,7 +389,7 @@ def rolling_margin(model: AbstractModel, params, branch: Branch, shooting: Shoot
         return margin, times
     for k, pt in enumerate(branch.points):
         if pt.mean_velocity:
-            p = params.replace(**{branch.param: float(pt.value)})
+            p = params.with_value(branch.param, float(pt.value))
             margin[k], times[k] = _margin(model, p, pt.state, pt.period, np.sign(pt.mean_velocity), shooting, n)
     return margin, times
 
@@ -400,7 +400,7 @@ def _bisect_reversal(model, params, branch: Branch, a, b, g_a: float, shooting: 
     b: bisection along the chord, each point corrected onto the branch (pseudo-arclength)."""
     seg = np.asarray(a.X[:-2]).reshape(-1, model.dim)
     orbit = PeriodicOrbit(seg[0], float(a.X[-2]), branch.winding, seg, True, 0.0, 0, None)
-    stepper = CycleBranch(model, params.replace(**{branch.param: float(a.value)}), orbit, branch.param,
+    stepper = CycleBranch(model, params.with_value(branch.param, float(a.value)), orbit, branch.param,
                        ContinuationOptions(shooting=shooting))
     sign = np.sign(a.mean_velocity)
     chord = np.asarray(b.X - a.X, dtype=float)
@@ -412,7 +412,7 @@ def _bisect_reversal(model, params, branch: Branch, a, b, g_a: float, shooting: 
         X, ok, _ = stepper.correct(a.X, a.X + s * t, t)
         if not ok:
             break
-        p = params.replace(**{branch.param: float(X[-1])})
+        p = params.with_value(branch.param, float(X[-1]))
         g, tau = _margin(model, p, X[:model.dim], float(X[-2]), sign, shooting, n)
         if best is None or abs(g) < abs(best[1]):
             best = (X, g, tau)
@@ -526,12 +526,12 @@ def relocate(model: AbstractModel, params, curve: SpecialCurve, index: int, *, d
         raise ParameterError("type", kind, "fold, period_doubling or torus")
     n_extra = CURVE_CLASSES[kind].n_extra
     X = np.asarray(Z[:-(n_extra - 1)], dtype=float)  # (u, λ1)
-    p2 = params.replace(**{second: float(Z[-n_extra + 1])}).validate()
+    p2 = params.with_value(second, float(Z[-n_extra + 1])).validate()
     options = options if options is not None else ContinuationOptions(ds=delta, ds_max=2 * delta, max_steps=30)
     sh = options.shooting
     seg = X[:-2].reshape(-1, model.dim)
     orbit = PeriodicOrbit(seg[0], float(X[-2]), curve.winding, seg, True, 0.0, 0, p2)
-    stepper = CycleBranch(model, p2.replace(**{first: float(X[-1])}), orbit, first, options)
+    stepper = CycleBranch(model, p2.with_value(first, float(X[-1])), orbit, first, options)
     ref, ref_dir = stepper.reference(X)
     J = np.asarray(ext.jacobian(model, sh, first, jnp.asarray(X), stepper.params, stepper.shift, ref, ref_dir))
     t = np.linalg.svd(J)[2][-1]
@@ -540,7 +540,7 @@ def relocate(model: AbstractModel, params, curve: SpecialCurve, index: int, *, d
         return None
     seg1 = X1[:-2].reshape(-1, model.dim)
     start = PeriodicOrbit(seg1[0], float(X1[-2]), curve.winding, seg1, True, 0.0, 0, None)
-    p1 = p2.replace(**{first: float(X1[-1])})
+    p1 = p2.with_value(first, float(X1[-1]))
     width = 5 * delta
     branch = continue_orbit(model, p1, start, first, (float(X[-1]) - width, float(X[-1]) + width), options=options)
     found = [s for s in branch.special_points if s.type == kind]

@@ -41,6 +41,7 @@ import numpy as np
 from .._exported import filter_jit
 from .._display import html_table, text_table
 from ..flow import flow_map
+from ..models import AbstractParams
 from .shooting import DEFAULT_SHOOTING, PeriodicOrbit, ShootingOptions, jax_params, vector_field_at
 
 
@@ -99,11 +100,6 @@ def _monodromy_batch(model, opts: ShootingOptions, states, periods, params):
     return jax.vmap(one)(states, periods, params)
 
 
-def stacked_params(orbits: list[PeriodicOrbit]):
-    """The orbits' parameter points as one pytree with leaves of shape (len(orbits),), for a vmapped call."""
-    return jax.tree_util.tree_map(lambda *leaves: jnp.asarray(np.stack(leaves)), *[o.params for o in orbits])
-
-
 def floquet_batch(model, orbits: list[PeriodicOrbit], options: ShootingOptions = DEFAULT_SHOOTING,
                   batch: int = 16) -> list[Floquet]:
     """`floquet` of many single-shooting orbits (each with its own `params`), `batch` per compiled call."""
@@ -113,7 +109,7 @@ def floquet_batch(model, orbits: list[PeriodicOrbit], options: ShootingOptions =
         take = group + [group[-1]] * (batch - len(group))
         states = jnp.asarray(np.stack([o.state for o in take]))
         periods = jnp.asarray([o.period for o in take])
-        params = stacked_params(take)
+        params = AbstractParams.stack(o.params for o in take)
         M, flow = (np.asarray(v) for v in _monodromy_batch(model, options, states, periods, params))
         out += [multipliers_from(M[k], flow[k]) for k in range(len(group))]
     return out

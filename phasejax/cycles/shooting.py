@@ -215,14 +215,14 @@ def shoot_batch(model: AbstractModel, params, states, periods, windings, *,
     for start in range(0, n, BATCH):
         idx = order[start:start + BATCH]
         take = np.concatenate([idx, np.repeat(idx[-1:], BATCH - len(idx))])
-        p = jax_params(jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[take], params))
+        p = jax_params(params.take(take))
         ref = jnp.asarray(states[take])
         u0 = jnp.concatenate([ref, jnp.asarray(periods[take])[:, None]], axis=1)
         ref_direction = _unit_field_rows(model, ref, p)
         u, ok, residual, steps = _newton_batch(model, options, u0, p, jnp.asarray(shifts[take]), ref, ref_direction)
         u, ok, residual, steps = (np.asarray(v) for v in (u, ok, residual, steps))
         for row, i in enumerate(idx):
-            point = jax.tree_util.tree_map(lambda leaf: np.asarray(leaf)[i], params)
+            point = params.take(i)
             out[i] = orbit_from_u(model, point, u[row], int(windings[i]), bool(ok[row]), float(residual[row]),
                                   int(steps[row]))
     return out

@@ -24,11 +24,13 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+import functools
 import math
-from typing import Callable, ClassVar
+from typing import Callable, ClassVar, Iterable
 
 import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, before jax is used)
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -61,12 +63,47 @@ class Quantity:
 GENERIC_VELOCITY = Quantity("velocity", "v")
 
 
+def replace_field(tree, name: str, value):
+    """The pytree `tree` (an `equinox.Module`) with attribute `name` set to `value`, the
+    rest kept: `eqx.tree_at` for one field, by replacing the field's leaf in the flattened
+    tree (its index found once per tree structure), ~20 µs where `eqx.tree_at` takes ~150
+    (docs/performance.md). No constructor runs: nothing is converted or checked."""
+    leaves, treedef = jax.tree.flatten(tree)
+    index = _leaf_index(treedef, name)
+    if index is None:  # not a leaf of its own (a None field, a nested pytree): the general route
+        return eqx.tree_at(lambda t: getattr(t, name), tree, value)
+    leaves[index] = value
+    return jax.tree.unflatten(treedef, leaves)
+
+
+class _Mark:
+    """A placeholder leaf that knows its index (no static field can hold one)."""
+
+    def __init__(self, index: int):
+        self.index = index
+
+
+@functools.cache
+def _leaf_index(treedef, name: str) -> int | None:
+    """The index among `treedef`'s leaves of attribute `name` of the root, or None (a static
+    field, a nested pytree, or a pytree class that will not unflatten placeholders)."""
+    try:
+        value = getattr(jax.tree.unflatten(treedef, [_Mark(i) for i in range(treedef.num_leaves)]), name, None)
+    except Exception:  # noqa: BLE001  (a user's pytree that checks its leaves: the general route)
+        return None
+    return value.index if isinstance(value, _Mark) else None
+
+
 class AbstractParams(eqx.Module):
     """Parameters as a pytree of scalars (or broadcastable arrays, for batches).
 
     Subclasses declare `constraints`: for each field, ``">0"``, ``">=0"`` or
     ``"any"``; every field must also be finite. They may declare `units` and
     `long_names` (field -> text) for tables, figures and stores (`label`).
+
+    A batch of parameter points is one instance with array fields (leading axes
+    the batch): `stack` makes one from points, `take` takes points out of one,
+    `broadcast` gives every field the batch's shape.
     """
 
     constraints: ClassVar[dict[str, str]] = {}
@@ -86,6 +123,37 @@ class AbstractParams(eqx.Module):
             name = sorted(unknown)[0]
             raise ParameterError(name, changes[name], f"one of {', '.join(self.field_names())}")
         return dataclasses.replace(self, **changes)
+
+    def with_value(self, name: str, value) -> "AbstractParams":
+        """These parameters with field `name` set to `value` (a number, an array, or a value
+        traced inside a compiled function), the others kept: ``replace(**{name: value})``
+        for the one field a continuation or a scan moves, at a fraction of its cost
+        (`replace_field`: no constructor runs). Refuses a name that is not a field."""
+        try:
+            return replace_field(self, name, value)
+        except AttributeError:
+            raise ParameterError(name, value, f"one of {', '.join(self.field_names())}") from None
+
+    def take(self, index) -> "AbstractParams":
+        """The point or points at `index` of a batch: every field, broadcast to the batch
+        shape, indexed as numpy indexes (``field[index]``): an integer gives one point of a
+        1-D batch (numpy scalars: compiled functions trace them rather than specialise on
+        them), an integer array a batch of those points (repeated indices pad a batch).
+        ``Params.stack(points).take(i)`` is ``points[i]``."""
+        shape = self.batch_shape()
+        return jax.tree.map(lambda leaf: np.broadcast_to(np.asarray(leaf), shape)[index], self)
+
+    @classmethod
+    def stack(cls, points: Iterable["AbstractParams"], dtype=float) -> "AbstractParams":
+        """One batch of the parameter points `points` (instances of one class): every field
+        the points' values stacked along a new leading axis, a numpy array of shape
+        (len(points), *the field's shape) and of `dtype` (as `broadcast`: float64)."""
+        points = list(points)
+        kinds = {type(p) for p in points}
+        if len(kinds) != 1 or not issubclass(next(iter(kinds)), cls):
+            raise ParameterError("points", f"{len(points)} points of {', '.join(sorted(k.__name__ for k in kinds))}"
+                                 if points else "[]", f"one or more points of one {cls.__name__} class")
+        return jax.tree.map(lambda *leaves: np.stack([np.asarray(leaf, dtype=dtype) for leaf in leaves]), *points)
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
