@@ -59,6 +59,23 @@ def test_phase_diagram_dataset_is_labelled_and_consistent(phase):
     assert summary["cells"] == 8 and summary["tiles"] == 4
 
 
+def test_stored_cells_follow_the_declared_variables(phase):
+    """Every per-cell variable is stored as `CELL_VARIABLES` declares it (dims after the grid's,
+    dtype), and what a cell left empty (slots past its attractors, seeds of the unseeded first
+    row) holds the declared fill value, as the template had it."""
+    from phasejax.sweeps.phase_diagram import CELL_VARIABLES
+
+    ds, _, _ = phase
+    empty_slot = ds["attractor_class"].values == -1
+    assert empty_slot.any() and (~empty_slot).any()
+    for name, var in CELL_VARIABLES.items():
+        assert ds[name].dims == ("a", "eps") + var.dims and ds[name].dtype == np.dtype(var.dtype), name
+        if var.dims and var.dims[0] == "slot":
+            empty = ds[name].values[empty_slot]
+            np.testing.assert_array_equal(empty, np.full_like(empty, var.fill), err_msg=name)
+    assert np.all(ds["seed_label"].values[0] == CELL_VARIABLES["seed_label"].fill)
+
+
 def test_phase_diagram_certification_variables(phase):
     ds, summary, _ = phase
     verdict = ds["attractor_certified"].values

@@ -26,6 +26,7 @@ was reached by at most `FEW` random initial conditions (or only by seeds).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -87,68 +88,102 @@ def _rows_per_tile(job, grid: _Grid) -> int:
     return max(1, round(TRAJECTORIES_PER_TILE / (grid.n_cols * per_cell)))
 
 
+@dataclasses.dataclass(frozen=True)
+class _Variable:
+    """A variable stored per cell: its dimensions after the grid's (sized by `_sizes`), the
+    value of an empty cell, seed or slot, its dtype, and its attributes, where a name in
+    braces is filled in per job (`_context`)."""
+
+    dims: tuple[str, ...]
+    fill: object
+    dtype: object
+    attrs: dict
+
+
+_COUNTS = "number of distinct attractors, a mode and its mirror image once"
+_NOT_A_CYCLE = "NaN: not a certified cycle"
+
+#: What a phase diagram stores in every cell, in the order of the dataset: `_template`
+#: lays it out over the grid, `_cell_record` starts each cell's record from it.
+CELL_VARIABLES = {
+    "n_r": _Variable((), 0, np.int16, {"long_name": "stable rolling limit cycles (n_r)", "units": "1",
+                                       "description": _COUNTS + "{n_r_basis}"}),
+    "n_r_sampled": _Variable((), 0, np.int16, {"long_name": "rolling limit cycles of the sampled catalogue",
+                                               "units": "1", "description": _COUNTS + ", before certification"}),
+    "n_backforth": _Variable((), 0, np.int16, {"long_name": "back-and-forth modes", "units": "1",
+                                               "description": _COUNTS}),
+    "n_nonrolling": _Variable((), 0, np.int16, {"long_name": "non-rolling attractors (fixpoints, 0:q cycles)",
+                                                "units": "1", "description": _COUNTS}),
+    "n_unresolved": _Variable((), 0, np.int16, {"long_name": "random initial conditions left unresolved",
+                                                "units": "1"}),
+    "n_diverged": _Variable((), 0, np.int16, {"long_name": "random initial conditions that diverged or left "
+                                              "the rod", "units": "1"}),
+    "near_boundary": _Variable((), False, bool, {"long_name": "catalogue sensitive to sampling",
+                                                 "description": __doc__.split("A cell is flagged")[1].strip()}),
+    "label": _Variable(("ic",), NO_CLASS, np.int32,
+                       {"long_name": "attractor class reached from each random initial condition",
+                        "description": "index into the class coordinate"}),
+    "status": _Variable(("ic",), 0, np.int8, {"long_name": "how each random initial condition's integration ended",
+                                              "description": STATUS_DOC}),
+    "seed_label": _Variable(("seed",), NO_CLASS, np.int32,
+                            {"long_name": "attractor class reached from each neighbour-seeded initial condition",
+                             "description": "-1: no seed in this slot"}),
+    "attractor_class": _Variable(("slot",), NO_CLASS, np.int32, {"long_name": "class of each attractor found in "
+                                                                              "the cell", "description": "-1: empty"}),
+    "attractor_direction": _Variable(("slot",), 0, np.int8,
+                                     {"long_name": "rolling direction (sign of <{velocity_symbol}>)", "units": "1"}),
+    "attractor_fraction": _Variable(("slot",), 0.0, float,
+                                    {"long_name": "basin fraction (random initial conditions)", "units": "1"}),
+    "attractor_velocity": _Variable(("slot",), np.nan, float,
+                                    {"long_name": "mean {velocity_name} <{velocity_symbol}>",
+                                     "units": "{velocity_units}",
+                                     "description": "NaN: empty slot or not a motion with a mean velocity"}),
+    "attractor_period": _Variable(("slot",), np.nan, float, {"long_name": "period", "units": "s",
+                                                             "description": "NaN: empty slot or not periodic"}),
+    "attractor_state": _Variable(("slot", "coordinate"), np.nan, float,
+                                 {"long_name": "a state on the attractor", "description": "NaN: empty slot"}),
+    "attractor_certified": _Variable(("slot",), CODES[None], np.int8,
+                                     {"long_name": "Newton's verdict on the attractor",
+                                      "description": "1 stable, 0 unstable, -1 not converged, -2 not applicable "
+                                                     "(quasi-periodic, chaotic, unresolved, diverged, empty slot, "
+                                                     "or certification off)"}),
+    "attractor_max_multiplier": _Variable(("slot",), np.nan, float,
+                                          {"long_name": "largest nontrivial Floquet multiplier |mu| of the refined "
+                                                        "cycle", "units": "1", "description": _NOT_A_CYCLE}),
+    "attractor_trivial_error": _Variable(("slot",), np.nan, float,
+                                         {"long_name": "|mu_trivial - 1| of the refined cycle", "units": "1",
+                                          "description": _NOT_A_CYCLE}),
+    "attractors_truncated": _Variable((), False, bool, {"long_name": f"more than {MAX_SLOTS} attractors: the "
+                                                                     "smallest basins not stored"}),
+}
+
+
+def _sizes(n_ic: int, n_seed: int, dim: int) -> dict[str, int]:
+    """The length of each per-cell dimension of `CELL_VARIABLES`."""
+    return {"ic": n_ic, "seed": n_seed, "slot": MAX_SLOTS, "coordinate": dim}
+
+
+def _context(job, model) -> dict[str, str]:
+    """What the braces of `CELL_VARIABLES`' attributes stand for in this job."""
+    velocity = model.velocity_quantity
+    return {"velocity_name": velocity.name, "velocity_symbol": velocity.symbol, "velocity_units": velocity.units,
+            "n_r_basis": ", certified stable by Newton" if job.certify else ", as sampled"}
+
+
+def _empty(sizes: dict[str, int], cells: tuple[int, ...] = ()) -> dict[str, np.ndarray]:
+    """Every variable at its fill value, over `cells` (the grid's shape; () for one cell)."""
+    return {name: np.full(cells + tuple(sizes[d] for d in var.dims), var.fill, dtype=var.dtype)
+            for name, var in CELL_VARIABLES.items()}
+
+
 def _template(job, grid: _Grid, model, hopf) -> xr.Dataset:
     n_ic, n_seed = job.initial_conditions.count, job.initial_conditions.seed_from_neighbours
     dims = tuple(grid.names)
-    cell_shape = grid.shape
-    velocity = model.velocity_quantity
-
-    def full(extra_shape, fill, dtype):
-        return np.full(cell_shape + extra_shape, fill, dtype=dtype)
-
-    counts = "number of distinct attractors, a mode and its mirror image once"
-    data = {
-        "n_r": (dims, full((), 0, np.int16), {"long_name": "stable rolling limit cycles (n_r)", "units": "1",
-                                             "description": counts + (", certified stable by Newton" if job.certify
-                                                                      else ", as sampled")}),
-        "n_r_sampled": (dims, full((), 0, np.int16), {"long_name": "rolling limit cycles of the sampled catalogue",
-                                                      "units": "1", "description": counts + ", before certification"}),
-        "n_backforth": (dims, full((), 0, np.int16), {"long_name": "back-and-forth modes", "units": "1",
-                                                      "description": counts}),
-        "n_nonrolling": (dims, full((), 0, np.int16), {"long_name": "non-rolling attractors (fixpoints, 0:q cycles)",
-                                                       "units": "1", "description": counts}),
-        "n_unresolved": (dims, full((), 0, np.int16), {"long_name": "random initial conditions left unresolved",
-                                                       "units": "1"}),
-        "n_diverged": (dims, full((), 0, np.int16), {"long_name": "random initial conditions that diverged or left "
-                                                     "the rod", "units": "1"}),
-        "near_boundary": (dims, full((), False, bool), {"long_name": "catalogue sensitive to sampling",
-                                                        "description": __doc__.split("A cell is flagged")[1].strip()}),
-        "label": (dims + ("ic",), full((n_ic,), NO_CLASS, np.int32),
-                  {"long_name": "attractor class reached from each random initial condition",
-                   "description": "index into the class coordinate"}),
-        "status": (dims + ("ic",), full((n_ic,), 0, np.int8),
-                   {"long_name": "how each random initial condition's integration ended",
-                    "description": STATUS_DOC}),
-        "seed_label": (dims + ("seed",), full((n_seed,), NO_CLASS, np.int32),
-                       {"long_name": "attractor class reached from each neighbour-seeded initial condition",
-                        "description": "-1: no seed in this slot"}),
-        "attractor_class": (dims + ("slot",), full((MAX_SLOTS,), NO_CLASS, np.int32),
-                            {"long_name": "class of each attractor found in the cell", "description": "-1: empty"}),
-        "attractor_direction": (dims + ("slot",), full((MAX_SLOTS,), 0, np.int8),
-                                {"long_name": f"rolling direction (sign of <{velocity.symbol}>)", "units": "1"}),
-        "attractor_fraction": (dims + ("slot",), full((MAX_SLOTS,), 0.0, float),
-                               {"long_name": "basin fraction (random initial conditions)", "units": "1"}),
-        "attractor_velocity": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
-                               {"long_name": f"mean {velocity.name} <{velocity.symbol}>", "units": velocity.units,
-                                "description": "NaN: empty slot or not a motion with a mean velocity"}),
-        "attractor_period": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
-                             {"long_name": "period", "units": "s", "description": "NaN: empty slot or not periodic"}),
-        "attractor_state": (dims + ("slot", "coordinate"), full((MAX_SLOTS, model.dim), np.nan, float),
-                            {"long_name": "a state on the attractor", "description": "NaN: empty slot"}),
-        "attractor_certified": (dims + ("slot",), full((MAX_SLOTS,), CODES[None], np.int8),
-                                {"long_name": "Newton's verdict on the attractor",
-                                 "description": "1 stable, 0 unstable, -1 not converged, -2 not applicable "
-                                                "(quasi-periodic, chaotic, unresolved, diverged, empty slot, "
-                                                "or certification off)"}),
-        "attractor_max_multiplier": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
-                                     {"long_name": "largest nontrivial Floquet multiplier |mu| of the refined cycle",
-                                      "units": "1", "description": "NaN: not a certified cycle"}),
-        "attractor_trivial_error": (dims + ("slot",), full((MAX_SLOTS,), np.nan, float),
-                                    {"long_name": "|mu_trivial - 1| of the refined cycle", "units": "1",
-                                     "description": "NaN: not a certified cycle"}),
-        "attractors_truncated": (dims, full((), False, bool),
-                                 {"long_name": f"more than {MAX_SLOTS} attractors: the smallest basins not stored"}),
-    }
+    context = _context(job, model)
+    empty = _empty(_sizes(n_ic, n_seed, model.dim), grid.shape)
+    data = {name: (dims + var.dims, empty[name],
+                   {k: v.format(**context) if isinstance(v, str) else v for k, v in var.attrs.items()})
+            for name, var in CELL_VARIABLES.items()}
     params = type(model.default_params())  # the units and names its parameters declare
     coords = {name: (name, axis, {"long_name": params.long_names.get(name, name),
                                   **({"units": params.units[name]} if name in params.units else {})})
@@ -213,21 +248,17 @@ def _cell_record(cat, ids, n_ic, n_seed, dim):
     atts = cat.attractors
     hits = np.bincount(cat.labels[:n_ic], minlength=len(atts))
     order = sorted(range(len(atts)), key=lambda k: -hits[k])[:MAX_SLOTS]
-    rec = {
-        "n_r": cat.n_r, "n_r_sampled": cat.n_r if cat.n_r_sampled is None else cat.n_r_sampled,
-        "n_backforth": cat.n_backforth, "n_nonrolling": cat.n_nonrolling,
-        "n_unresolved": int(sum(hits[k] for k, a in enumerate(atts) if a.kind is Kind.UNRESOLVED)),
-        "n_diverged": int(sum(hits[k] for k, a in enumerate(atts) if a.kind is Kind.DIVERGED)),
-        "label": random_labels,
-        "status": (np.zeros(n_ic, np.int8) if cat.statuses is None else cat.statuses[:n_ic]),
-        "seed_label": np.concatenate([seed_labels, np.full(n_seed - len(seed_labels), NO_CLASS)]),
-        "attractors_truncated": len(atts) > MAX_SLOTS,
-        "attractor_class": np.full(MAX_SLOTS, NO_CLASS), "attractor_direction": np.zeros(MAX_SLOTS, np.int8),
-        "attractor_fraction": np.zeros(MAX_SLOTS), "attractor_velocity": np.full(MAX_SLOTS, np.nan),
-        "attractor_period": np.full(MAX_SLOTS, np.nan), "attractor_state": np.full((MAX_SLOTS, dim), np.nan),
-        "attractor_certified": np.full(MAX_SLOTS, CODES[None], np.int8),
-        "attractor_max_multiplier": np.full(MAX_SLOTS, np.nan), "attractor_trivial_error": np.full(MAX_SLOTS, np.nan),
-    }
+    rec = _empty(_sizes(n_ic, n_seed, dim))
+    # counts as numbers: the store casts them to the stored dtype as it writes the tile
+    rec.update({"n_r": cat.n_r, "n_r_sampled": cat.n_r if cat.n_r_sampled is None else cat.n_r_sampled,
+                "n_backforth": cat.n_backforth, "n_nonrolling": cat.n_nonrolling,
+                "n_unresolved": int(sum(hits[k] for k, a in enumerate(atts) if a.kind is Kind.UNRESOLVED)),
+                "n_diverged": int(sum(hits[k] for k, a in enumerate(atts) if a.kind is Kind.DIVERGED)),
+                "attractors_truncated": len(atts) > MAX_SLOTS})
+    rec["label"][:] = random_labels
+    if cat.statuses is not None:
+        rec["status"][:] = cat.statuses[:n_ic]
+    rec["seed_label"][:len(seed_labels)] = seed_labels
     real = [k for k, a in enumerate(atts) if a.kind.is_attractor]
     class_hits: dict[int, int] = {}
     for k in real:
