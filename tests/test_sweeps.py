@@ -74,6 +74,11 @@ def test_stored_cells_follow_the_declared_variables(phase):
             empty = ds[name].values[empty_slot]
             np.testing.assert_array_equal(empty, np.full_like(empty, var.fill), err_msg=name)
     assert np.all(ds["seed_label"].values[0] == CELL_VARIABLES["seed_label"].fill)
+    # the flag's stored description states the margin the flag uses
+    from phasejax.sweeps.phase_diagram import MARGIN, NEAR_BOUNDARY_DOC
+
+    assert ds["near_boundary"].attrs["description"] == NEAR_BOUNDARY_DOC
+    assert NEAR_BOUNDARY_DOC.count(f"< {MARGIN}") == 2
 
 
 def test_phase_diagram_certification_variables(phase):

@@ -17,11 +17,8 @@ refined by Newton (`attractors.certify`) and n_r counts the certified stable
 rolling cycles; `n_r_sampled` keeps the count of the sampled catalogue.
 
 A cell is flagged `near_boundary` when its catalogue is sensitive to sampling
-or round-off: some of its random initial conditions stayed unresolved, or
-(certified) a certified attractor is within `MARGIN` of losing stability
-(|1 - max |mu|| < 0.05 for a cycle, |max Re lambda| < 0.05 /s for a fixpoint),
-or the sampled and the certified n_r differ; (not certified) some attractor
-was reached by at most `FEW` random initial conditions (or only by seeds).
+or round-off; `NEAR_BOUNDARY_DOC` says when, and is stored as the flag's
+description.
 """
 
 from __future__ import annotations
@@ -43,6 +40,13 @@ from .tiles import TiledSweep, run_tiles
 
 STATUS_DOC = ("0 ok (settled, or ran its whole budget), 1 max_steps (an adaptive solver ran out of steps), "
               "2 non_finite (diverged), 3 off_rod (a ball left its rod), 4 solver_failed")
+#: when a cell is flagged `near_boundary`: the variable's stored description (a stored text, kept as it reads)
+NEAR_BOUNDARY_DOC = ("`near_boundary` when its catalogue is sensitive to sampling\n"
+                     "or round-off: some of its random initial conditions stayed unresolved, or\n"
+                     "(certified) a certified attractor is within `MARGIN` of losing stability\n"
+                     "(|1 - max |mu|| < 0.05 for a cycle, |max Re lambda| < 0.05 /s for a fixpoint),\n"
+                     "or the sampled and the certified n_r differ; (not certified) some attractor\n"
+                     "was reached by at most `FEW` random initial conditions (or only by seeds).")
 MAX_SLOTS = 24  # attractors stored per cell (a cell with more keeps the largest basins and says so)
 FEW = 2
 MARGIN = 0.05
@@ -119,7 +123,7 @@ CELL_VARIABLES = {
     "n_diverged": _Variable((), 0, np.int16, {"long_name": "random initial conditions that diverged or left "
                                               "the rod", "units": "1"}),
     "near_boundary": _Variable((), False, bool, {"long_name": "catalogue sensitive to sampling",
-                                                 "description": __doc__.split("A cell is flagged")[1].strip()}),
+                                                 "description": NEAR_BOUNDARY_DOC}),
     "label": _Variable(("ic",), NO_CLASS, np.int32,
                        {"long_name": "attractor class reached from each random initial condition",
                         "description": "index into the class coordinate"}),
@@ -290,7 +294,7 @@ def _cell_record(cat, ids, n_ic, n_seed, dim):
 
 
 def _margin(att) -> float | None:
-    """How far a certified attractor is from losing stability (see the module docstring)."""
+    """How far a certified attractor is from losing stability (`NEAR_BOUNDARY_DOC`)."""
     if att.max_multiplier is not None:
         return abs(1.0 - att.max_multiplier)
     if att.leading_eigenvalue is not None:
