@@ -93,8 +93,8 @@ class Status(enum.IntEnum):
         return _STATUS_LABELS[self]
 
 
-#: Status names as files, JSON and tables have always spelt them: a stored format,
-#: so OUTSIDE_DOMAIN keeps the barrels' word "off_rod" there.
+#: Status names as files, JSON and tables spell them: a stored format, in which
+#: OUTSIDE_DOMAIN is the barrels' word "off_rod".
 _STATUS_LABELS = {Status.OK: "ok", Status.MAX_STEPS: "max_steps", Status.NON_FINITE: "non_finite",
                   Status.OUTSIDE_DOMAIN: "off_rod", Status.SOLVER_FAILED: "solver_failed"}
 

@@ -159,7 +159,7 @@ class _Drift(_Blowup):
 
 def test_a_model_of_its_own_domain_is_stopped_where_it_leaves_it():
     """`outside_domain` of any model (not only a ball off its rod) stops a trajectory with
-    Status.OUTSIDE_DOMAIN, which files and tables name "off_rod" as they always have."""
+    Status.OUTSIDE_DOMAIN, which files and tables name "off_rod" (a stored format)."""
     result = integrate(_Drift(), _BlowupParams(c=np.array([2.0, -4.0, 0.25])), np.array([0.0]), t1=2.0)
     assert result.status.tolist() == [Status.OUTSIDE_DOMAIN, Status.OUTSIDE_DOMAIN, Status.OK]
     np.testing.assert_allclose(result.t_final, [0.5, 0.25, 2.0], atol=0.0101)  # t = 1/|c|, to within a step

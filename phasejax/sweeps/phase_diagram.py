@@ -40,7 +40,7 @@ from .tiles import TiledSweep, run_tiles
 
 STATUS_DOC = ("0 ok (settled, or ran its whole budget), 1 max_steps (an adaptive solver ran out of steps), "
               "2 non_finite (diverged), 3 off_rod (a ball left its rod), 4 solver_failed")
-#: when a cell is flagged `near_boundary`: the variable's stored description (a stored text, kept as it reads)
+#: when a cell is flagged `near_boundary`: the variable's description in every dataset (a stored text)
 NEAR_BOUNDARY_DOC = ("`near_boundary` when its catalogue is sensitive to sampling\n"
                      "or round-off: some of its random initial conditions stayed unresolved, or\n"
                      "(certified) a certified attractor is within `MARGIN` of losing stability\n"
