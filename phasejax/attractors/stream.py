@@ -15,10 +15,11 @@ recorded window was used for is kept in each lane's loop carry instead:
   row a step writes costs a pass over the lanes, the crossings are a few steps in
   tens. The last `k_max` returns (state, time, winding angle, and what the
   actuators and the velocity did since the return before) sit in a shift
-  register per lane, newest first, so that reading "k returns back" is a slice. A section whose level the model leaves open
-  (None) is at the midpoint of the section coordinate's range over the last one
-  to two epochs (below), set when a lane starts and moved (the returns
-  restarted) only when it leaves the central 80 % of that range.
+  register per lane, newest first, so that reading "k returns back" is a slice.
+  A section whose level the model leaves open (None) is at the midpoint of
+  the section coordinate's range over the last one to two epochs (below), set
+  when a lane starts and moved (the returns restarted) only when it leaves the
+  central 80 % of that range.
 - **Settling.** After each new return r_m, for every k ≤ k_max, the lane counts
   how many consecutive returns have matched the one k returns earlier,
   |r_i − r_{i−k}| < settle_tol on the cylinder, and keeps the largest such
