@@ -315,6 +315,7 @@ def test_two_rod_barrel_cycle(barrel2):
     assert fl.trivial_error < 1e-9 and fl.stable and len(fl.multipliers) == 8
 
 
+@pytest.mark.slow  # a whole branch continued
 def test_on_mode_branch_of_the_fixed_rod_ends_at_the_hopf_point(fixed_rod):
     """The 0:1 cycle of model A, continued down in ε, shrinks onto the off mode
     where phasejax.bifurcations puts its Hopf point."""
@@ -331,6 +332,7 @@ def test_on_mode_branch_of_the_fixed_rod_ends_at_the_hopf_point(fixed_rod):
     assert end.period == pytest.approx(hopf.period, rel=1e-3)
 
 
+@pytest.mark.slow  # an isola continued round
 def test_an_isola_is_followed_once_round():
     """The cycles of `IsolaOscillator` lie on an ellipse of the (μ, r²) plane: continued from
     μ = 0.2 the branch comes back to its start (`closed_loop`), once round, through exactly

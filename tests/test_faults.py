@@ -97,8 +97,11 @@ FULL = [
 NIGHTLY = os.environ.get("PHASEJAX_NIGHTLY", "") not in ("", "0")
 
 
-@pytest.mark.parametrize("chain", [SHORT, pytest.param(FULL, marks=[pytest.mark.slow, pytest.mark.skipif(
-    not NIGHTLY, reason="11 kills, ~90 s: PHASEJAX_NIGHTLY=1")])], ids=["short", "full"])
+@pytest.mark.parametrize("chain", [
+    pytest.param(SHORT, marks=pytest.mark.slow),
+    pytest.param(FULL, marks=[pytest.mark.slow,
+                              pytest.mark.skipif(not NIGHTLY, reason="11 kills, ~90 s: PHASEJAX_NIGHTLY=1")]),
+], ids=["short", "full"])
 def test_kills_at_every_kind_of_write_step_resume_to_the_identical_dataset(reference, tmp_path, chain):
     ref = reference[0]
     job_file = tmp_path / "tiny.yaml"
@@ -230,6 +233,7 @@ def test_a_refused_rerun_names_the_fields_and_output_settings_do_not_block(finis
     xr.testing.assert_identical(ds, reference[0])
 
 
+@pytest.mark.slow  # a Dask cluster, a worker killed
 def test_a_dask_worker_killed_mid_job_is_replaced_and_the_result_is_identical(reference, tmp_path, monkeypatch):
     pytest.importorskip("distributed")
     flag = tmp_path / "killed"
@@ -278,6 +282,7 @@ def test_the_search_refuses_an_adaptive_engine_by_name():
         MappingOptions(solver=Solver(method="tsit5", max_steps=16))
 
 
+@pytest.mark.slow  # one job under four tilings and executors
 def test_same_job_same_arrays_whatever_the_tile_size_and_executor(tmp_path):
     """Tiles of 6, 12 or 36 cells, local or Dask with 1 or 2 workers (threads; each worker's
     part is a batch of its own): identical arrays, certification included. (Without seeding:

@@ -24,7 +24,9 @@ def test_there_are_notebooks_and_they_are_stored_without_outputs():
 
 
 @pytest.mark.timeout(600)
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+# the paper's figures notebook runs every figure's pipeline end to end: the slow tier
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.stem == "02_paper_figures" else p
+                                  for p in NOTEBOOKS], ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs(path, tmp_path, monkeypatch):
     monkeypatch.setenv("PHASEJAX_NOTEBOOK_OUT", str(tmp_path))
     monkeypatch.delenv("PHASEJAX_FULL", raising=False)

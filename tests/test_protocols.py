@@ -35,6 +35,7 @@ def test_two_segments_equal_two_chained_integrations(barrel1, params):
     np.testing.assert_array_equal(sched.n_steps, first.n_steps + second.n_steps)
 
 
+@pytest.mark.slow  # a batch and each of its runs
 def test_a_batch_of_schedules_equals_its_single_runs(barrel1, params):
     """Batch shape (schedules, states); each run as it would be alone. The other
     schedules' cuts only move the renormalisation of (cos φ, sin φ), which the

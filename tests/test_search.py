@@ -65,6 +65,7 @@ def test_attractors_cli_box_and_seed_state(capsys):
         assert code == 2 and named in err, err
 
 
+@pytest.mark.slow  # shoots the fast modes from the default catalogue
 def test_cycle_from_a_state_and_the_fast_mode_by_default(capsys):
     """`cycle --y0` shoots the orbit the state settles on; `cycle --mode 1:1`
     at eps = 0.9 finds the fast mode in the default catalogue (it failed with
@@ -108,6 +109,7 @@ def test_continue_needs_a_mode_or_a_state(capsys):
     assert code == 2 and "needs 5 numbers" in err
 
 
+@pytest.mark.slow  # the two-rod catalogue at its defaults, certified
 def test_default_catalogue_finds_the_two_rod_fast_modes(barrel2):
     """The two-rod barrel at (1.9, 1.0): the 1:1 (⟨v_b⟩ ≈ 5.80 m/s, φ' beyond the
     old box's 4 rad/s) and the 1:3 (2.77 m/s) with defaults."""

@@ -119,7 +119,7 @@ def test_fold_curve_reverified_by_one_parameter_continuation(fold_curve):
         assert found.value == pytest.approx(-c.values["beta"][k] ** 2 / 4, abs=1e-6)
 
 
-@pytest.mark.parametrize("kind", ["fold", "period_doubling"])
+@pytest.mark.parametrize("kind", ["fold", pytest.param("period_doubling", marks=pytest.mark.slow)])
 def test_scalar_border_jacobian_equals_forward_mode_through_the_bordered_solve(fold_curve, kind):
     """The fold and period-doubling systems differentiate g by dg = −wᵀ(dA)v; forward mode
     through the bordered linear solve (`_H_bordered`) is the independent reference."""
@@ -148,6 +148,7 @@ def test_corrector_does_not_evaluate_far_from_its_predictor():
     assert np.all(np.asarray(augmented._within_trust(poisoned, Z_pred.at[0].set(jnp.nan), Z_pred)) == 1e10)
 
 
+@pytest.mark.slow  # a period-doubling curve traced
 def test_period_doubling_curve_of_the_flip_cycle():
     model = FlipCycle2()
     p = model.default_params().replace(lam=-0.2, beta=0.3)
@@ -165,6 +166,7 @@ def test_period_doubling_curve_of_the_flip_cycle():
     assert found is not None and found.value == pytest.approx(lam[k], abs=1e-6)
 
 
+@pytest.mark.slow  # a torus curve traced
 def test_torus_curve_with_its_rotation_kappa():
     model = TorusCycle2()
     p = model.default_params().replace(lam=-0.2, beta=0.0)  # torus at λ = 1/4; ν + β ∈ (1, 1.5) below
@@ -181,6 +183,7 @@ def test_torus_curve_with_its_rotation_kappa():
     assert found is not None and found.value == pytest.approx(lam[k], abs=1e-6)
 
 
+@pytest.mark.slow  # a branch to its period blow-up, then a curve
 def test_period_blowup_end_continued_at_fixed_period():
     model = SnicCycle()
     p = model.default_params()
@@ -196,6 +199,7 @@ def test_period_blowup_end_continued_at_fixed_period():
     assert beta.max() == pytest.approx(1.5) and "parameter_bound" in c.stop_reason
 
 
+@pytest.mark.slow  # a reversal curve traced
 def test_reversal_curve_of_the_surging_roller_is_beta_equals_one_plus_two_gamma():
     """The surging roller's cycle winds once for every β, with v = 1 + β cos θ + 2γ cos 2θ:
     its minimum 1 − β + 2γ (at θ = π, half a period after the state at θ = 0) reaches 0 at
@@ -239,6 +243,7 @@ FOLD_13 = dict(value=0.18948214415163336, period=3.0305680780228723,
                       0.010872538753850362])
 
 
+@pytest.mark.slow  # the barrel's fold curve, re-verified by continuation
 def test_barrel_fold_curve_reverified(barrel1):
     p = barrel1.default_params()
     fold = SpecialPoint("fold", FOLD_13["value"], np.array(FOLD_13["state"]), FOLD_13["period"], None,

@@ -67,6 +67,7 @@ def test_refilled_lanes_give_the_records_of_one_lane_each(barrel1):
     np.testing.assert_allclose(few.state, many.state, rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.slow  # two batch sizes, each through the loop
 def test_memory_does_not_grow_with_the_batch(barrel1, monkeypatch):
     """The arrays handed to the compiled loop are the lanes, one queue chunk and one record
     buffer: the same bytes for 128 and for 1024 initial conditions."""
@@ -157,7 +158,7 @@ class _CirclingBalls(AbstractModel):
         return (y_end[..., 0] - y_start[..., 0]) / duration
 
 
-@pytest.mark.parametrize("winds", [1, 3, 5])
+@pytest.mark.parametrize("winds", [1, pytest.param(3, marks=pytest.mark.slow), pytest.param(5, marks=pytest.mark.slow)])
 def test_two_actuators_count_their_winding_about_the_origin(winds):
     model = _CirclingBalls(winds=winds)
     options = MappingOptions(t_transient=10.0, window=40.0, max_time=200.0)

@@ -136,6 +136,7 @@ def _tiles_done(path):
         return []
 
 
+@pytest.mark.slow  # a job killed, resumed and run whole
 def test_sigkill_half_way_then_rerun_equals_uninterrupted(phase, tmp_path):
     job_file = tmp_path / "small.yaml"
     job_file.write_text(yaml.safe_dump(PHASE))

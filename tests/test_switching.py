@@ -18,6 +18,7 @@ def run_cli(capsys, *args):
 PAPER = ["switch", "--model", "barrel1", "--a", "1.9", "--eps-before", "0.017", "--eps-after", "0.02"]
 
 
+@pytest.mark.slow  # the paper's protocol end to end
 def test_switch_json_paper_protocol(capsys, tmp_path):
     """The paper's protocol: the same start, switched 8 s apart, rolls off in
     opposite directions in the 1:1 mode (docs/switching.md)."""
