@@ -36,7 +36,8 @@ def test_limit_cycle_of_known_period():
     assert cycle.basin_fraction == 1.0 and cycle.basin_fraction_se == 0.0
 
 
-@pytest.mark.parametrize("harmonic,wiggle,label", [(3.0, 0.0, "1:3"), (1.0, 0.1, "1:1"), (5.0, 0.0, "1:5")])
+@pytest.mark.parametrize("harmonic,wiggle,label", [pytest.param(3.0, 0.0, "1:3", marks=pytest.mark.slow),
+                                                     (1.0, 0.1, "1:1"), (5.0, 0.0, "1:5")])
 def test_rotation_with_known_p_q(harmonic, wiggle, label):
     p = RollerParams(harmonic=harmonic, wiggle=wiggle)
     y0 = [[0.0, 0.0, 0.0, 0.0], [1.0, 3.0, 0.5, 0.0]]
@@ -214,6 +215,7 @@ def test_lyapunov_spectrum_refuses_bad_input():
         lyapunov_spectrum(Lorenz(), LorenzParams(), [1.0, 1.0])
 
 
+@pytest.mark.slow  # two-rod tori followed to their class
 def test_two_rod_slow_drift_is_one_torus_class_with_its_mirror_twin(barrel2):
     """The two-rod barrel's slow drifting motion at (1.9, 1.0) is a 2-torus (tangent-flow
     spectrum ≈ (0, 0, −0.11, −0.36) /s, docs/modes.md): from a state on it and from that

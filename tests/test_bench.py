@@ -7,6 +7,7 @@ import pytest
 from phasejax.bench import TOLERANCE, run_benchmark
 
 
+@pytest.mark.slow  # numba, diffrax and scipy compiled and run beside phasejax
 def test_all_methods_agree_on_a_small_w1():
     out = run_benchmark(size=(64, 5.0), n_scipy=2, log=lambda _: None)
     assert set(out["results"]) == {"phasejax", "vmap_diffrax", "numba_rk4", "numba_rk4_same_formulation",
@@ -49,6 +50,7 @@ def test_bench_table_marks_scaled_rows(capsys, monkeypatch):
     assert "* scipy_dop853: measured on 4 of 512 trajectories; its wall time and steps are scaled to 512" in lines
 
 
+@pytest.mark.slow  # a job beside numba's W1
 def test_phase_diagram_workload_reports_the_job_over_numba_ratio(tmp_path):
     """`--phase-diagram` at a tiny size: a 3-row job, 2 rows of it measured after a warm-up
     row, against a small W1; the ratio is the extrapolated job time over numba's, and the

@@ -244,6 +244,7 @@ print(peak_kb // 1024, r.status_counts()["ok"])
 """
 
 
+@pytest.mark.slow  # 10^5 trajectories integrated
 def test_100k_trajectories_fit_in_2gb():
     """The batch is chunked: peak resident memory stays far below 2 GB."""
     out = subprocess.run([sys.executable, "-c", _MEMORY_SCRIPT], capture_output=True, text=True, check=True)

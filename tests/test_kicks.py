@@ -85,6 +85,7 @@ def hopf():
     return model, result, kinds.index("fixpoint"), kinds.index("cycle"), radii
 
 
+@pytest.mark.slow  # a grid of kicks on the Hopf normal form
 def test_hopf_from_the_rest_the_smallest_kick_reaches_the_unstable_cycle(hopf):
     model, result, rest, cycle, (r_u, r_s) = hopf
     (row,) = [r for r in result.rows if r.source == rest]
@@ -94,6 +95,7 @@ def test_hopf_from_the_rest_the_smallest_kick_reaches_the_unstable_cycle(hopf):
     assert row.fatal.size == kick.size and row.fatal.lands_in == result.names[cycle]
 
 
+@pytest.mark.slow  # a grid of kicks on the Hopf normal form
 def test_hopf_from_the_cycle_the_smallest_kick_is_the_nearest_ray_into_the_unstable_disc(hopf):
     """From y on the circle r_s, along the unit vector u, the kick first enters |y| < r_u at
     t = −y·u − √((y·u)² − r_s² + r_u²); the phases are 4 points a quarter turn apart (θ' = ω)."""

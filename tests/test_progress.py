@@ -6,6 +6,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from phasejax.cli._progress import Bar
 
 
@@ -58,6 +60,7 @@ def _attractors_on_a_terminal(*extra):
     return proc.returncode, out, b"".join(chunks).decode(errors="replace")
 
 
+@pytest.mark.slow  # a catalogue under a pseudo-terminal
 def test_attractors_bar_goes_to_a_terminal_stderr_only():
     code, out, err = _attractors_on_a_terminal()
     assert code == 0
