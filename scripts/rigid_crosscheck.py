@@ -149,7 +149,20 @@ def ground_scan(model, states: dict) -> dict:
     return out
 
 
+PARTS = ("modes", "slow", "switch", "two_rod", "kicks", "small", "hop")
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=OUT, help="folder for rigid_crosscheck.json")
-    crosscheck(parser.parse_args().out)
+    parser.add_argument("--out", type=Path, default=OUT, help="folder for the JSON files")
+    parser.add_argument("--part", choices=PARTS, default="modes",
+                        help="modes: rigid_crosscheck.json; the others rigid_crosscheck_<part>.json "
+                             "(scripts/rigid_crosscheck_more.py)")
+    parser.add_argument("--kicks", type=int, default=24, help="kicked starts of --part kicks")
+    args = parser.parse_args()
+    if args.part == "modes":
+        crosscheck(args.out)
+    else:
+        from rigid_crosscheck_more import run_part
+
+        run_part(args.part, args.out, n_kicks=args.kicks)

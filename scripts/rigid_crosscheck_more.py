@@ -1,0 +1,281 @@
+"""The rest of the paper's claims in the 3-D engine (docs/rigid.md, "The paper's other modes in MuJoCo").
+
+Run through ``python scripts/rigid_crosscheck.py --part PART``; each part writes
+docs/figures/rigid_crosscheck_<part>.json with its wall time and the machine's
+load average:
+
+- ``slow``: the one-rod modes of Fig. 6 at a = 1.9 (1:1 and the stationary
+  back-and-forth at ε = 0.019, the stationary back-and-forth at 0.017, the
+  drifting one at 0.015), started on the cycle (docs/figures/modes.json),
+  300 s in MuJoCo and in the reduced ODE.
+- ``switch``: the switching experiment of docs/switching.md: from `SWITCH_Y0`,
+  300 s of settling and 45 s or 53 s more at ε = 0.017, then 300 s at 0.02.
+  MuJoCo runs the first 353 s once; the state at 345 s and at 353 s (reduced
+  coordinates, rolling) starts each run at 0.02. The restart puts the barrel
+  back on the ground at its resting depth with no slip, which it has to 10⁻⁵
+  m/s there (the record says how far it slipped and whether it was ever in
+  the air before the switch). The reduced ODE runs the same protocol.
+- ``two_rod``: the two-rod 1:1 at ε = 1.0 and 1:3 at ε = 0.5, kicked (φ' and
+  x_1' + 0.05), 300 s.
+- ``kicks``: at ε = 0.61 (the paper's 1:9), states sampled over 20 s of the
+  two-rod 1:1 and 1:3 there, φ', x_1', x_2' kicked by Gaussian impulses of
+  `KICK_SIZES` (seed 0), 100 s in MuJoCo and in the reduced ODE; each end
+  classified over the last 50 s by the winding of (x_1, x_2) per revolution.
+- ``small``: the small-basin families of docs/paper.md rows 3 and 14, from
+  their catalogue states (`SMALL_MODES`): the two-rod 1:2 at (1.9, 0.5), the
+  one-rod 3:9 at two points of the n_r = 3 cells; 300 s, started on the cycle.
+- ``hop``: where the one-rod 1:1 at a = 1.9 first leaves the ground in MuJoCo:
+  from the reduced orbit at each ε of `HOP_EPS` (300 s of the reduced ODE from
+  the 1:1 state of ε = 0.25), 60 s in MuJoCo with the default contact, with
+  MuJoCo's default (softer) contact, and at μ = 1.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from rigid_crosscheck import _mean_over_periods
+
+from phasejax import flow
+from phasejax.models import get_model
+from phasejax.rigid import RigidBarrel, RigidOptions, required_friction
+
+ROOT = Path(__file__).resolve().parents[1]
+SOLVER = flow.Solver(method="tsit5", rtol=1e-8, atol=1e-8)
+T1, WINDOW = 300.0, 100.0
+PERSIST_TOLERANCE = 0.01  # m/s
+SWITCH_Y0 = (0.5756, -0.2513, 0.0, 0.0749, -0.0289)  # phasejax switch's default --y0
+SWITCH_SETTLE, SWITCH_TIMES, SWITCH_AFTER = 300.0, (45.0, 53.0), 300.0
+KICK_EPS, KICK_SIZES, KICK_T1, KICK_WINDOW = 0.61, (0.5, 1.5), 100.0, 50.0
+HOP_EPS = (0.275, 0.2875, 0.3, 0.3125, 0.325, 0.35)
+HOP_T1 = 60.0
+#: (model, a, eps, label, period, ⟨v_b⟩, state) from `phasejax attractors --model MODEL --a A --eps EPS --json`
+#: (256 starts, seed 0, certified stable)
+SMALL_MODES = (
+    ("barrel2", 1.9, 0.5, "1:2", 1.9668767862930863, 3.1944986849030426,
+     (3.3391757857976456, 1.935780355074759, -0.018465704248529193, 4.0645321659225475, -0.08066645282541021,
+      0.6360429696931594, 1.140278214503172, 0.009582436289824133)),
+    ("barrel1", 1.979591836734694, 0.2920995231119301, "3:9", 9.344507065272074, 2.017180338125191,
+     (6.172980580233612, 3.090004418874291, -0.14200890850525102, 3.0135630453600792, -0.013402789168283696)),
+    ("barrel1", 2.012244897959184, 0.539499444824518, "3:9", 7.798197921228923, 2.417168185770828,
+     (3.878544881485247, 0.33858713279224883, 0.06967983666786798, 5.767920291237379, -0.07433706038956878)),
+)
+
+
+def _modes():
+    return json.loads((ROOT / "docs" / "figures" / "modes.json").read_text())
+
+
+def _mode(model, eps, label):
+    for row in _modes():
+        if row["model"] == model and row["eps"] == eps and row.get("label") == label:
+            return row
+    raise KeyError(f"no {model} {label} at eps {eps} in docs/figures/modes.json")
+
+
+def winding_per_revolution(window):
+    """(turns of (x_1, x_2) about the origin, barrel revolutions) over the window (two rods)."""
+    angle = np.unwrap(np.arctan2(window[:, 5], window[:, 2]))
+    return float((angle[-1] - angle[0]) / (2 * math.pi)), float((window[-1, 0] - window[0, 0]) / (2 * math.pi))
+
+
+def _summary(t, window, R, period):
+    """⟨v_b⟩ (over whole periods where a period is given), v_b's range, and for two rods the winding."""
+    velocity = (_mean_over_periods(t, window, period) if period else
+                float(R * (window[-1, 0] - window[0, 0]) / (t[-1] - t[0])))
+    out = {"mean_velocity": velocity, "v_b_min": float(R * window[:, 1].min()),
+           "v_b_max": float(R * window[:, 1].max())}
+    if window.shape[1] == 8:
+        turns, revolutions = winding_per_revolution(window)
+        out.update(winding=turns, revolutions=revolutions,
+                   winding_per_revolution=turns / revolutions if abs(revolutions) > 0.5 else None)
+    return out
+
+
+def mujoco_row(model, params, y0, t1, window, period=None, options=RigidOptions()):
+    result = RigidBarrel(model, params, options).run(np.asarray(y0, float), t1, window=window, save_dt=1e-3)
+    row = {"status": result.status, "slip_max": result.slip.max, "slip_mean": result.slip.mean,
+           "airborne_time": result.airborne_time, "end_stop_time": result.end_stop_time,
+           "max_penetration": result.max_penetration, "wall_time": result.wall_time,
+           "final_state": result.final_state.tolist(), "options": options.as_dict()}
+    if result.status == "ok":
+        row.update(_summary(result.window_t, result.window, float(params.R), period))
+    return row, result
+
+
+def reduced_row(model, params, y0, t1, window, period=None):
+    result = flow.integrate(model, params, np.asarray(y0, float), t1, window=window, save_dt=1e-3, solver=SOLVER)
+    row = {"status": flow.Status(int(result.status)).label, "final_state": np.asarray(result.final_state).tolist()}
+    if row["status"] == "ok":
+        row.update(_summary(np.asarray(result.window_t), np.asarray(result.window), float(params.R), period))
+    return row
+
+
+def _ground(model, params, state, period):
+    orbit = flow.integrate(model, params, np.asarray(state, float), period, window=period, save_dt=0.002,
+                           solver=SOLVER)
+    need, lowest = required_friction(model, params, np.asarray(orbit.window))
+    return {"required_friction": None if math.isinf(need) else need, "min_normal_force": lowest}
+
+
+def _persists(row, cycle_velocity):
+    return bool(row["status"] == "ok" and abs(row["mean_velocity"] - cycle_velocity) < PERSIST_TOLERANCE
+                and row["airborne_time"] == 0 and row["end_stop_time"] == 0)
+
+
+def _cycle_rows(cases, kick=None):
+    rows = []
+    for model_name, a, eps, label, period, velocity, state in cases:
+        model = get_model(model_name)
+        params = model.default_params().replace(a=a, eps=eps)
+        y0 = np.asarray(state, float) + (0 if kick is None else kick)
+        reduced = reduced_row(model, params, y0, T1, WINDOW, period)
+        mujoco, _ = mujoco_row(model, params, y0, T1, WINDOW, period)
+        mujoco["persists"] = _persists(mujoco, velocity)
+        row = {"model": model_name, "a": a, "eps": eps, "label": label, "period": period,
+               "cycle_mean_velocity": velocity, "state": list(state),
+               "kick": None if kick is None else kick.tolist(), **_ground(model, params, state, period),
+               "reduced": reduced, "mujoco": mujoco}
+        rows.append(row)
+        print(f"{model_name} a {a:g} eps {eps:g} {label}: cycle {velocity:.5f}, reduced {reduced.get('mean_velocity')}"
+              f", mujoco {mujoco.get('mean_velocity')} air {mujoco['airborne_time']:.2f} s slip max "
+              f"{mujoco['slip_max']:.2e} persists {mujoco['persists']}; min N {row['min_normal_force']:.2f}",
+              flush=True)
+    return rows
+
+
+def part_slow():
+    cases = [("barrel1", 1.9, eps, label) for eps, label in ((0.019, "1:1"), (0.019, "0:3"), (0.017, "0:3"),
+                                                              (0.015, "1:1"))]
+    modes = [_mode(m, eps, label) for m, _, eps, label in cases]
+    return {"rows": _cycle_rows([(m, a, eps, label, r["period"], r["mean_velocity"], r["state"])
+                                 for (m, a, eps, label), r in zip(cases, modes)]), "t1": T1, "window": WINDOW}
+
+
+def part_two_rod():
+    kick = np.zeros(8)
+    kick[[1, 3]] = 0.05
+    modes = [_mode("barrel2", 1.0, "1:1"), _mode("barrel2", 0.5, "1:3")]
+    return {"rows": _cycle_rows([("barrel2", r["a"], r["eps"], r["label"], r["period"], r["mean_velocity"],
+                                  r["state"]) for r in modes], kick), "t1": T1, "window": WINDOW}
+
+
+def part_small():
+    return {"rows": _cycle_rows(SMALL_MODES), "t1": T1, "window": WINDOW}
+
+
+def part_switch():
+    model = get_model("barrel1")
+    before = model.default_params().replace(a=1.9, eps=0.017)
+    after = model.default_params().replace(a=1.9, eps=0.02)
+    t_end = SWITCH_SETTLE + max(SWITCH_TIMES)
+    lead, result = mujoco_row(model, before, SWITCH_Y0, t_end, max(SWITCH_TIMES) - min(SWITCH_TIMES) + 1.0)
+    runs = []
+    for t_switch in SWITCH_TIMES:
+        t = SWITCH_SETTLE + t_switch
+        mujoco_state = result.window[int(np.argmin(np.abs(result.window_t - t)))]
+        reduced_state = np.asarray(flow.integrate(model, before, np.asarray(SWITCH_Y0), t,
+                                                  solver=SOLVER).final_state)
+        mujoco, _ = mujoco_row(model, after, mujoco_state, SWITCH_AFTER, WINDOW)
+        reduced = reduced_row(model, after, reduced_state, SWITCH_AFTER, WINDOW)
+        for row in (mujoco, reduced):
+            row["direction"] = int(np.sign(round(row["mean_velocity"], 3))) if "mean_velocity" in row else None
+        runs.append({"t_switch": t_switch, "state_at_switch": {"mujoco": mujoco_state.tolist(),
+                                                              "reduced": reduced_state.tolist()},
+                     "state_difference": float(np.max(np.abs(mujoco_state - reduced_state))),
+                     "mujoco": mujoco, "reduced": reduced})
+        print(f"switch at {t_switch:g}: mujoco {mujoco.get('mean_velocity')} (air {mujoco['airborne_time']} s), "
+              f"reduced {reduced.get('mean_velocity')}; states apart by {runs[-1]['state_difference']:.2e}",
+              flush=True)
+    lead.pop("final_state")
+    return {"y0": list(SWITCH_Y0), "settle": SWITCH_SETTLE, "eps_before": 0.017, "eps_after": 0.02,
+            "after": SWITCH_AFTER, "window": WINDOW, "before_switch_mujoco": lead, "runs": runs}
+
+
+def classify(row, reference):
+    """The end of a kicked run: the nearest of the reduced model's attractors by ⟨v_b⟩ (within 2 %), with the
+    winding of (x_1, x_2) per revolution as the 1:M count."""
+    if row["status"] != "ok":
+        return row["status"]
+    v = row["mean_velocity"]
+    if abs(v) < 1e-3:
+        return "at rest (0:1)"
+    for label, velocity in reference.items():
+        if abs(abs(v) - velocity) < 0.02 * velocity:
+            return label
+    ratio = row.get("winding_per_revolution")
+    return f"other (winding per revolution {ratio:.2f})" if ratio is not None else "other (less than half a turn)"
+
+
+def part_kicks(n_kicks):
+    model = get_model("barrel2")
+    params = model.default_params().replace(a=1.9, eps=KICK_EPS)
+    rng = np.random.default_rng(0)
+    references, starts = {}, []
+    for label, eps in (("1:1", 1.0), ("1:3", 0.5)):
+        mode = _mode("barrel2", eps, label)
+        onto = flow.integrate(model, params, np.asarray(mode["state"]), 120.0, window=20.0, save_dt=0.01,
+                              solver=SOLVER)
+        window = np.asarray(onto.window)
+        references[label] = float(params.R * (window[-1, 0] - window[0, 0]) / 20.0)
+        starts += [window[i] for i in rng.integers(0, len(window), n_kicks // 2)]
+    sizes = np.repeat(np.array(KICK_SIZES), math.ceil(len(starts) / len(KICK_SIZES)))[:len(starts)]
+    y0 = np.array(starts)
+    y0[:, [1, 3, 6]] += rng.normal(size=(len(starts), 3)) * sizes[:, None]
+    reduced = flow.integrate(model, params, y0, KICK_T1, window=KICK_WINDOW, save_dt=1e-3, solver=SOLVER)
+    rows = []
+    for i, start in enumerate(y0):
+        red = {"status": flow.Status(int(reduced.status[i])).label}
+        if red["status"] == "ok":
+            red.update(_summary(np.asarray(reduced.window_t), np.asarray(reduced.window[i]), float(params.R), None))
+        mj, _ = mujoco_row(model, params, start, KICK_T1, KICK_WINDOW)
+        mj.pop("final_state")
+        red["outcome"], mj["outcome"] = classify(red, references), classify(mj, references)
+        rows.append({"from": "1:1" if i < n_kicks // 2 else "1:3", "kick_size": float(sizes[i]),
+                     "y0": start.tolist(), "reduced": red, "mujoco": mj})
+        print(f"kick {i} ({rows[-1]['from']}, {sizes[i]:g}): reduced {red['outcome']}, mujoco {mj['outcome']} "
+              f"(v {mj.get('mean_velocity')}, winding/rev {mj.get('winding_per_revolution')}, air "
+              f"{mj['airborne_time']:.1f} s)", flush=True)
+    return {"eps": KICK_EPS, "kick_sizes": list(KICK_SIZES), "t1": KICK_T1, "window": KICK_WINDOW,
+            "reference_velocities": references, "rows": rows}
+
+
+def part_hop():
+    model = get_model("barrel1")
+    state = np.asarray(_mode("barrel1", 0.25, "1:1")["state"])
+    params = model.default_params().replace(a=1.9, eps=np.asarray(HOP_EPS))
+    onto = np.asarray(flow.integrate(model, params, state, T1, solver=SOLVER).final_state)
+    settings = {"default": RigidOptions(), "soft contact (MuJoCo default solref, solimp)":
+                RigidOptions(timeconst=0.02, impedance=(0.9, 0.95, 0.001)), "mu = 1": RigidOptions(friction=1.0)}
+    rows = []
+    for eps, y0 in zip(HOP_EPS, onto):
+        p = model.default_params().replace(a=1.9, eps=eps)
+        reduced = reduced_row(model, p, y0, HOP_T1, HOP_T1 / 2)
+        row = {"eps": eps, "y0": y0.tolist(), **_ground(model, p, y0, 3.0), "reduced": reduced, "mujoco": {}}
+        for name, options in settings.items():
+            mj, _ = mujoco_row(model, p, y0, HOP_T1, HOP_T1 / 2, options=options)
+            mj.pop("final_state")
+            row["mujoco"][name] = mj
+        rows.append(row)
+        print(f"eps {eps:g}: min N {row['min_normal_force']:.2f}, reduced v {reduced.get('mean_velocity')}; "
+              + "; ".join(f"{k}: v {r.get('mean_velocity')} air {r['airborne_time']:.2f} slip {r['slip_max']:.1e}"
+                          for k, r in row["mujoco"].items()), flush=True)
+    return {"t1": HOP_T1, "window": HOP_T1 / 2, "settle_reduced": T1, "rows": rows}
+
+
+def run_part(part, out: Path, n_kicks=24):
+    start = time.perf_counter()
+    result = {"slow": part_slow, "switch": part_switch, "two_rod": part_two_rod, "small": part_small,
+              "hop": part_hop, "kicks": lambda: part_kicks(n_kicks)}[part]()
+    result.update(part=part, persist_tolerance=PERSIST_TOLERANCE, elapsed=time.perf_counter() - start,
+                  load_average_at_end=list(os.getloadavg()))
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"rigid_crosscheck_{part}.json"
+    path.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote {path} in {result['elapsed']:.0f} s")
+    return result
