@@ -26,7 +26,10 @@ whether it stayed on its mode.
 
 Writes docs/figures/rigid_crosscheck.json (``--out DIR`` elsewhere). Run from
 the repository's root: ``python scripts/rigid_crosscheck.py`` (the time it
-took is in the JSON, with the machine's load average).
+took is in the JSON, with the machine's load average). ``--part slow``,
+``switch``, ``two_rod``, ``kicks``, ``small``, ``hop`` run the paper's other
+claims instead (scripts/rigid_crosscheck_more.py), each into
+docs/figures/rigid_crosscheck_<part>.json.
 """
 
 from __future__ import annotations
@@ -158,7 +161,7 @@ if __name__ == "__main__":
     parser.add_argument("--part", choices=PARTS, default="modes",
                         help="modes: rigid_crosscheck.json; the others rigid_crosscheck_<part>.json "
                              "(scripts/rigid_crosscheck_more.py)")
-    parser.add_argument("--kicks", type=int, default=24, help="kicked starts of --part kicks")
+    parser.add_argument("--kicks", type=int, default=48, help="kicked starts of --part kicks")
     args = parser.parse_args()
     if args.part == "modes":
         crosscheck(args.out)

@@ -19,8 +19,9 @@ load average:
   x_1' + 0.05), 300 s.
 - ``kicks``: at ε = 0.61 (the paper's 1:9), states sampled over 20 s of the
   two-rod 1:1 and 1:3 there, φ', x_1', x_2' kicked by Gaussian impulses of
-  `KICK_SIZES` (seed 0), 100 s in MuJoCo and in the reduced ODE; each end
-  classified over the last 50 s by the winding of (x_1, x_2) per revolution.
+  `KICK_SIZES` in turn (seed 0; 48 kicks, half from each), 100 s in MuJoCo
+  and in the reduced ODE; each end named by its ⟨v_b⟩ over the last 50 s
+  (`classify`), with the winding of (x_1, x_2) per revolution.
 - ``small``: the small-basin families of docs/paper.md rows 3 and 14, from
   their catalogue states (`SMALL_MODES`): the two-rod 1:2 at (1.9, 0.5), the
   one-rod 3:9 at two points of the n_r = 3 cells; 300 s, started on the cycle.
@@ -51,8 +52,8 @@ T1, WINDOW = 300.0, 100.0
 PERSIST_TOLERANCE = 0.01  # m/s
 SWITCH_Y0 = (0.5756, -0.2513, 0.0, 0.0749, -0.0289)  # phasejax switch's default --y0
 SWITCH_SETTLE, SWITCH_TIMES, SWITCH_AFTER = 300.0, (45.0, 53.0), 300.0
-KICK_EPS, KICK_SIZES, KICK_T1, KICK_WINDOW = 0.61, (0.5, 1.5), 100.0, 50.0
-HOP_EPS = (0.275, 0.2875, 0.3, 0.3125, 0.325, 0.35)
+KICK_EPS, KICK_SIZES, KICK_T1, KICK_WINDOW = 0.61, (0.5, 1.5, 3.0), 100.0, 50.0
+HOP_EPS = (0.25, 0.2625, 0.275, 0.2875, 0.3, 0.3125, 0.325, 0.35)
 HOP_T1 = 60.0
 #: (model, a, eps, label, period, ⟨v_b⟩, state) from `phasejax attractors --model MODEL --a A --eps EPS --json`
 #: (256 starts, seed 0, certified stable)
@@ -224,7 +225,7 @@ def part_kicks(n_kicks):
         window = np.asarray(onto.window)
         references[label] = float(params.R * (window[-1, 0] - window[0, 0]) / 20.0)
         starts += [window[i] for i in rng.integers(0, len(window), n_kicks // 2)]
-    sizes = np.repeat(np.array(KICK_SIZES), math.ceil(len(starts) / len(KICK_SIZES)))[:len(starts)]
+    sizes = np.resize(np.array(KICK_SIZES), len(starts))  # the sizes in turn, on either attractor
     y0 = np.array(starts)
     y0[:, [1, 3, 6]] += rng.normal(size=(len(starts), 3)) * sizes[:, None]
     reduced = flow.integrate(model, params, y0, KICK_T1, window=KICK_WINDOW, save_dt=1e-3, solver=SOLVER)
@@ -268,7 +269,7 @@ def part_hop():
     return {"t1": HOP_T1, "window": HOP_T1 / 2, "settle_reduced": T1, "rows": rows}
 
 
-def run_part(part, out: Path, n_kicks=24):
+def run_part(part, out: Path, n_kicks=48):
     start = time.perf_counter()
     result = {"slow": part_slow, "switch": part_switch, "two_rod": part_two_rod, "small": part_small,
               "hop": part_hop, "kicks": lambda: part_kicks(n_kicks)}[part]()
