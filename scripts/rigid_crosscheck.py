@@ -27,7 +27,7 @@ whether it stayed on its mode.
 Writes docs/figures/rigid_crosscheck.json (``--out DIR`` elsewhere). Run from
 the repository's root: ``python scripts/rigid_crosscheck.py`` (the time it
 took is in the JSON, with the machine's load average). ``--part slow``,
-``switch``, ``two_rod``, ``kicks``, ``small``, ``hop`` run the paper's other
+``switch``, ``two_rod``, ``kicks``, ``kicks_eps1.5``, ``small``, ``hop`` run the paper's other
 claims instead (scripts/rigid_crosscheck_more.py), each into
 docs/figures/rigid_crosscheck_<part>.json.
 """
@@ -152,7 +152,7 @@ def ground_scan(model, states: dict) -> dict:
     return out
 
 
-PARTS = ("modes", "slow", "switch", "two_rod", "kicks", "small", "hop")
+PARTS = ("modes", "slow", "switch", "two_rod", "kicks", "kicks_eps1.5", "small", "hop")
 
 
 if __name__ == "__main__":

@@ -22,6 +22,8 @@ load average:
   `KICK_SIZES` in turn (seed 0; 48 kicks, half from each), 100 s in MuJoCo
   and in the reduced ODE; each end named by its ⟨v_b⟩ over the last 50 s
   (`classify`), with the winding of (x_1, x_2) per revolution.
+- ``kicks_eps1.5``: the same at ε = 1.5 (the paper's 1:5), from the 1:1 and
+  the 0:1 there (`KICK_FROM`).
 - ``small``: the small-basin families of docs/paper.md rows 3 and 14, from
   their catalogue states (`SMALL_MODES`): the two-rod 1:2 at (1.9, 0.5), the
   one-rod 3:9 at two points of the n_r = 3 cells; 300 s, started on the cycle.
@@ -53,6 +55,11 @@ PERSIST_TOLERANCE = 0.01  # m/s
 SWITCH_Y0 = (0.5756, -0.2513, 0.0, 0.0749, -0.0289)  # phasejax switch's default --y0
 SWITCH_SETTLE, SWITCH_TIMES, SWITCH_AFTER = 300.0, (45.0, 53.0), 300.0
 KICK_EPS, KICK_SIZES, KICK_T1, KICK_WINDOW = 0.61, (0.5, 1.5, 3.0), 100.0, 50.0
+#: the attractors the kicks start from at each ε, and a state the reduced ODE carries onto each in 120 s: a
+#: number is the ε of that mode's state in docs/figures/modes.json; the 0:1's state is the catalogue's at (1.9, 0.5)
+ZERO_ONE_STATE = (0.7853981633974481, 0.0, 0.0028355909693850425, 3.6429271009143807, -0.10011789330359372,
+               0.0028355909693845703, 3.6429271009143815, -0.1001178933035937)
+KICK_FROM = {0.61: (("1:1", 1.0), ("1:3", 0.5)), 1.5: (("1:1", 1.0), ("0:1", ZERO_ONE_STATE))}
 HOP_EPS = (0.25, 0.2625, 0.275, 0.2875, 0.3, 0.3125, 0.325, 0.35)
 HOP_T1 = 60.0
 #: (model, a, eps, label, period, ⟨v_b⟩, state) from `phasejax attractors --model MODEL --a A --eps EPS --json`
@@ -213,18 +220,21 @@ def classify(row, reference):
     return f"other (winding per revolution {ratio:.2f})" if ratio is not None else "other (less than half a turn)"
 
 
-def part_kicks(n_kicks):
+def part_kicks(n_kicks, eps=KICK_EPS):
     model = get_model("barrel2")
-    params = model.default_params().replace(a=1.9, eps=KICK_EPS)
+    params = model.default_params().replace(a=1.9, eps=eps)
     rng = np.random.default_rng(0)
-    references, starts = {}, []
-    for label, eps in (("1:1", 1.0), ("1:3", 0.5)):
-        mode = _mode("barrel2", eps, label)
-        onto = flow.integrate(model, params, np.asarray(mode["state"]), 120.0, window=20.0, save_dt=0.01,
+    references, starts, sources = {}, [], []
+    for label, state in KICK_FROM[eps]:
+        if isinstance(state, float):
+            state = _mode("barrel2", state, label)["state"]
+        onto = flow.integrate(model, params, np.asarray(state, float), 120.0, window=20.0, save_dt=0.01,
                               solver=SOLVER)
         window = np.asarray(onto.window)
-        references[label] = float(params.R * (window[-1, 0] - window[0, 0]) / 20.0)
+        if label != "0:1":
+            references[label] = float(params.R * (window[-1, 0] - window[0, 0]) / 20.0)
         starts += [window[i] for i in rng.integers(0, len(window), n_kicks // 2)]
+        sources += [label] * (n_kicks // 2)
     sizes = np.resize(np.array(KICK_SIZES), len(starts))  # the sizes in turn, on either attractor
     y0 = np.array(starts)
     y0[:, [1, 3, 6]] += rng.normal(size=(len(starts), 3)) * sizes[:, None]
@@ -237,12 +247,12 @@ def part_kicks(n_kicks):
         mj, _ = mujoco_row(model, params, start, KICK_T1, KICK_WINDOW)
         mj.pop("final_state")
         red["outcome"], mj["outcome"] = classify(red, references), classify(mj, references)
-        rows.append({"from": "1:1" if i < n_kicks // 2 else "1:3", "kick_size": float(sizes[i]),
+        rows.append({"from": sources[i], "kick_size": float(sizes[i]),
                      "y0": start.tolist(), "reduced": red, "mujoco": mj})
         print(f"kick {i} ({rows[-1]['from']}, {sizes[i]:g}): reduced {red['outcome']}, mujoco {mj['outcome']} "
               f"(v {mj.get('mean_velocity')}, winding/rev {mj.get('winding_per_revolution')}, air "
               f"{mj['airborne_time']:.1f} s)", flush=True)
-    return {"eps": KICK_EPS, "kick_sizes": list(KICK_SIZES), "t1": KICK_T1, "window": KICK_WINDOW,
+    return {"eps": eps, "kick_sizes": list(KICK_SIZES), "t1": KICK_T1, "window": KICK_WINDOW,
             "reference_velocities": references, "rows": rows}
 
 
@@ -272,7 +282,8 @@ def part_hop():
 def run_part(part, out: Path, n_kicks=48):
     start = time.perf_counter()
     result = {"slow": part_slow, "switch": part_switch, "two_rod": part_two_rod, "small": part_small,
-              "hop": part_hop, "kicks": lambda: part_kicks(n_kicks)}[part]()
+              "hop": part_hop, "kicks": lambda: part_kicks(n_kicks),
+              "kicks_eps1.5": lambda: part_kicks(n_kicks, 1.5)}[part]()
     result.update(part=part, persist_tolerance=PERSIST_TOLERANCE, elapsed=time.perf_counter() - start,
                   load_average_at_end=list(os.getloadavg()))
     out.mkdir(parents=True, exist_ok=True)
