@@ -22,6 +22,9 @@ load average:
   `KICK_SIZES` in turn (seed 0; 48 kicks, half from each), 100 s in MuJoCo
   and in the reduced ODE; each end named by its ⟨v_b⟩ over the last 50 s
   (`classify`), with the winding of (x_1, x_2) per revolution.
+  A MuJoCo end that is none of the reduced model's cycles is followed from
+  the same kick for 300 s (⟨v_b⟩ and winding over the last 100 s, and ⟨v_b⟩
+  over each half of them).
 - ``kicks_eps1.5``: the same at ε = 1.5 (the paper's 1:5), from the 1:1 and
   the 0:1 there (`KICK_FROM`).
 - ``small``: the small-basin families of docs/paper.md rows 3 and 14, from
@@ -247,6 +250,16 @@ def part_kicks(n_kicks, eps=KICK_EPS):
         mj, _ = mujoco_row(model, params, start, KICK_T1, KICK_WINDOW)
         mj.pop("final_state")
         red["outcome"], mj["outcome"] = classify(red, references), classify(mj, references)
+        if mj["outcome"].startswith("other"):  # none of the reduced model's cycles: followed for T1, over WINDOW
+            long_row, long_run = mujoco_row(model, params, start, T1, WINDOW)
+            long_row.pop("final_state")
+            if long_row["status"] == "ok":  # ⟨v_b⟩ over each half of the window: equal where the motion is steady
+                half = len(long_run.window_t) // 2
+                long_row["half_window_velocities"] = [
+                    float(params.R * (w[-1, 0] - w[0, 0]) / (t[-1] - t[0]))
+                    for t, w in ((long_run.window_t[:half + 1], long_run.window[:half + 1]),
+                                 (long_run.window_t[half:], long_run.window[half:]))]
+            mj["long"] = long_row
         rows.append({"from": sources[i], "kick_size": float(sizes[i]),
                      "y0": start.tolist(), "reduced": red, "mujoco": mj})
         print(f"kick {i} ({rows[-1]['from']}, {sizes[i]:g}): reduced {red['outcome']}, mujoco {mj['outcome']} "
