@@ -26,7 +26,10 @@ whether it stayed on its mode.
 
 Writes docs/figures/rigid_crosscheck.json (``--out DIR`` elsewhere). Run from
 the repository's root: ``python scripts/rigid_crosscheck.py`` (the time it
-took is in the JSON, with the machine's load average).
+took is in the JSON, with the machine's load average). ``--part slow``,
+``switch``, ``two_rod``, ``kicks``, ``kicks_eps1.5``, ``small``, ``hop`` run the paper's other
+claims instead (scripts/rigid_crosscheck_more.py), each into
+docs/figures/rigid_crosscheck_<part>.json.
 """
 
 from __future__ import annotations
@@ -149,7 +152,20 @@ def ground_scan(model, states: dict) -> dict:
     return out
 
 
+PARTS = ("modes", "slow", "switch", "two_rod", "kicks", "kicks_eps1.5", "small", "hop")
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=OUT, help="folder for rigid_crosscheck.json")
-    crosscheck(parser.parse_args().out)
+    parser.add_argument("--out", type=Path, default=OUT, help="folder for the JSON files")
+    parser.add_argument("--part", choices=PARTS, default="modes",
+                        help="modes: rigid_crosscheck.json; the others rigid_crosscheck_<part>.json "
+                             "(scripts/rigid_crosscheck_more.py)")
+    parser.add_argument("--kicks", type=int, default=48, help="kicked starts of --part kicks")
+    args = parser.parse_args()
+    if args.part == "modes":
+        crosscheck(args.out)
+    else:
+        from rigid_crosscheck_more import run_part
+
+        run_part(args.part, args.out, n_kicks=args.kicks)
