@@ -295,7 +295,7 @@ def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1
     machine's speed cancels). numba's W1 is timed once before the job and once after it, and the ratio
     uses the mean of the two: W1 alone moved by up to 25 % between runs, within one
     process too, and a drift of the machine's speed during the job then meets both sides
-    (docs/performance.md, "How far one measurement can be trusted").
+    (docs/performance.md, "Phase-diagram jobs against numba's W1").
 
     `rows` None: the job as shipped (its Hopf line, certification and borders, compiles
     included; the persistent compilation cache as it is), its wall time from

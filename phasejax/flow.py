@@ -115,7 +115,7 @@ class ButcherTableau:
     coefficient costs nothing, a coefficient of one no multiplication), and
     the step's sum is written as `_weighted_sum` groups it: for RK4 the same
     expression, bit for bit, as the hand-written kernel it replaced
-    (docs/performance.md, "Engines")."""
+    (docs/performance.md, "Fixed-step RK4, the method as data")."""
 
     name: str
     a: tuple[tuple[float, ...], ...]
@@ -668,7 +668,7 @@ def chunk_spans(n: int, chunk_size: int) -> list[tuple[int, int, int]]:
     search's shrinking batches reuse a few compiled shapes, and a batch pads by less
     than `MIN_CHUNK` trajectories: padding 3 600 (a fig2 row) to 4 096, as one
     power of two, integrated 14 % of the lanes for nothing (docs/performance.md,
-    "The search at the speed of the integrator")."""
+    "Host devices with `shard_map`")."""
     spans, start = [], 0
     while n - start >= chunk_size:
         spans.append((start, start + chunk_size, chunk_size))

@@ -164,7 +164,7 @@ def _inside(model, params, states: np.ndarray) -> np.ndarray:
         return np.ones(K, dtype=bool)  # no states: none outside
     # one compiled call on a padded batch: evaluated eagerly on K·n rows, every new K·n
     # compiled each of the domain test's operations again (a few shapes now; no wall-time
-    # gain was measurable, docs/performance.md)
+    # gain was measurable)
     take = padded_take(K * n)
     point = jax_params(params.broadcast((K,)).take(take // n))  # row r is a state of cell r // n
     rows = np.nan_to_num(states.reshape(K * n, -1))[take]

@@ -145,8 +145,8 @@ class Barrel(AbstractModel):
     # The closed form is written over *rows*: φ' is one array and x, x', b are
     # lists of K arrays (one per rod), each of any common shape. The same code
     # serves one state (scalars) and a structure-of-arrays batch of them, where
-    # separate rows let XLA fuse each step into a few loops (2.4× faster than a
-    # stacked (dim, n) array on CPU; docs/performance.md).
+    # separate rows let XLA fuse each step into a few loops (about 2× faster than
+    # a stacked (dim, n) array on CPU; docs/performance.md).
 
     def _controller(self, x, dx, b, p):
         """Threshold rate db/dt and actuator force F_act of one rod."""
