@@ -36,7 +36,7 @@ MEASUREMENTS = {
     "fig2_rows": ("phase_diagram", "phasejax bench --phase-diagram configs/fig2_phase_diagram.yaml --rows 5 --json",
                   None),
     "stream": ("stream", "python scripts/stream_step_cost.py --json",
-               "python scripts/stream_step_cost.py --n 1024 --seconds 50 --repeats 2 --json"),
+               "python scripts/stream_step_cost.py --n 2048 --seconds 100 --repeats 2 --json"),
     "engine": ("engine", "python scripts/perf_report.py --measure engine", None),
     "accuracy": ("accuracy", "python scripts/perf_report.py --measure accuracy", None),
     "memory": ("memory", "python scripts/perf_report.py --measure memory", None),
@@ -48,7 +48,8 @@ TABLES = ("w1", "phase_diagram", "stream", "pendulum", "engine", "accuracy", "me
 # -- the measurements this script makes itself (`--measure NAME`) --------------------------
 
 def _engine() -> dict:
-    """Million trajectory-steps/s of the RK4 kernel (W1's starts, 20 s) on 1 and on all host devices."""
+    """Million trajectory-steps/s of the RK4 kernel (W1's starts, 20 s) on 1 and on all host devices
+    (median of five calls)."""
     import jax
     import jax.numpy as jnp
     import numpy as np
@@ -70,7 +71,7 @@ def _engine() -> dict:
             run = flow.RungeKutta().compiled(model, 0, devices)
             jax.block_until_ready(run(*args[:3], jnp.int32(1), jnp.int32(1)))
             times = []
-            for _ in range(3):
+            for _ in range(5):
                 start = time.perf_counter()
                 jax.block_until_ready(run(*args))
                 times.append(time.perf_counter() - start)
@@ -207,8 +208,8 @@ def _source(record: dict) -> str:
 
 
 def _missing(name: str) -> str:
-    return (f"Not measured on this machine yet: `{MEASUREMENTS[name][1]}` "
-            f"(`python scripts/perf_report.py --only {name}`) measures it.")
+    script = f"python scripts/perf_report.py --only {name}" + (" --pendulum N" if name == "pendulum" else "")
+    return f"Not measured on this machine yet: `{MEASUREMENTS[name][1].format(n='N')}` (`{script}`) measures it."
 
 
 def _w1(record: dict) -> list[str]:
