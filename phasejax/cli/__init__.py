@@ -7,7 +7,7 @@ one-line message naming the argument, the value and what is allowed.
 Each command lives in a module of its own that registers with `app`.
 """
 
-from . import animate, attractors, bench, cycles, hopf, jobs, kicks, rigid, simulate, switch  # noqa: F401  (registers the commands)
+from . import animate, attractors, basin_stability, bench, cycles, hopf, jobs, kicks, rigid, simulate, switch  # noqa: F401  (registers the commands)
 from ._app import CliError, app, main
 
 __all__ = ["CliError", "app", "main"]
