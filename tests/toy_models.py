@@ -503,3 +503,28 @@ class DoubleWell(AbstractModel):
     def vector_field(self, t, s, p):
         x, y = s[0], s[1]
         return jnp.stack([x - x ** 3, -p.rate * y])
+
+
+class TiltedWellParams(AbstractParams):
+    tilt: float = 0.0
+    rate: float = 1.0
+
+
+class TiltedWell(DoubleWell):
+    """ẋ = tilt + x − x³, ẏ = −rate · y: the double well tilted. For |tilt| < 2/(3√3) two
+    stable rests and a saddle between them at the middle root x_m of tilt + x − x³ = 0; the
+    left rest's basin is x < x_m, so in the box (−1, 1)² it holds (1 + x_m)/2 of it. At
+    tilt = 2/(3√3) = 0.3849 the left rest and the saddle meet at x = −1/√3 (a saddle-node)
+    and beyond it only the right rest is left."""
+
+    name: ClassVar[str] = "tilted_well"
+
+    def default_params(self):
+        return TiltedWellParams()
+
+    def vector_field(self, t, s, p):
+        x, y = s[0], s[1]
+        return jnp.stack([p.tilt + x - x ** 3, -p.rate * y])
+
+
+SADDLE_NODE_TILT = 2 / (3 * math.sqrt(3))
