@@ -5,9 +5,10 @@ At each value λ_i of `values` (in the order given) the certified catalogue
 (`catalogue.catalogue`) runs on `n_ic` starts drawn with the same `seed` at
 every value (common random numbers: the difference between neighbouring
 values is less noisy than the fractions themselves), **seeded** with the
-states of the attractors found at λ_{i−1}, so that an attractor whose basin
-the sample misses stays in the catalogue as long as its continued state still
-reaches it (its basin fraction then reads 0: seeds are not counted,
+states of the attractors found at λ_{i−1} and, for the stable cycles among
+them, with their orbits shot by Newton at λ_i from there (`_seed_states`), so
+that an attractor whose basin the sample misses stays in the catalogue while
+it exists (its basin fraction then reads 0: seeds are not counted,
 docs/attractors.md section 1).
 
 **Matching.** Each entry of λ_i is matched to a live track of λ_{i−1}: the
@@ -40,6 +41,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 
 import numpy as np
 
@@ -199,10 +201,21 @@ def match(model: AbstractModel, previous: list[tuple[AttractorClass, list, list]
     return out
 
 
-def _seed_states(cat: Catalogue) -> np.ndarray | None:
+def _seed_states(model: AbstractModel, cat: Catalogue, next_params) -> np.ndarray | None:
     """The states to start the next value from: every attractor's, except those Newton
-    found unstable (a saddle's state leads nowhere in particular)."""
+    found unstable (a saddle's state leads nowhere in particular), and for every stable
+    cycle also its orbit shot at the next value (`cycles.shooting.shoot_batch`) from its
+    state and period here. Near a fold the basin grows thin and the old state may miss it
+    (the one-rod 1:1 at ε = 0.9 goes to the 0:1 mode at 0.95), while the shot orbit lies
+    on the attractor itself, as long as Newton converges to it."""
+    from ..cycles.shooting import shoot_batch
+
     states = [a.state for a in cat.attractors if a.kind.is_attractor and a.state and a.certified != "unstable"]
+    cycles = [a for a in cat.attractors if a.kind.is_periodic and a.certified == "stable" and a.period and a.state]
+    if next_params is not None and cycles:
+        windings = [(a.p or 0) * (a.direction or 1) for a in cycles]
+        shot = shoot_batch(model, next_params, [a.state for a in cycles], [a.period for a in cycles], windings)
+        states += [list(o.state) for o in shot if o.converged and np.all(np.isfinite(o.state))]
     return np.asarray(states, dtype=float) if states else None
 
 
@@ -238,15 +251,19 @@ def basin_stability(model: AbstractModel, params, name: str, values, *, n_ic: in
     cats: list[Catalogue] = []
     seeds = None
     walls = []
-    for step, v in enumerate(vals):
-        p = params.replace(**{name: v}).validate()
+    points = [params.replace(**{name: v}).validate() for v in vals]
+    start = time.perf_counter()
+    for step, (v, p) in enumerate(zip(vals, points)):
         cat = catalogue(model, p, n_ic=n_ic, seed=seed, box=box, seeds=seeds, options=options, certify=certify)
         cats.append(cat)
         walls.append(cat.stats["wall_s"])
+        # an orbit Newton found unstable that only a seed reached is no attractor: the seed
+        # (an orbit shot at this value) sat on the saddle cycle, and the search read it as settled
+        entries = [a for a in cat.attractors if not (a.count == 0 and a.certified == "unstable")]
         previous = [(fam, _features_of_point(tracks[k].points[-1]), state) for k, fam, state in live]
-        continued = match(model, previous, cat.attractors, feature_tol)
+        continued = match(model, previous, entries, feature_tol)
         now = []
-        for att, k in zip(cat.attractors, continued):
+        for att, k in zip(entries, continued):
             if k is not None:
                 tracks[live[k][0]].points.append(_point(v, att))
                 now.append((live[k][0], live[k][1], att.state))
@@ -257,10 +274,11 @@ def basin_stability(model: AbstractModel, params, name: str, values, *, n_ic: in
                                 [_point(v, att)]))
             now.append((len(tracks) - 1, fam, att.state))
         live = now
-        seeds = _seed_states(cat)
+        if step + 1 < len(vals):
+            seeds = _seed_states(model, cat, points[step + 1])
         if progress is not None:
             progress(step + 1, len(vals))
-    stats = {"wall_s": round(float(np.sum(walls)), 3), "catalogue_wall_s": walls,
+    stats = {"wall_s": round(time.perf_counter() - start, 3), "catalogue_wall_s": walls,
              "n_seeds": [c.stats.get("n_seeds", 0) for c in cats]}
     fixed = {k: v for k, v in params.as_dict().items() if k != name}
     return BasinStability(model.name, fixed, name, vals, n_ic, seed, tracks, stats, cats)

@@ -112,7 +112,8 @@ def continue_attractors(model, a, eps, param, start, stop, steps, n_ic, seed, ma
         result = basin_stability(m, params, param, values, n_ic=n_ic, seed=seed, options=options,
                                  feature_tol=FEATURE_TOL if feature_tol is None else feature_tol,
                                  progress=(lambda done, total: bar.update(done, "")) if bar.enabled else None)
-    print(f"{result.stats['wall_s']:.1f} s for {steps} catalogues of {n_ic} starts", file=sys.stderr)
+    print(f"{result.stats['wall_s']:.1f} s for {steps} values of {n_ic} starts (of it the catalogues "
+          f"{sum(result.stats['catalogue_wall_s']):.1f} s)", file=sys.stderr)
     found = []
     if folds:
         found = track_folds(m, params, result)
