@@ -112,6 +112,8 @@ def test_a_cycle_track_ends_at_the_fold_that_continuation_locates():
     (cycle,) = [t for t in result.tracks if t.kind == "cycle"]
     (rest,) = [t for t in result.tracks if t.kind == "fixpoint"]
     assert cycle.values == [-0.15, -0.2, -0.24] and rest.values == mus
+    assert len(result.tracks) == 2  # the orbit shot as a seed past the fold, if at all, is no attractor
+    assert all(pt.certified == "stable" for t in result.tracks for pt in t.points)
     for pt in cycle.points:
         r2 = (1 + np.sqrt(1 + 4 * pt.value)) / 2
         assert np.hypot(*pt.state) ** 2 == pytest.approx(r2, rel=1e-7)
