@@ -86,6 +86,7 @@ def test_mirror_symmetric_at_zero_tilt(sweep):
     assert left.state[0] == pytest.approx(-right.state[0], abs=1e-8)
 
 
+@pytest.mark.slow  # a second sweep, seeded
 def test_a_basin_the_sample_misses_is_followed_from_the_previous_states():
     """Starts in x ∈ (−0.2, 1) only: from tilt 0.2 on (x_m < −0.2) no start is left of the
     saddle, yet the left rest, seeded with its state at the value before, stays a track
@@ -102,6 +103,7 @@ def test_a_basin_the_sample_misses_is_followed_from_the_previous_states():
     assert "0.000 ± 0.000*" in table and table.splitlines()[0].split() == ["tilt", "fixpoint", "fixpoint", "#2"]
 
 
+@pytest.mark.slow  # a sweep of the Hopf normal form, its tracks shot and continued
 def test_a_cycle_track_ends_at_the_fold_that_continuation_locates():
     """r' = r (μ + r² − r⁴), θ' = 1 swept down from μ = −0.15: the stable cycle r_s² =
     (1 + √(1 + 4μ))/2 is followed with its multiplier exp(2π (2r² − 4r⁴)) and ends between
