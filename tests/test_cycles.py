@@ -207,6 +207,7 @@ def test_test_functions_change_sign_at_their_bifurcations():
     assert not special.is_torus(_FakePoint([1, 2.0, 0.5, 0.1]))  # a neutral saddle
 
 
+@pytest.mark.slow  # a barrel branch continued against its catalogue
 def test_stable_barrel_branch_agrees_with_the_catalogue(barrel1, rolling11):
     p = barrel1.default_params()
     branch = continue_orbit(barrel1, p, rolling11, "eps", (0.2, 0.32),
@@ -281,7 +282,8 @@ def test_flow_map_derivative_in_time_is_the_vector_field(barrel1, rolling11):
     assert np.max(np.abs(np.asarray(dT - expected))) < 1e-8
 
 
-@pytest.mark.parametrize("model,kind", [(FlipCycle(), "period_doubling"), (TorusCycle(), "torus")],
+@pytest.mark.parametrize("model,kind", [(FlipCycle(), "period_doubling"),
+                                        pytest.param(TorusCycle(), "torus", marks=pytest.mark.slow)],
                          ids=["flip", "torus"])
 def test_period_doubling_and_torus_points_located(model, kind):
     p = model.default_params()

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from PIL import Image
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,6 +53,7 @@ def test_a_figure_it_does_not_make_is_refused():
     assert "invalid choice: 'fig5'" in result.stderr
 
 
+@pytest.mark.slow  # a basin map job end to end
 def test_quick_basins_map_is_drawn_into_the_given_folder(tmp_path):
     committed = ROOT / "docs" / "figures" / "basins_1p9_0p25.png"
     before = committed.stat().st_mtime_ns

@@ -91,7 +91,8 @@ def test_cycle_from_a_state_and_the_fast_mode_by_default(capsys):
     assert code == 2 and "1:1" in err
 
 
-@pytest.mark.parametrize("eps", [pytest.param(0.9, marks=pytest.mark.slow), 0.97])
+@pytest.mark.slow  # the default catalogue near the fast mode's fold, certified
+@pytest.mark.parametrize("eps", [0.9, 0.97])
 def test_default_catalogue_finds_the_fast_one_rod_mode(barrel1, eps):
     """With defaults (seed 0) the catalogue lists the 1:1 mode continuation finds
     up to its fold at eps = 0.975 (4.7 % of the starts at 0.9; at 0.97 one start

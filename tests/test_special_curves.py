@@ -119,7 +119,8 @@ def test_fold_curve_reverified_by_one_parameter_continuation(fold_curve):
         assert found.value == pytest.approx(-c.values["beta"][k] ** 2 / 4, abs=1e-6)
 
 
-@pytest.mark.parametrize("kind", ["fold", pytest.param("period_doubling", marks=pytest.mark.slow)])
+@pytest.mark.slow  # the bordered solve differentiated both ways
+@pytest.mark.parametrize("kind", ["fold", "period_doubling"])
 def test_scalar_border_jacobian_equals_forward_mode_through_the_bordered_solve(fold_curve, kind):
     """The fold and period-doubling systems differentiate g by dg = −wᵀ(dA)v; forward mode
     through the bordered linear solve (`_H_bordered`) is the independent reference."""
