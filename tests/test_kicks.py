@@ -4,6 +4,7 @@ Hopf normal form), the barrel's mirror symmetry, and a second integrator."""
 import json
 import math
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
@@ -12,6 +13,7 @@ from phasejax.attractors import MappingOptions, catalogue
 from phasejax.attractors.kicks import KickOptions, directions, landings, minimal_kicks
 from phasejax.cli import main
 from phasejax.models import ParameterError
+from phasejax.plotting.kicks import kick_table, plot_kick_matrix
 from toy_models import DoubleWell, HopfParams, SubcriticalHopf
 
 SHORT = MappingOptions(t_transient=20.0, window=40.0, max_time=300.0, lyapunov_time=100.0)
@@ -196,7 +198,31 @@ def test_cli_json(capsys, well):
         assert to["size"] == fatal["size"] and fatal["lands_in"] == to["name"]
 
 
+def test_cli_plot_draws_the_matrix_it_prints(capsys, well, tmp_path):
+    png = tmp_path / "kicks.png"
+    code, out, err = run_cli(capsys, "kicks", "--model", "toy_models:DoubleWell", "--n-ic", "8", "--coords", "x",
+                             "--n-radii", "6", "--max-size", "0.9", "--json", "--plot", str(png))
+    assert code == 0 and f"wrote {png}" in err
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+    result = json.loads(out)
+    rows, columns, sizes, lands = kick_table(result)
+    # the two rests, each the other's only target: the square block, then nothing else
+    assert columns == ["fatal shock", *rows] and len(rows) == 2
+    assert np.isnan(sizes[0, 1]) and np.isnan(sizes[1, 2])
+    for i, entry in enumerate(result["kicks"]):
+        other = columns.index(entry["to"][0]["name"])
+        assert sizes[i, 0] == sizes[i, other] == entry["minimal_fatal_shock"]["size"]
+        assert lands[i] == columns[other]
+    # every cell off the diagonal is written in the figure with its size
+    figure = plot_kick_matrix(result)
+    texts = [t.get_text() for t in figure.axes[0].texts]
+    plt.close(figure)
+    assert texts.count("·") == 2
+    assert all(any(t.startswith(f"{s:.4f}") for t in texts) for s in sizes[np.isfinite(sizes)])
+
+
 BAD_INPUT = [
+    (["--plot", "kicks.txt"], "--plot = 'kicks.txt'", "a figure file ending in"),
     (["--coords", "x,z"], "--coords = 'x,z'", "'z' must be a coordinate of double_well: x, y"),
     (["--coords", "x,x"], "--coords = 'x,x'", "distinct"),
     (["--n-dir", "0"], "--n-dir = 0", "integer >= 1"),

@@ -8,7 +8,8 @@ import sys
 
 import click
 
-from ._app import MODEL_HELP, OPTION_OF_FIELD, CliError, app, guard_search, model_and_params, params_text
+from ._app import (MODEL_HELP, OPTION_OF_FIELD, CliError, OutputPath, app, figure_file, guard_search,
+                   model_and_params, params_text)
 from ._progress import Bar, quiet_option
 
 OPTION_OF_FIELD.update({"coords": "--coords", "n_dir": "--n-dir", "n_phase": "--n-phase", "n_radii": "--n-radii",
@@ -54,10 +55,12 @@ def _counts(**counts) -> None:
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="Seed of the catalogue run's sampler.")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE", help="Any other parameter (repeatable).")
+@click.option("--plot", type=OutputPath(dir_okay=False), default=None,
+              help="Draw the kick matrix as a heat map into this figure file.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--yes", is_flag=True, help="Run even a search estimated beyond 30 min or half the machine's memory.")
 @quiet_option
-def kicks(model, a, eps, mode, coords, n_dir, n_phase, n_radii, max_size, n_ic, seed, set_, json_output, yes,
+def kicks(model, a, eps, mode, coords, n_dir, n_phase, n_radii, max_size, n_ic, seed, set_, plot, json_output, yes,
           quiet):
     """The minimal fatal shock of each attractor at one (a, ε), and the smallest kick into every other one."""
     from ..attractors import MappingOptions, catalogue
@@ -66,6 +69,8 @@ def kicks(model, a, eps, mode, coords, n_dir, n_phase, n_radii, max_size, n_ic, 
 
     mode = _mode(mode)
     _counts(n_dir=n_dir, n_phase=n_phase, n_radii=n_radii)
+    if plot is not None:  # before any work: the figure must not fail after minutes of searching
+        plot = figure_file("--plot", plot)
     m, params = model_and_params(model, a, eps, set_)
     names = None if coords is None else tuple(c.strip() for c in coords.split(","))
     try:
@@ -95,6 +100,11 @@ def kicks(model, a, eps, mode, coords, n_dir, n_phase, n_radii, max_size, n_ic, 
     stats = out["stats"]
     print(f"catalogue {stats['catalogue_wall_s']:.1f} s; kicks {stats['wall_s']:.1f} s, {stats['trajectories']} "
           f"trajectories in {stats['search_calls']} searches", file=sys.stderr)
+    if plot is not None:
+        from ..plotting.kicks import plot_kick_matrix
+
+        plot_kick_matrix(out, plot)
+        print(f"wrote {plot}", file=sys.stderr)
     if json_output:
         print(json.dumps(out))
         return
