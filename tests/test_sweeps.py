@@ -183,8 +183,22 @@ def test_basin_map(tmp_path):
     back = open_dataset(export_netcdf(ds, tmp_path / "slice.nc"))
     for name in ("basin_entropy", "boundary_basin_entropy", "uncertain_fraction"):
         xr.testing.assert_identical(back[name], ds[name])
-    [figure] = plot_dataset(ds, tmp_path)
+    figure, uncertainty = plot_dataset(ds, tmp_path)
     assert figure.name == "slice.png" and figure.stat().st_size > 10_000
+    assert uncertainty.name == "slice_uncertainty.png" and uncertainty.stat().st_size > 10_000
+
+
+def test_uncertainty_figure_draws_the_fit(tmp_path):
+    """A map cut by a straight line, of α = 1 (docs/robustness.md): the figure with its fitted line."""
+    from phasejax.plotting.sweeps import plot_uncertainty
+    from phasejax.sweeps.basins import _uncertainty
+
+    cols, rows = np.meshgrid(np.arange(60), np.arange(60))
+    ds = _uncertainty((2 * rows > cols + 20).astype(np.int32))
+    assert list(ds["uncertainty_eps"].values) == [1, 2, 3, 4, 5, 6]
+    assert float(ds["uncertainty_exponent"]) == pytest.approx(1.0, abs=1e-2)
+    png = plot_uncertainty(ds, tmp_path / "line.png")
+    assert png.stat().st_size > 10_000
 
 
 def test_dask_executor_gives_the_local_result(phase, tmp_path):

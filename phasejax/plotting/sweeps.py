@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
-from matplotlib.ticker import NullFormatter
+from matplotlib.ticker import FuncFormatter, NullFormatter
 
 from .._display import with_units, wrapped
 
@@ -224,8 +224,65 @@ def plot_basins(ds, path: str | Path) -> Path:
     return path
 
 
+def plot_uncertainty(ds, path: str | Path) -> Path:
+    """A basin map's uncertain fraction f(ε) against ε (pixels) on log–log axes, with the
+    fitted line f ∝ ε^α (its slope the stored `uncertainty_exponent`, through the centroid
+    of the fitted points, as least squares puts it), the slope 1 of a smooth boundary for
+    reference, and S_b, S_bb in the title (sweeps/basin_entropy.py)."""
+    eps = ds["uncertainty_eps"].values.astype(float)
+    fraction = ds["uncertain_fraction"].values.astype(float)
+    alpha, alpha_se = float(ds["uncertainty_exponent"]), float(ds["uncertainty_exponent_stderr"])
+    used = fraction > 0  # the points the fit used: log f is undefined at f = 0
+    fig, ax = plt.subplots(figsize=(7, 5), constrained_layout=True)
+    n_pixels = ds["uncertain_fraction"].attrs.get("n_pixels")
+    ax.plot(eps[used], fraction[used], "o", color="k", ms=6, zorder=3,
+            label=f"uncertain fraction f(ε) of {n_pixels} pixels" if n_pixels else "uncertain fraction f(ε)")
+    if used.any():
+        x, y = np.log(eps[used]), np.log(fraction[used])
+        span = np.geomspace(eps[used].min() / 1.2, eps[used].max() * 1.2, 50)
+        if np.isfinite(alpha):
+            error = f" ± {alpha_se:.3f}" if np.isfinite(alpha_se) else ""
+            ax.plot(span, np.exp(y.mean() + alpha * (np.log(span) - x.mean())), color="tab:red", lw=1.8,
+                    label=rf"least-squares fit $f \propto \varepsilon^\alpha$: α = {alpha:.3f}{error} "
+                          f"(boundary dimension 2 − α = {2 - alpha:.3f})")
+        else:
+            ax.plot([], [], " ", label="α undefined: fewer than two ε with uncertain pixels")
+        ax.plot(span, np.exp(y.mean() + np.log(span) - x.mean()), color="0.5", ls="--", lw=1.2,
+                label="slope 1: a smooth boundary")
+    if (~used).any():
+        ax.plot([], [], " ", label=f"f = 0 (not drawn) at ε = {', '.join(f'{e:g}' for e in eps[~used])}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xticks(eps, [f"{e:g}" for e in eps])
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    # a decade or two of f: label 2 and 5 times each power of ten as well, in plain numbers
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.yaxis.set_minor_formatter(FuncFormatter(
+        lambda v, _: f"{v:g}" if v > 0 and round(v / 10 ** np.floor(np.log10(v))) in (2, 5) else ""))
+    ax.set_xlabel("ε: distance to the pixels compared (pixels)")
+    ax.set_ylabel("uncertain fraction f(ε) (of the pixels tested)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="upper left")
+
+    def pm(name: str) -> str:
+        value, error = float(ds[name]), float(ds[f"{name}_stderr"])
+        return "undefined" if not np.isfinite(value) else f"{value:.3f}" + (f" ± {error:.3f}" if np.isfinite(error)
+                                                                           else "")
+
+    size = ds["basin_entropy"].attrs.get("box_size", "")
+    point = f"basins of {ds.attrs.get('model', '')} at {ds.attrs.get('parameter_point', '')}".strip()
+    ax.set_title(wrapped(f"{point}: uncertain fraction f(ε)", 70)
+                 + f"\nbasin entropy in boxes of {size} × {size} pixels (nat; log 2 = {np.log(2):.3f}):\n"
+                 f"S_b = {pm('basin_entropy')}, S_bb = {pm('boundary_basin_entropy')}", loc="left", fontsize=10)
+    path = Path(path)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path
+
+
 def plot_dataset(ds, out: str | Path | None, *, stem: str | None = None) -> list[Path]:
-    """Every figure a dataset has: phase diagram + basin fractions, or the basin image.
+    """Every figure a dataset has: phase diagram + basin fractions, or the basin image and
+    its uncertain fraction (`plot_uncertainty`; where the map had an ε to test, 3 pixels a side).
 
     `out` is a PNG path (the main figure there, the others beside it with a
     suffix) or a folder; default: the job's name in the current folder."""
@@ -235,5 +292,8 @@ def plot_dataset(ds, out: str | Path | None, *, stem: str | None = None) -> list
         out = out / f"{stem}.png"
     out.parent.mkdir(parents=True, exist_ok=True)
     if ds.attrs.get("kind") == "basins":
-        return [plot_basins(ds, out)]
+        figures = [plot_basins(ds, out)]
+        if ds.sizes.get("uncertainty_eps", 0):
+            figures.append(plot_uncertainty(ds, out.with_name(out.stem + "_uncertainty.png")))
+        return figures
     return [plot_phase_diagram(ds, out), plot_basin_fractions(ds, out.with_name(out.stem + "_basin_fractions.png"))]
