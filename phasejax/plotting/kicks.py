@@ -60,6 +60,9 @@ def plot_kick_matrix(result, path=None, *, title: str = ""):
     # plain numbers at 1, 2, 5 times the powers of ten, not 4 × 10⁻¹ on the minor ticks
     ticks = [m * 10.0**k for k in range(int(np.floor(np.log10(low))), int(np.ceil(np.log10(high))) + 1)
              for m in (1, 2, 5) if low <= m * 10.0**k <= high]
+    if len(ticks) < 2:  # a range narrower than from one of them to the next: its ends
+        ticks = sorted(set(ticks) | {float(f"{low:.2g}"), float(f"{high:.2g}")} - {0.0})
+        ticks = [t for t in ticks if low <= t <= high] or [low, high]
     bar.set_ticks(ticks, labels=[f"{t:g}" for t in ticks])
     bar.ax.yaxis.set_minor_formatter(NullFormatter())
     for i in range(len(rows)):
