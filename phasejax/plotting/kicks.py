@@ -51,8 +51,7 @@ def plot_kick_matrix(result, path=None, *, title: str = ""):
     low, high = (finite.min(), finite.max()) if finite.size else (0.1, 1.0)
     if high <= low * 1.01:  # one size only: a range around it, so that the colour bar has one
         low, high = low / 1.5, high * 1.5
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("0.88")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.88")  # the diagonal and the targets not reached
     norm = LogNorm(low, high)
     image = ax.imshow(np.ma.masked_invalid(sizes), cmap=cmap, norm=norm, aspect="auto")
     bar = fig.colorbar(image, ax=ax, shrink=0.9)
