@@ -195,20 +195,18 @@ class _Layout:
 
 def _fresh_lanes(layout: _Layout, n: int, params_like, dtype):
     """A carry of n idle lanes."""
-    dim, K, L, R, Lr = layout.dim, layout.K, layout.L, layout.s.slots, layout.ring
+    dim, K, L, Lr = layout.dim, layout.K, layout.L, layout.ring
     z = lambda *shape: jnp.zeros(shape + (n,), dtype=dtype)  # noqa: E731
     zi = lambda *shape: jnp.zeros(shape + (n,), dtype=jnp.int32)  # noqa: E731
     u_dim = int(jax.eval_shape(layout.model.to_integration, jax.ShapeDtypeStruct((dim, 1), dtype)).shape[0])
     return dict(
         u=z(u_dim), steps=zi(), traj=zi() - 1, status=jnp.zeros((n,), jnp.int8),
         params=jax.tree_util.tree_map(lambda leaf: jnp.zeros((n,), dtype=dtype), params_like),
-        level=z(), level_set=jnp.zeros((n,), bool), count=zi(), overflow=jnp.zeros((n,), bool),
+        level=z(), level_set=jnp.zeros((n,), bool), count=zi(),
         ring_y=z(Lr, dim), ring_t=z(Lr), ring_w=z(Lr), ring_amin=z(Lr, K), ring_amax=z(Lr, K), ring_vmin=z(Lr),
         ring_vmax=z(Lr), ring_swing=zi(Lr, K), ring_wind=zi(Lr),
         amin=z(K), amax=z(K), vmin=z(), vmax=z(), swing=zi(K), wind=zi(),
         zdir=z(K), zext=z(K), zlow=z(K), zhigh=z(K), delta=z(K),
-        slot_y=z(R, dim), slot_t=z(R), slot_w=z(R), slot_amin=z(R, K), slot_amax=z(R, K), slot_vmin=z(R),
-        slot_vmax=z(R), slot_swing=zi(R, K), slot_wind=zi(R), n_slot=zi(),
         emin=z(dim), emax=z(dim), prev_range=z(K), prev_sec=z(2), prev_seen=jnp.zeros((n,), bool),
         ep_start=z(dim), ep_start_t=z(), prev_start=z(dim), prev_start_t=z(),
         confirm=jnp.zeros((n,), bool), confirm_k=zi(), confirm_strict=zi(), confirm_at=zi(), confirm_from=zi(),
@@ -226,6 +224,9 @@ def _counted_periods(k, k_max: int):
 
 #: the lane carry's entries that a step changes
 _HOT = ("u", "status", "steps", "swing", "zdir", "zext", "zlow", "zhigh")
+#: what `crossings` reads off a block for `add_return`: the block's returns, not carried to the next
+_SLOTS = ("slot_y", "slot_t", "slot_w", "slot_amin", "slot_amax", "slot_vmin", "slot_vmax", "slot_swing", "slot_wind",
+          "n_slot", "overflow")
 #: what a step writes to its row of the block's buffer
 _BUFFER = ("buf_u", "buf_swing")
 
@@ -383,7 +384,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             closed = over(jnp.full_like(idx, r))
             for name in ("amin", "amax"):
                 slots["slot_" + name].append(jnp.stack([closed[name, a] for a in range(K)]) if K
-                                             else jnp.zeros((0, idx.shape[0]), c["slot_" + name].dtype))
+                                             else jnp.zeros((0, idx.shape[0]), c["u"].dtype))
             slots["slot_swing"].append(jnp.stack([at(rows, idx) for rows in c["buf_swing"]]) if K
                                        else jnp.zeros((0, idx.shape[0]), jnp.int32))
             slots["slot_vmin"].append(closed["vmin", None])
@@ -468,8 +469,8 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         # as many passes as the busiest lane made returns (most blocks: one or two of `slots`)
         c = jax.lax.fori_loop(0, jnp.minimum(jnp.max(c["n_slot"]), R), lambda r, c: add_return(c, r), c)
         c = reset_returns(c, c["overflow"])
-        c["n_slot"] = jnp.zeros_like(c["n_slot"])
-        c["overflow"] = jnp.zeros_like(c["overflow"])
+        for name in _SLOTS:  # the block's returns are in the ring now: the next block finds its own
+            del c[name]
         steps = c["steps"]
         y = c["u"][:dim]
 
