@@ -158,6 +158,22 @@ MODEL_HELP = (f"Model: {', '.join(MODEL_NAMES)}, or a model class as package.mod
               "path/to/file.py:ClassName (docs/models.md).")
 
 
+def trajectory_options(command):
+    """The options of one trajectory that `simulate` and `rigid` share: the parameter point,
+    the end time and the window recorded before it."""
+    for option in reversed([
+        click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9)."),
+        click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25)."),
+        click.option("--t1", type=float, default=600.0, show_default=True, help="End time (s)."),
+        click.option("--window", type=float, default=100.0, show_default=True,
+                     help="Length of the recorded window [t1 - window, t1] (s)."),
+        click.option("--save-dt", type=float, default=0.05, show_default=True,
+                     help="Sampling interval of the window (s)."),
+    ]):
+        command = option(command)
+    return command
+
+
 def params_text(params) -> str:
     """'a = 1.9, eps = 0.25' for the barrels (their gain and adaption rate); every field
     for a model without those two."""

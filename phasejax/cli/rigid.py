@@ -8,7 +8,7 @@ import math
 
 import click
 
-from ._app import OPTION_OF_FIELD, CliError, app, model_and_params, parse_floats
+from ._app import OPTION_OF_FIELD, CliError, app, model_and_params, parse_floats, trajectory_options
 
 OPTION_OF_FIELD.update({"friction": "--friction", "timestep": "--timestep"})
 
@@ -29,12 +29,7 @@ def _floats(values) -> list:
 @click.option("--y0", required=True, help="Initial state, comma-separated, in the model's order "
               "(barrel1: phi,dphi,x,dx,b; barrel2: phi,dphi,x1,dx1,b1,x2,dx2,b2): the barrel starts rolling "
               "without slip, resting on the ground.")
-@click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9).")
-@click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25).")
-@click.option("--t1", type=float, default=600.0, show_default=True, help="End time (s).")
-@click.option("--window", type=float, default=100.0, show_default=True,
-              help="Length of the recorded window [t1 - window, t1] (s).")
-@click.option("--save-dt", type=float, default=0.05, show_default=True, help="Sampling interval of the window (s).")
+@trajectory_options
 @click.option("--friction", type=float, default=2.0, show_default=True,
               help="Coulomb friction coefficient between barrel and ground.")
 @click.option("--timestep", type=float, default=1e-3, show_default=True,

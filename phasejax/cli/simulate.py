@@ -8,19 +8,15 @@ import sys
 
 import click
 
-from ._app import MODEL_HELP, CliError, OutputPath, app, figure_file, model_and_params, params_text, parse_floats
+from ._app import (MODEL_HELP, CliError, OutputPath, app, figure_file, model_and_params, params_text, parse_floats,
+                   trajectory_options)
 
 
 @app.command()
 @click.option("--model", required=True, help=MODEL_HELP)
 @click.option("--y0", required=True, help="Initial state, comma-separated, in the model's order "
               "(fixed_rod: x,v,b; barrel1: phi,dphi,x,dx,b; barrel2: phi,dphi,x1,dx1,b1,x2,dx2,b2).")
-@click.option("--a", type=float, default=None, help="Neuron gain a (default 1.9).")
-@click.option("--eps", type=float, default=None, help="Adaption rate ε (default 0.25).")
-@click.option("--t1", type=float, default=600.0, show_default=True, help="End time (s).")
-@click.option("--window", type=float, default=100.0, show_default=True,
-              help="Length of the recorded window [t1 - window, t1] (s).")
-@click.option("--save-dt", type=float, default=0.05, show_default=True, help="Sampling interval of the window (s).")
+@trajectory_options
 @click.option("--rtol", type=float, default=1e-8, show_default=True, help="Relative tolerance of the adaptive solver.")
 @click.option("--atol", type=float, default=1e-8, show_default=True, help="Absolute tolerance of the adaptive solver.")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE",
