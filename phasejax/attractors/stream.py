@@ -14,8 +14,10 @@ recorded window was used for is kept in each lane's loop carry instead:
   accurate to O(dt⁴). The step itself stays as lean as the plain engine's: every
   row a step writes costs a pass over the lanes, the crossings are a few steps in
   tens. The last `k_max` returns (state, time, winding angle, and what the
-  actuators and the velocity did since the return before) sit in a shift
-  register per lane, newest first, so that reading "k returns back" is a slice.
+  actuators and the velocity did since the return before) sit in a circular
+  ring per lane: a return writes one entry over the oldest, "k returns back"
+  is a gather at head − k + 1, and a reduction over the last k returns masks
+  the ring's positions by their age.
   A section whose level the model leaves open (None) is at the midpoint of
   the section coordinate's range over the last one to two epochs (below), set
   when a lane starts and moved (the returns restarted) only when it leaves the
@@ -202,7 +204,7 @@ def _fresh_lanes(layout: _Layout, n: int, params_like, dtype):
     return dict(
         u=z(u_dim), steps=zi(), traj=zi() - 1, status=jnp.zeros((n,), jnp.int8),
         params=jax.tree_util.tree_map(lambda leaf: jnp.zeros((n,), dtype=dtype), params_like),
-        level=z(), level_set=jnp.zeros((n,), bool), count=zi(),
+        level=z(), level_set=jnp.zeros((n,), bool), count=zi(), head=zi(),
         ring_y=z(Lr, dim), ring_t=z(Lr), ring_w=z(Lr), ring_amin=z(Lr, K), ring_amax=z(Lr, K), ring_vmin=z(Lr),
         ring_vmax=z(Lr), ring_swing=zi(Lr, K), ring_wind=zi(Lr),
         amin=z(K), amax=z(K), vmin=z(), vmax=z(), swing=zi(K), wind=zi(),
@@ -404,12 +406,19 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
 
     # -- bookkeeping between blocks ----------------------------------------------
 
-    def newest(ring, j):
-        """The ring's entries j (J, n) returns back (1: the newest), per lane. The ring is
-        kept newest first, so a fixed j is a slice (`ring[j - 1]`) and needs no gather."""
-        index = j - 1
+    positions = jnp.arange(layout.ring, dtype=jnp.int32)[:, None]  # (Lr, 1)
+
+    def newest(ring, j, head):
+        """The ring's entries j (J, n) returns back (1: the newest), per lane: the ring is
+        circular, its newest entry at `head`."""
+        index = jnp.broadcast_to(jnp.mod(head[None] - (j - 1), layout.ring), jnp.broadcast_shapes(j.shape, head.shape))
         extra = ring.ndim - 2
         return jnp.take_along_axis(ring, index.reshape(index.shape[:1] + (1,) * extra + index.shape[1:]), axis=0)
+
+    def ages(head):
+        """(Lr, n): how many returns back each position of the ring is (1: the newest).
+        Reductions over a set of ages need no reordering: they mask positions."""
+        return jnp.mod(head[None] - positions, layout.ring) + 1
 
     def distance(a, b):
         """max over coordinates of |a − b| on the cylinder; a, b (..., dim, n)."""
@@ -423,8 +432,10 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         valid = (r < c["n_slot"]) & ~c["overflow"]
         count = c["count"]
         y_new = c["slot_y"][r]
-        prev = c["ring_y"][:L]  # (L, dim, n): the returns k = 1 … L back
-        d = distance(prev, y_new[None])  # (L, n)
+        head = c["head"]
+        # |r_new − r_{new−k}| for k = 1 … L: the distances at each position, then read in k order
+        d = distance(c["ring_y"], y_new[None])  # (Lr, n)
+        d = jnp.take_along_axis(d, jnp.mod(head[None] - (ks - 1), layout.ring), axis=0)  # (L, n)
         have = ks <= count[None]
         match = have & (d < tol)
         run = jnp.where(valid[None], jnp.where(match, c["run"] + 1, 0), c["run"])
@@ -441,10 +452,18 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         c["gprev"] = jnp.where(full, gmax, c["gprev"])
         c["gmax"] = jnp.where(full, 0.0, gmax)
         c["gcnt"] = jnp.where(full, 0, gcnt)
+        # the new return overwrites the oldest entry: one element per lane is written (a
+        # shift register would rewrite the whole ring at every return)
+        new_head = jnp.mod(head + 1, layout.ring)
+        target = jnp.where(valid, new_head, layout.ring)  # beyond the ring: dropped
+        lane = jnp.arange(head.shape[0])
         for name in ("y", "t", "w", "amin", "amax", "vmin", "vmax", "swing", "wind"):
             ring, slot = c["ring_" + name], c["slot_" + name][r]
-            shifted = jnp.concatenate([slot[None], ring[:-1]], axis=0)  # the oldest entry drops out
-            c["ring_" + name] = jnp.where(valid.reshape((1,) * (ring.ndim - 1) + (-1,)), shifted, ring)
+            if ring.ndim == 2:
+                c["ring_" + name] = ring.at[target, lane].set(slot, mode="drop")
+            else:
+                c["ring_" + name] = ring.at[target, :, lane].set(slot.T, mode="drop")
+        c["head"] = jnp.where(valid, new_head, head)
         c["count"] = count + valid.astype(jnp.int32)
         return c
 
@@ -479,10 +498,13 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         # spanning an epoch (at least 2, as far as the ring reaches): a cycle still drifting
         # by δ a period (a slow decay) is J δ off, while round-off and interpolation jitter
         # stay what they are.
-        t_k = c["ring_t"][:1] - c["ring_t"][1:L + 1]  # (L, n) k returns' time
+        head = c["head"]
+        t_last = newest(c["ring_t"], jnp.ones((1, 1), jnp.int32), head)  # (1, n)
+        t_k = t_last - newest(c["ring_t"], ks + 1, head)  # (L, n) k returns' time
         periods = jnp.ceil(epoch_steps * dt / jnp.where(t_k > 0, t_k, 1.0))
         back = (jnp.clip(periods, 2, jnp.maximum(L // ks, 1)) * ks + 1).astype(jnp.int32)  # (L, n)
-        drift = distance(newest(c["ring_y"], back), c["ring_y"][:1])
+        last = newest(c["ring_y"], jnp.ones((1, 1), jnp.int32), head)  # (1, dim, n)
+        drift = distance(newest(c["ring_y"], back, head), last)
         settled_k = (c["run"] >= 2 * ks) & (c["count"][None] >= back) & (drift < tol) & (t_k > 0)
         any_k = jnp.any(settled_k, axis=0)
         k = (jnp.argmax(settled_k, axis=0) + 1).astype(jnp.int32)  # (n,)
@@ -498,11 +520,13 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         still = jnp.take_along_axis(c["run"], jnp.maximum(cs - 1, 0)[None], axis=0)[0] >= 2 * cs
         lost = c["confirm"] & ((c["count"] < c["confirm_from"]) | ~still)  # returns reset, or no longer repeating
         confirmed = alive & c["confirm"] & ~lost & (c["count"] >= c["confirm_at"])
+        age = ages(head)  # (Lr, n)
+
         def ranges_over(first, last):
             """(K, n): each actuator's range over the intervals first … last back (newest = 1)."""
-            inside = ((ks >= first[None]) & (ks <= last[None]))[:, None]
-            return (jnp.max(jnp.where(inside, c["ring_amax"][:L], -jnp.inf), axis=0)
-                    - jnp.min(jnp.where(inside, c["ring_amin"][:L], jnp.inf), axis=0))
+            inside = ((age >= first[None]) & (age <= jnp.minimum(last, L)[None]))[:, None]
+            return (jnp.max(jnp.where(inside, c["ring_amax"], -jnp.inf), axis=0)
+                    - jnp.min(jnp.where(inside, c["ring_amin"], jnp.inf), axis=0))
 
         period_ranges = ranges_over(jnp.ones_like(k), k)  # over the last period
         # a spiral into a fixpoint repeats its shrinking returns to the tolerance too: it is
@@ -534,19 +558,19 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         done = periodic | fixpoint | out_of_time | stopped
 
         # the record of a lane that is done
-        j = ks  # intervals back from the newest return, (L, 1)
-        last = c["ring_y"][0]  # (dim, n)
-        t_now, t_then = c["ring_t"][0], newest(c["ring_t"], k[None] + 1)[0]
-        w_now, w_then = c["ring_w"][0], newest(c["ring_w"], k[None] + 1)[0]
-        within = (j <= k[None])  # (L, n): the k intervals of the last period
-        amin = jnp.min(jnp.where(within[:, None], c["ring_amin"][:L], jnp.inf), axis=0)
-        amax = jnp.max(jnp.where(within[:, None], c["ring_amax"][:L], -jnp.inf), axis=0)
-        vmin = jnp.min(jnp.where(within, c["ring_vmin"][:L], jnp.inf), axis=0)
-        vmax = jnp.max(jnp.where(within, c["ring_vmax"][:L], -jnp.inf), axis=0)
+        one = jnp.ones((1, 1), jnp.int32)
+        last = last[0]  # (dim, n)
+        t_now, t_then = t_last[0], newest(c["ring_t"], k[None] + 1, head)[0]
+        w_now, w_then = newest(c["ring_w"], one, head)[0], newest(c["ring_w"], k[None] + 1, head)[0]
+        within = age <= k[None]  # (Lr, n): the k intervals of the last period (k ≤ L)
+        amin = jnp.min(jnp.where(within[:, None], c["ring_amin"], jnp.inf), axis=0)
+        amax = jnp.max(jnp.where(within[:, None], c["ring_amax"], -jnp.inf), axis=0)
+        vmin = jnp.min(jnp.where(within, c["ring_vmin"], jnp.inf), axis=0)
+        vmax = jnp.max(jnp.where(within, c["ring_vmax"], -jnp.inf), axis=0)
         n_p = _counted_periods(k, L)
         back = (n_p * k + 1)[None]
-        swings = c["ring_swing"][0] - newest(c["ring_swing"], back)[0]  # (K, n)
-        winds = (c["ring_wind"][0] - newest(c["ring_wind"], back)[0]) // n_p
+        swings = newest(c["ring_swing"], one, head)[0] - newest(c["ring_swing"], back, head)[0]  # (K, n)
+        winds = (newest(c["ring_wind"], one, head)[0] - newest(c["ring_wind"], back, head)[0]) // n_p
         ranges = amax - amin  # (K, n)
         p = jnp.round((w_now - w_then) / (2 * math.pi)).astype(jnp.int32) if layout.winding is not None \
             else jnp.zeros_like(k)
