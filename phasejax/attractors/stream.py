@@ -468,6 +468,12 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         return c
 
     def reset_returns(c, where):
+        """Forget the returns of the lanes `where` (their ring is left as it is: nothing
+        reads an entry older than `count`). A pass over the per-k counters, made only in
+        a block where some lane needs it (the common case is none)."""
+        return jax.lax.cond(jnp.any(where), lambda c: _forget(c, where), lambda c: dict(c), c)
+
+    def _forget(c, where):
         c = dict(c)
         for name in ("count", "run", "run_div", "gcnt", "ep_cnt"):
             c[name] = jnp.where(where, 0, c[name])
@@ -624,7 +630,9 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             moved = jnp.abs(mid - c["level"]) > LEVEL_SLACK * (hi - lo)
             relevel = alive & (~c["level_set"] | moved)
             c["level"] = jnp.where(relevel, mid, c["level"])
-            c = reset_returns(c, relevel)
+            # a lane whose level is set for the first time has made no return yet (a return
+            # needs the level): its counters are a fresh lane's already
+            c = reset_returns(c, relevel & c["level_set"])
             c["level_set"] = c["level_set"] | relevel
         else:
             c["level"] = jnp.broadcast_to(jnp.asarray(fixed, dtype=c["level"].dtype), c["level"].shape)
@@ -661,8 +669,11 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         if fixed is not None:
             fresh["level"] = jnp.broadcast_to(jnp.asarray(fixed, dtype=y0.dtype), (y0.shape[1],))
             fresh["level_set"] = jnp.ones((y0.shape[1],), bool)
-        c = jax.tree_util.tree_map(
-            lambda f, o: jnp.where(take.reshape((1,) * (o.ndim - 1) + (-1,)), f, o), fresh, c)
+        # the rings stay: a fresh lane's count is 0, and nothing reads an entry older than it
+        fresh = {name: value for name, value in fresh.items() if not name.startswith("ring_")}
+        c.update(jax.tree_util.tree_map(
+            lambda f, o: jnp.where(take.reshape((1,) * (o.ndim - 1) + (-1,)), f, o), fresh,
+            {name: c[name] for name in fresh}))
         idle = want & ~take
         c["traj"] = jnp.where(idle, -1, c["traj"])
         return c, out, written, taken + jnp.sum(take, dtype=jnp.int32)
