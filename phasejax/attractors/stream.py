@@ -161,6 +161,32 @@ def _wrap(delta):
     return delta - 2 * math.pi * jnp.floor(delta / (2 * math.pi) + 0.5)
 
 
+def _first(mask):
+    """The index of the first True along axis 0, 0 where there is none (as `jnp.argmax`):
+    a min over an iota, which XLA's CPU backend vectorises, where an argmax is a
+    variadic reduce that costs several times more."""
+    n = mask.shape[0]
+    iota = jnp.arange(n, dtype=jnp.int32).reshape((n,) + (1,) * (mask.ndim - 1))
+    first = jnp.min(jnp.where(mask, iota, n), axis=0)
+    return jnp.where(first == n, 0, first)
+
+
+def _argmin(x):
+    """`jnp.argmin` along axis 0 for values without NaN, as `_first`."""
+    return _first(x == jnp.min(x, axis=0)[None])
+
+
+def _argmax(x):
+    """`jnp.argmax` along axis 0 for values without NaN, as `_first`."""
+    return _first(x == jnp.max(x, axis=0)[None])
+
+
+def _cumsum(x):
+    """Running sums along axis 0 by a log-depth scan (XLA's CPU cumsum is a reduce-window,
+    quadratic in the length)."""
+    return jax.lax.associative_scan(jnp.add, x, axis=0)
+
+
 def _hermite(y0, y1, f0, f1, h, theta):
     t2, t3 = theta * theta, theta * theta * theta
     return ((2 * t3 - 3 * t2 + 1) * y0 + (t3 - 2 * t2 + theta) * h * f0
@@ -330,7 +356,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         s1 = ys[sec] - level[None]
         s0 = before(ys[sec], u_start[sec]) - level[None]
         crossed = c["level_set"][None] & (s0 < 0) & (s1 >= 0)  # (B, n); a stopped lane's state stays put
-        count = jnp.cumsum(crossed, axis=0, dtype=jnp.int32)
+        count = _cumsum(crossed.astype(jnp.int32))
         n_cross = count[-1]
         opened = count - crossed  # returns before each step: the interval a step closes or lies in
 
@@ -358,15 +384,14 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             a0, b0 = before(a1, u_start[layout.actuators[0]]), before(b1, u_start[layout.actuators[1]])
             frac = b0 / jnp.where(b0 != b1, b0 - b1, 1.0)
             through = ((b0 < 0) != (b1 < 0)) & (a0 + frac * (a1 - a0) > 0)
-            wind_run = c["wind"][None] + jnp.cumsum(jnp.where(through, jnp.where(b1 >= 0, 1, -1), 0), axis=0,
-                                                    dtype=jnp.int32)
+            wind_run = c["wind"][None] + _cumsum(jnp.where(through, jnp.where(b1 >= 0, 1, -1), 0).astype(jnp.int32))
         else:
             wind_run = jnp.broadcast_to(c["wind"][None], crossed.shape)
         at = lambda rows, idx: jnp.take_along_axis(rows, idx[None], axis=0)[0]  # noqa: E731
         slots = {name: [] for name in ("slot_y", "slot_t", "slot_w", "slot_amin", "slot_amax", "slot_vmin",
                                        "slot_vmax", "slot_swing", "slot_wind")}
         for r in range(R):
-            idx = jnp.argmax(count > r, axis=0).astype(jnp.int32)  # the (r+1)-th crossing's step (0 if none)
+            idx = _first(count > r)  # the (r+1)-th crossing's step (0 if none)
             prev = jnp.maximum(idx - 1, 0)
             first = idx == 0
             u0 = tuple(jnp.where(first, u_start[k], at(us[k], prev)) for k in range(len(us)))
@@ -513,11 +538,11 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         drift = distance(newest(c["ring_y"], back, head), last)
         settled_k = (c["run"] >= 2 * ks) & (c["count"][None] >= back) & (drift < tol) & (t_k > 0)
         any_k = jnp.any(settled_k, axis=0)
-        k = (jnp.argmax(settled_k, axis=0) + 1).astype(jnp.int32)  # (n,)
+        k = _first(settled_k) + 1  # (n,)
         strict = k
         divisors = jnp.asarray(layout.divides)[k - 1].T  # (L, n): d | k
         reduced = divisors & (c["run_div"] >= k[None])
-        k = jnp.where(jnp.any(reduced, axis=0), (jnp.argmax(reduced, axis=0) + 1).astype(jnp.int32), k)
+        k = jnp.where(jnp.any(reduced, axis=0), _first(reduced) + 1, k)
         old_enough = steps >= min_steps
         # A settled lane first confirms its orbit for one more period with the zig-zag
         # filter's depth set from that period's own ranges (before, it was set from the
@@ -580,15 +605,14 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         ranges = amax - amin  # (K, n)
         p = jnp.round((w_now - w_then) / (2 * math.pi)).astype(jnp.int32) if layout.winding is not None \
             else jnp.zeros_like(k)
-        widest = jnp.argmax(ranges, axis=0)
+        widest = _argmax(ranges)
         swing_q = jnp.round(jnp.take_along_axis(swings, widest[None], axis=0)[0] / (2 * n_p)).astype(jnp.int32)
         q = jnp.where(p != 0, jnp.abs(winds), swing_q) if K >= 2 else swing_q
         changes = (vmax > VELOCITY_TOL) & (vmin < -VELOCITY_TOL) if layout.rolls else jnp.zeros_like(periodic)
         # settled: the period's last two groups of return pairs; unsettled: the best k's two
         # last epochs (a torus recurs about as badly in both, a slow cycle better in the later)
         both = jnp.isfinite(c["ep_early"])
-        best = jnp.where(jnp.any(both, axis=0), jnp.argmin(jnp.where(both, c["ep_late"], jnp.inf), axis=0),
-                         jnp.argmin(c["ep_late"], axis=0))
+        best = jnp.where(jnp.any(both, axis=0), _argmin(jnp.where(both, c["ep_late"], jnp.inf)), _argmin(c["ep_late"]))
         err = jnp.where(periodic, jnp.take_along_axis(c["gprev"], (k - 1)[None], axis=0)[0],
                         jnp.take_along_axis(c["ep_late"], best[None], axis=0)[0])
         err_early = jnp.where(periodic, jnp.take_along_axis(c["gprev2"], (k - 1)[None], axis=0)[0],
@@ -610,7 +634,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             return_error=jnp.where(fixpoint, 0.0, err), return_error_early=jnp.where(fixpoint, 0.0, err_early),
             window_velocity=wvel, time=steps * dt, state=jnp.where(periodic[None], last, y), traj=c["traj"],
         )
-        position = written + jnp.cumsum(done, dtype=jnp.int32) - 1
+        position = written + _cumsum(done.astype(jnp.int32)) - 1
         target = jnp.where(done, position, out["traj"].shape[0])  # beyond the buffer: dropped
         out = {name: (value.at[..., target].set(record[name], mode="drop")) for name, value in out.items()}
         written = written + jnp.sum(done, dtype=jnp.int32)
@@ -652,7 +676,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
 
         # refill: a lane that is done (or idle) takes the next initial condition
         want = done | ~busy
-        order = jnp.cumsum(want, dtype=jnp.int32) - 1
+        order = _cumsum(want.astype(jnp.int32)) - 1
         source = taken + order
         take = want & (source < n_queue)
         source = jnp.where(take, source, 0)
