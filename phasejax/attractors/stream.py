@@ -7,13 +7,14 @@ the model's integration coordinates, a structure-of-arrays batch). What a
 recorded window was used for is kept in each lane's loop carry instead:
 
 - **Poincaré returns.** The steps of a block (`block` of them) write their
-  states into a buffer; after the block, the upward crossings of the model's
-  section (`section_index` through `section_level`) are found in it and each is
-  located on the cubic Hermite interpolant of its step (the rates at the step's
-  two ends evaluated again, at those steps only), so a section point is
-  accurate to O(dt⁴). The step itself stays as lean as the plain engine's: every
-  row a step writes costs a pass over the lanes, the crossings are a few steps in
-  tens. The last `k_max` returns (state, time, winding angle, and what the
+  states into a buffer, with the running extremes of the actuators and the
+  velocity since the last upward crossing of the model's section
+  (`section_index` through `section_level`), reset at each crossing; after the
+  block the crossings are found in the buffer and each is located on the cubic
+  Hermite interpolant of its step (the rates at the step's two ends evaluated
+  again, at those steps only), so a section point is accurate to O(dt⁴). Every
+  row a step writes costs a pass over the lanes; the work after a block is a
+  few passes over the buffer and reads at the crossings' steps. The last `k_max` returns (state, time, winding angle, and what the
   actuators and the velocity did since the return before) sit in a circular
   ring per lane: a return writes one entry over the oldest, "k returns back"
   is a gather at head − k + 1, and a reduction over the last k returns masks
@@ -250,13 +251,14 @@ def _counted_periods(k, k_max: int):
     return jnp.where(2 * k <= k_max, 2, 1).astype(jnp.int32)
 
 
-#: the lane carry's entries that a step changes
-_HOT = ("u", "status", "steps", "swing", "zdir", "zext", "zlow", "zhigh")
+#: the lane carry's entries that a step changes: (n,) arrays, and tuples of (n,) rows in the step
+_HOT = ("status", "steps")
+_HOT_ROWS = ("u", "swing", "zdir", "zext", "zlow", "zhigh", "amin", "amax", "vmin", "vmax")
 #: what `crossings` reads off a block for `add_return`: the block's returns, not carried to the next
 _SLOTS = ("slot_y", "slot_t", "slot_w", "slot_amin", "slot_amax", "slot_vmin", "slot_vmax", "slot_swing", "slot_wind",
           "n_slot", "overflow")
 #: what a step writes to its row of the block's buffer
-_BUFFER = ("buf_u", "buf_swing")
+_BUFFER = ("buf_u", "buf_swing", "buf_amin", "buf_amax", "buf_vmin", "buf_vmax")
 
 
 def _records_buffer(layout: _Layout, n: int, dtype):
@@ -290,12 +292,6 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         if not layout.rolls:
             return jnp.zeros_like(y_rows[0])
         return model.velocity(jnp.stack(y_rows, axis=-1), params)
-
-    def velocity_rows(y_rows, params):
-        """`velocity` of rows (B, n), the parameters' leaves (n,) broadcast over the block."""
-        if not layout.rolls:
-            return jnp.zeros_like(y_rows[0])
-        return model.velocity(jnp.stack(y_rows, axis=-1), jax.tree_util.tree_map(lambda leaf: leaf[None], params))
 
     # -- one step of every lane ------------------------------------------------
 
@@ -337,7 +333,20 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             zlow.append(lo)
             zhigh.append(hi)
         out.update(swing=tuple(swing), zdir=tuple(zdir), zext=tuple(zext), zlow=tuple(zlow), zhigh=tuple(zhigh))
-        for name, rows in (("buf_u", u1), ("buf_swing", swing)):
+        # the extremes of the actuators and the velocity over the interval since the last
+        # return, running: a crossing's step closes one interval (its value is written to the
+        # buffer, where `crossings` reads it at the crossings' steps) and opens the next
+        level = cold["level"]
+        crossed = cold["level_set"] & (u[layout.section] - level < 0) & (u1[layout.section] - level >= 0)
+        xs = tuple(u1[a] for a in layout.actuators)
+        v = (velocity(u1[:dim], params),)
+        written = {"buf_u": u1, "buf_swing": swing}
+        for name, pick, rows in (("amin", jnp.minimum, xs), ("amax", jnp.maximum, xs),
+                                 ("vmin", jnp.minimum, v), ("vmax", jnp.maximum, v)):
+            closed = tuple(pick(run, x) for run, x in zip(h[name], rows))
+            out[name] = tuple(jnp.where(crossed, x, value) for x, value in zip(rows, closed))
+            written["buf_" + name] = closed
+        for name, rows in written.items():
             out[name] = tuple(jax.lax.dynamic_update_index_in_dim(b, r, i, axis=0) for b, r in zip(h[name], rows))
         return out
 
@@ -345,10 +354,9 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         """The block's section returns, read from its buffer of states: the first `slots`
         upward crossings of each lane, each located on the cubic Hermite interpolant of
         its step (the rates at both ends evaluated again, at those steps only), with the
-        extremes of the actuators and the velocity over the interval it closes (a
-        return's step closes one interval and opens the next), the swing count and the
-        winding. Fills the slot entries that `add_return` reads, and the running
-        extremes of the interval still open."""
+        extremes of the actuators and the velocity over the interval it closes (as the
+        step wrote them at the crossing), the swing count and the winding. Fills the
+        slot entries that `add_return` reads."""
         sec, level, params = layout.section, c["level"], c["params"]
         us = c["buf_u"]  # tuple of (B, n)
         ys = us[:dim]
@@ -358,26 +366,6 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         crossed = c["level_set"][None] & (s0 < 0) & (s1 >= 0)  # (B, n); a stopped lane's state stays put
         count = _cumsum(crossed.astype(jnp.int32))
         n_cross = count[-1]
-        opened = count - crossed  # returns before each step: the interval a step closes or lies in
-
-        # the extremes over each interval: the one a return closes holds its steps since
-        # the return before, that return's own step and, for the first, what the last block left open
-        xs = [ys[a] for a in layout.actuators]
-        v = velocity_rows(ys, params)
-        extremes = [("amin", jnp.minimum, jnp.inf, x, a) for a, x in enumerate(xs)]
-        extremes += [("amax", jnp.maximum, -jnp.inf, x, a) for a, x in enumerate(xs)]
-        extremes += [("vmin", jnp.minimum, jnp.inf, v, None), ("vmax", jnp.maximum, -jnp.inf, v, None)]
-
-        def over(j):
-            """(name, row) -> the extreme over interval j (j a (n,) array)."""
-            inside = (opened == j[None]) | (crossed & (count == j[None]))
-            first = j == 0
-            values = {}
-            for name, pick, empty, rows, a in extremes:
-                carried = c[name][a] if a is not None else c[name]
-                reduced = (jnp.min if pick is jnp.minimum else jnp.max)(jnp.where(inside, rows, empty), axis=0)
-                values[name, a] = pick(reduced, jnp.where(first, carried, empty))
-            return values
 
         if K >= 2:  # crossings of (x_1, x_2) through the half-line x_2 = 0 < x_1, signed
             a1, b1 = ys[layout.actuators[0]], ys[layout.actuators[1]]
@@ -408,20 +396,16 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             slots["slot_y"].append(jnp.stack(y_cross))
             slots["slot_t"].append(t_cross)
             slots["slot_w"].append(y_cross[layout.winding] if layout.winding is not None else t_cross)
-            closed = over(jnp.full_like(idx, r))
+            # the extremes of the interval this return closes, as the step wrote them
             for name in ("amin", "amax"):
-                slots["slot_" + name].append(jnp.stack([closed[name, a] for a in range(K)]) if K
+                slots["slot_" + name].append(jnp.stack([at(rows, idx) for rows in c["buf_" + name]]) if K
                                              else jnp.zeros((0, idx.shape[0]), c["u"].dtype))
             slots["slot_swing"].append(jnp.stack([at(rows, idx) for rows in c["buf_swing"]]) if K
                                        else jnp.zeros((0, idx.shape[0]), jnp.int32))
-            slots["slot_vmin"].append(closed["vmin", None])
-            slots["slot_vmax"].append(closed["vmax", None])
+            slots["slot_vmin"].append(at(c["buf_vmin"][0], idx))
+            slots["slot_vmax"].append(at(c["buf_vmax"][0], idx))
             slots["slot_wind"].append(at(wind_run, idx))
         c = dict(c, **{name: jnp.stack(values) for name, values in slots.items()})
-        still_open = over(n_cross)
-        for name in ("amin", "amax"):
-            c[name] = jnp.stack([still_open[name, a] for a in range(K)]) if K else c[name]
-        c["vmin"], c["vmax"] = still_open["vmin", None], still_open["vmax", None]
         c["n_slot"] = n_cross
         c["overflow"] = n_cross > R
         c["wind"] = wind_run[-1]
@@ -711,15 +695,17 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         c, out, written, taken = state
         # Only what a step changes travels through the steps' loop: the rings and the
         # per-k counters would be copied at every step.
-        cold = {name: value for name, value in c.items() if name not in _HOT}
-        hot = {name: tuple(c[name].reshape(-1, c[name].shape[-1])) if c[name].ndim > 1 else c[name] for name in _HOT}
         n = c["traj"].shape[0]
+        cold = {name: value for name, value in c.items() if name not in _HOT + _HOT_ROWS}
+        hot = {name: c[name] for name in _HOT}
+        hot.update({name: tuple(c[name].reshape(-1, n)) for name in _HOT_ROWS})
         rows = lambda count, dtype=c["u"].dtype: tuple(jnp.zeros((s.block, n), dtype) for _ in range(count))  # noqa: E731
-        hot.update(buf_u=rows(len(c["u"])), buf_swing=rows(K, jnp.int32))
+        hot.update(buf_u=rows(len(c["u"])), buf_swing=rows(K, jnp.int32), buf_amin=rows(K), buf_amax=rows(K),
+                   buf_vmin=rows(1), buf_vmax=rows(1))
         hot = jax.lax.fori_loop(0, s.block, lambda i, h: step(i, h, cold), hot)
         buffers = {name: hot.pop(name) for name in _BUFFER}
-        hot = {name: jnp.stack(rows).reshape(c[name].shape) if c[name].ndim > 1 else rows
-               for name, rows in hot.items()}
+        for name in _HOT_ROWS:  # back to the carry's arrays (K = 0: an empty tuple, an empty array)
+            hot[name] = jnp.stack(hot[name]).reshape(c[name].shape) if hot[name] else c[name]
         after = crossings({**cold, **hot, **buffers}, c["u"], c["steps"])
         for name in _BUFFER:
             del after[name]
