@@ -241,7 +241,15 @@ def _fresh_lanes(layout: _Layout, n: int, params_like, dtype):
         confirm=jnp.zeros((n,), bool), confirm_k=zi(), confirm_strict=zi(), confirm_at=zi(), confirm_from=zi(),
         ep_dmax=z(L), ep_cnt=zi(L), ep_late=z(L) + jnp.inf, ep_early=z(L) + jnp.inf,
         run=zi(L), run_div=zi(L), gcnt=zi(L), gmax=z(L), gprev=z(L) + jnp.inf, gprev2=z(L) + jnp.inf,
+        **_buffers(layout, n, u_dim, dtype),
     )
+
+
+def _buffers(layout: _Layout, n: int, u_dim: int, dtype) -> dict:
+    rows = lambda count, dt=dtype: tuple(jnp.zeros((layout.s.block, n), dt) for _ in range(count))  # noqa: E731
+    K = layout.K
+    return dict(buf_u=rows(u_dim), buf_swing=rows(K, jnp.int32), buf_amin=rows(K), buf_amax=rows(K),
+                buf_vmin=rows(1), buf_vmax=rows(1))
 
 
 def _counted_periods(k, k_max: int):
@@ -257,8 +265,11 @@ _HOT_ROWS = ("u", "swing", "zdir", "zext", "zlow", "zhigh", "amin", "amax", "vmi
 #: what `crossings` reads off a block for `add_return`: the block's returns, not carried to the next
 _SLOTS = ("slot_y", "slot_t", "slot_w", "slot_amin", "slot_amax", "slot_vmin", "slot_vmax", "slot_swing", "slot_wind",
           "n_slot", "overflow")
-#: what a step writes to its row of the block's buffer
+#: what a step writes to its row of the block's buffer (tuples of (block, n) arrays, carried
+#: from block to block: every row is written again, so they are never cleared)
 _BUFFER = ("buf_u", "buf_swing", "buf_amin", "buf_amax", "buf_vmin", "buf_vmax")
+#: what forgetting a lane's returns resets
+_COUNTERS = ("count", "run", "run_div", "gcnt", "ep_cnt", "gmax", "ep_dmax", "ep_late", "ep_early", "gprev", "gprev2")
 
 
 def _records_buffer(layout: _Layout, n: int, dtype):
@@ -480,7 +491,10 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         """Forget the returns of the lanes `where` (their ring is left as it is: nothing
         reads an entry older than `count`). A pass over the per-k counters, made only in
         a block where some lane needs it (the common case is none)."""
-        return jax.lax.cond(jnp.any(where), lambda c: _forget(c, where), lambda c: dict(c), c)
+        # only the counters pass through the conditional: what it is handed is copied
+        counters = {name: c[name] for name in _COUNTERS}
+        counters = jax.lax.cond(jnp.any(where), lambda k: _forget(k, where), lambda k: dict(k), counters)
+        return {**c, **counters}
 
     def _forget(c, where):
         c = dict(c)
@@ -678,7 +692,8 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             fresh["level"] = jnp.broadcast_to(jnp.asarray(fixed, dtype=y0.dtype), (y0.shape[1],))
             fresh["level_set"] = jnp.ones((y0.shape[1],), bool)
         # the rings stay: a fresh lane's count is 0, and nothing reads an entry older than it
-        fresh = {name: value for name, value in fresh.items() if not name.startswith("ring_")}
+        fresh = {name: value for name, value in fresh.items() if not name.startswith("ring_")
+                 and name not in _BUFFER}
         c.update(jax.tree_util.tree_map(
             lambda f, o: jnp.where(take.reshape((1,) * (o.ndim - 1) + (-1,)), f, o), fresh,
             {name: c[name] for name in fresh}))
@@ -696,19 +711,14 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         # Only what a step changes travels through the steps' loop: the rings and the
         # per-k counters would be copied at every step.
         n = c["traj"].shape[0]
-        cold = {name: value for name, value in c.items() if name not in _HOT + _HOT_ROWS}
-        hot = {name: c[name] for name in _HOT}
+        cold = {name: value for name, value in c.items() if name not in _HOT + _HOT_ROWS + _BUFFER}
+        hot = {name: c[name] for name in _HOT + _BUFFER}
         hot.update({name: tuple(c[name].reshape(-1, n)) for name in _HOT_ROWS})
-        rows = lambda count, dtype=c["u"].dtype: tuple(jnp.zeros((s.block, n), dtype) for _ in range(count))  # noqa: E731
-        hot.update(buf_u=rows(len(c["u"])), buf_swing=rows(K, jnp.int32), buf_amin=rows(K), buf_amax=rows(K),
-                   buf_vmin=rows(1), buf_vmax=rows(1))
         hot = jax.lax.fori_loop(0, s.block, lambda i, h: step(i, h, cold), hot)
         buffers = {name: hot.pop(name) for name in _BUFFER}
         for name in _HOT_ROWS:  # back to the carry's arrays (K = 0: an empty tuple, an empty array)
             hot[name] = jnp.stack(hot[name]).reshape(c[name].shape) if hot[name] else c[name]
         after = crossings({**cold, **hot, **buffers}, c["u"], c["steps"])
-        for name in _BUFFER:
-            del after[name]
         return block_end((after, out, written, taken))
 
     zero = jnp.zeros((), jnp.int32)
