@@ -29,8 +29,9 @@ import pydantic
 import yaml
 from pydantic import BaseModel, ConfigDict, Field
 
+from .errors import ParameterError
 from .models import spec
-from .models.spec import MODEL_NAMES, ParameterError
+from .models.registry import MODEL_NAMES
 
 
 class ConfigError(ValueError):

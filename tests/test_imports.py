@@ -8,8 +8,10 @@ The graph is read from the source with `ast`, without importing anything:
   import), under ``try`` or ``if``. Relative imports are resolved against the module's package.
   ``import a.b.c`` imports ``a.b.c``; ``from a.b import c`` imports the module ``a.b.c`` where there is one,
   otherwise the package ``a.b`` (its ``__init__``). A lazy loader counts as importing what it can load:
-  ``importlib.import_module("literal", ...)``, and, in a module that calls ``import_module``, every string of
-  a module-level dict that names a module of the package (the ``_LAZY`` tables of the ``__init__`` files).
+  ``importlib.import_module("literal", ...)``, and, in a module that calls ``import_module``, every string
+  constant of a module-level assignment, however deep in its value, that names a module of the package,
+  as ``module`` or ``module:attribute`` (the ``_LAZY`` tables of the ``__init__`` files, the classes of
+  ``phasejax.models.registry``).
   Names from outside the package are not nodes.
 - **Parent packages.** Importing ``phasejax.cycles.shooting`` from outside ``phasejax.cycles`` runs
   ``phasejax/cycles/__init__.py`` first: it also counts as importing ``phasejax.cycles (on import)``, a node
@@ -106,10 +108,9 @@ def _imported(module: str, path: Path, modules: dict[str, Path]) -> list[tuple[s
     if calls_import_module:  # a lazy table: loaded on first use, never when the module is imported
         for statement in tree.body:
             value = statement.value if isinstance(statement, (ast.Assign, ast.AnnAssign)) else None
-            if isinstance(value, ast.Dict):
-                for entry in value.values:
-                    if isinstance(entry, ast.Constant) and isinstance(entry.value, str):
-                        add(_module_named(module, path, entry.value), entry.lineno, False)
+            for entry in ast.walk(value) if value is not None else ():
+                if isinstance(entry, ast.Constant) and isinstance(entry.value, str):
+                    add(_module_named(module, path, entry.value.partition(":")[0]), entry.lineno, False)
     return found
 
 
@@ -240,6 +241,10 @@ def circles(root: Path) -> list[str]:
 def test_phasejax_has_no_import_circle():
     graph = import_graph(PACKAGE_ROOT)
     assert len(graph) > 50 and "phasejax.models.spec" in graph  # the walk found the package
+    # the registry's classes are loaded on first use, and seen as such
+    assert {"phasejax.models.barrel.rolling", "phasejax.models.barrel.fixed_rod"} <= set(
+        graph["phasejax.models.registry"])
+    assert graph["phasejax.models.barrel (on import)"] == {}  # importing the tables runs no model module
     found = circles(PACKAGE_ROOT)
     assert not found, "import circles in phasejax/:\n" + "\n".join(found)
 
@@ -289,6 +294,11 @@ def test_the_rules_on_a_made_up_package(tmp_path):
         "pkg/core2/__init__.py": "import importlib\n_LAZY = {'seed': 'pkg.high.by_name'}\n"
                                  "def __getattr__(n):\n    return importlib.import_module(_LAZY[n]).seed\n",
         "pkg/high/by_name.py": "from ..core2 import anything\nseed = 1\n",
+        # a registry naming classes as module:attribute inside calls, loaded on first use: the class's
+        # module importing the registry back closes a circle; a string naming no module adds nothing
+        "pkg/reg.py": "import importlib\nTABLE = {'x': dict(cls='.made:Made', note='no.such:Thing')}\n"
+                      "def build(k):\n    return importlib.import_module(TABLE[k]['cls'], __package__)\n",
+        "pkg/made.py": "from .reg import TABLE\nMade = 1\n",
     })
     graph = import_graph(pkg)
     assert set(graph["pkg"]) == {"pkg.low"}  # the lazy table
@@ -304,12 +314,14 @@ def test_the_rules_on_a_made_up_package(tmp_path):
     assert set(graph["pkg.core"]) == {"pkg.core.shoot", "pkg.high.orbits", "pkg.high (on import)"}
     assert set(graph["pkg.core (on import)"]) == {"pkg.core.shoot"}
     assert set(graph["pkg.high.by_name"]) == {"pkg.core2"}
+    assert graph["pkg.reg"] == {"pkg.made": "line 2"}
     found = circles(pkg)
-    assert len(found) == 4, found
+    assert len(found) == 5, found
     assert "['pkg.back', 'pkg.back.foo']" in found[0] and "pkg.back.foo (line 1) -> pkg.back" in found[0]
     assert "['pkg.core2', 'pkg.high.by_name']" in found[1]
     assert "['pkg.down', 'pkg.up']" in found[2]
-    assert found[3].startswith("3 nodes ['pkg.layer (on import)', 'pkg.layer.seed', 'pkg.top.cat']")
+    assert "['pkg.made', 'pkg.reg']" in found[3]
+    assert found[4].startswith("3 nodes ['pkg.layer (on import)', 'pkg.layer.seed', 'pkg.top.cat']")
 
 
 def test_a_long_circle_is_printed_whole(tmp_path):

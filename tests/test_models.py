@@ -8,7 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from phasejax.models import Barrel, BarrelParams, FixedRodParams, ParameterError, get_model
+from phasejax.models import MODEL_NAMES, Barrel, BarrelParams, FixedRodParams, ParameterError, get_model, spec
 
 from helpers import random_states
 
@@ -104,15 +104,28 @@ def test_parameter_validation_names_field_value_and_range():
     assert BarrelParams().validate().as_dict()["gamma"] == pytest.approx(2 * math.sqrt(200))
 
 
-@pytest.mark.parametrize("name", ["fixed_rod", "barrel1", "barrel2"])
-def test_jax_free_spec_matches_the_models(name):
-    """models.spec (what validate and the CLI read without JAX) says what the model classes say."""
-    from phasejax.models import spec
-
+@pytest.mark.parametrize("name", MODEL_NAMES)
+def test_the_registry_describes_the_model_it_builds(name):
+    """`spec` (what validate and the CLI read without JAX) answers from the registry's entry; the model
+    `get_model` builds from the same entry has that name and those state names, and its parameters are
+    the table's, in its order, each field with its own default (not a neighbour's)."""
     model = get_model(name)
+    params = model.default_params()
+    assert model.name == name
     assert spec.state_names(name) == model.state_names
-    assert spec.default_values(name) == model.default_params().as_dict()
-    assert spec.MODELS[name][1] == type(model.default_params()).constraints
+    assert spec.parameter_names(name) == params.field_names()
+    assert spec.default_values(name) == params.as_dict()
+    assert set(type(params).constraints) == set(type(params).units) == set(params.field_names())
+
+
+def test_the_barrels_package_exports_its_classes_on_first_use():
+    import phasejax.models
+    from phasejax.models.barrel import Barrel, FixedRodParams
+
+    assert Barrel is phasejax.models.Barrel and FixedRodParams is phasejax.models.FixedRodParams
+    assert Barrel().n_rods == 1 and FixedRodParams().phi0 == 0.0
+    with pytest.raises(AttributeError, match="no attribute 'Barrel3'"):
+        phasejax.models.barrel.Barrel3
 
 
 def test_params_repr_shows_values():

@@ -1,4 +1,4 @@
-"""Vector fields, parameters, symmetries and observables of the barrel robots.
+"""The models: the interface every model implements, the barrel robots, and models by name.
 
 `get_model(name)` returns a model by the names the CLI and configs use:
 ``fixed_rod`` (model A), ``barrel1`` (one rod) and ``barrel2`` (two
@@ -6,22 +6,23 @@ perpendicular rods), or a user's model class given as
 ``package.module:ClassName`` or ``path/to/file.py:ClassName``
 (`loading.load_model`; docs/models.md).
 
-`MODEL_NAMES`, `ParameterError` and `spec` (each model's parameters and
-state names) are available without importing JAX; the model classes are
-imported on first use.
+The built-in models are one table, `registry.BUILT_IN`; their code is the
+package `barrel` (docs/model.md). `MODEL_NAMES`, `ParameterError` and `spec`
+(each model's parameters and state names) are available without importing
+JAX; the model classes are imported on first use.
 """
 
 from __future__ import annotations
 
 import importlib
-import math
 
 from ..errors import ParameterError
 from . import spec
-from .spec import MODEL_NAMES
+from .registry import BUILT_IN, MODEL_NAMES
 
-_LAZY = {"AbstractModel": "._base", "AbstractParams": "._base", "Quantity": "._base", "Barrel": ".barrel",
-         "BarrelParams": ".barrel", "FixedRod": ".fixed_rod", "FixedRodParams": ".fixed_rod"}
+_LAZY = {"AbstractModel": "._base", "AbstractParams": "._base", "Quantity": "._base",
+         "Barrel": ".barrel.rolling", "BarrelParams": ".barrel.rolling", "FixedRod": ".barrel.fixed_rod",
+         "FixedRodParams": ".barrel.fixed_rod"}
 
 
 def __getattr__(name: str):
@@ -42,20 +43,12 @@ def get_model(name: str, field: str = "model"):
 
     if is_model_spec(name):
         return load_model(name, field)
-    from .barrel import Barrel
-    from .fixed_rod import FixedRod
-
-    models = {
-        "fixed_rod": FixedRod,
-        "barrel1": lambda: Barrel(rod_angles=(0.0,)),
-        "barrel2": lambda: Barrel(rod_angles=(0.0, math.pi / 2)),
-    }
-    if name not in models:
+    if name not in BUILT_IN:
         raise ParameterError(field, name, spec.allowed_models())
-    return models[name]()
+    return BUILT_IN[name].build()
 
 
 __all__ = [
-    "AbstractModel", "AbstractParams", "ParameterError", "Barrel", "BarrelParams",
+    "AbstractModel", "AbstractParams", "Quantity", "ParameterError", "Barrel", "BarrelParams",
     "FixedRod", "FixedRodParams", "get_model", "MODEL_NAMES", "spec",
 ]

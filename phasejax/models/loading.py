@@ -126,7 +126,8 @@ def _digest(path: Path) -> str:
 
 
 def describe(spec: str, field: str = "model") -> tuple[dict, dict, tuple[str, ...]]:
-    """(parameter defaults, constraints, state names) of the model of `spec`, as `spec.MODELS` has them."""
+    """(parameter defaults, constraints, state names) of the model of `spec`, as the registry has them for
+    a built-in model (`spec._spec`)."""
     model = load_model(spec, field)
     params = model.default_params()
     return params.as_dict(), dict(params.constraints), tuple(model.state_names)

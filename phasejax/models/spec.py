@@ -1,48 +1,16 @@
-"""What the models are, without JAX: names, parameters, constraints, state names.
+"""What a model is, without JAX: its parameters, their constraints and its state names.
 
 This module imports nothing heavier than numpy, so that the command line can
-check a job file (`phasejax validate`) or an argument without starting JAX
-(unless the model is a user's class, ``module:Class``, which must be imported).
-The equinox parameter classes (`BarrelParams`, `FixedRodParams`) declare the
-same fields and defaults; a test keeps the two in step.
+check a job file (`phasejax validate`) or an argument without starting JAX:
+a built-in model is described by the registry (`registry.BUILT_IN`, whose
+tables the model classes take their defaults from). A user's model class
+(``module:Class``) must be imported for its description, and with it JAX.
 """
 
 from __future__ import annotations
 
-from ..errors import COMPARE, ParameterError, check_value  # noqa: F401  (COMPARE: re-exported)
-
-G = 9.81
-
-
-FIXED_ROD_DEFAULTS = {"a": 1.9, "eps": 0.25, "omega2": 200.0, "gamma": 2.0 * 200.0**0.5, "R": 1.0,
-                      "phi0": 0.0, "g": G}
-FIXED_ROD_CONSTRAINTS = {"a": ">0", "eps": ">=0", "omega2": ">0", "gamma": ">=0", "R": ">0", "phi0": "any",
-                         "g": ">=0"}
-
-BARREL_DEFAULTS = {"a": 1.9, "eps": 0.25, "omega2": 200.0, "gamma": 2.0 * 200.0**0.5, "m": 1.0, "M": 1.0,
-                   "R": 1.0, "psi": 0.3, "inertia_factor": 0.5, "g": G}
-BARREL_CONSTRAINTS = {"a": ">0", "eps": ">=0", "omega2": ">0", "gamma": ">=0", "m": ">0", "M": ">0",
-                      "R": ">0", "psi": ">=0", "inertia_factor": ">=0", "g": ">=0"}
-
-#: Units and names in words of the parameters (tables, figures, stores). The neuron's
-#: y = σ(a (x − b)) makes a an inverse length; db/dt = ε a (2y − 1) makes ε m²/s.
-FIXED_ROD_UNITS = {"a": "1/m", "eps": "m²/s", "omega2": "1/s²", "gamma": "1/s", "R": "m", "phi0": "rad",
-                   "g": "m/s²"}
-BARREL_UNITS = {"a": "1/m", "eps": "m²/s", "omega2": "1/s²", "gamma": "1/s", "m": "kg", "M": "kg", "R": "m",
-                "psi": "N·m·s", "inertia_factor": "1", "g": "m/s²"}
-LONG_NAMES = {"a": "neuron gain a", "eps": "adaption rate ε", "omega2": "actuator stiffness Ω²",
-              "gamma": "actuator damping Γ", "m": "ball mass m", "M": "barrel mass M", "R": "barrel radius R",
-              "psi": "rolling friction Ψ", "inertia_factor": "inertia factor I_B/(M R²)", "g": "gravity g",
-              "phi0": "rod angle φ0"}
-
-#: name -> (parameter defaults, constraints, state names), in the order of `MODEL_NAMES`.
-MODELS = {
-    "fixed_rod": (FIXED_ROD_DEFAULTS, FIXED_ROD_CONSTRAINTS, ("x", "v", "b")),
-    "barrel1": (BARREL_DEFAULTS, BARREL_CONSTRAINTS, ("phi", "dphi", "x", "dx", "b")),
-    "barrel2": (BARREL_DEFAULTS, BARREL_CONSTRAINTS, ("phi", "dphi", "x1", "dx1", "b1", "x2", "dx2", "b2")),
-}
-
-MODEL_NAMES = tuple(MODELS)
+from ..errors import ParameterError, check_value
+from .registry import BUILT_IN, MODEL_NAMES
 
 
 def allowed_models() -> str:
@@ -54,8 +22,9 @@ def allowed_models() -> str:
 def _spec(model: str):
     """(defaults, constraints, state names); a user's model class (``module:Class``) is
     imported for them (with JAX: its module defines an equinox class)."""
-    if model in MODELS:
-        return MODELS[model]
+    if model in BUILT_IN:
+        entry = BUILT_IN[model]
+        return entry.defaults, entry.constraints, entry.state_names
     if ":" in model:
         from .loading import describe
 

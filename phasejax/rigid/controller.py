@@ -8,7 +8,7 @@ and the threshold b_k (the activation of actuator `neuron{k}`):
     x_t   = 2R (y_k − ½),   x_t' = 2R a y_k (1 − y_k) (x_k' − b_k')
     F_k   = −m Ω² (x_k − x_t) − m Γ (x_k' − x_t')                → ctrl of drive{k} (force = ctrl)
 
-exactly the formulas of `phasejax.models.neuron` (the tests hold MuJoCo's
+exactly the formulas of `phasejax.models.barrel.neuron` (the tests hold MuJoCo's
 accelerations and act' to the reduced vector field's), written with `math` on
 Python floats rather than jax: MuJoCo calls this at each of RK4's four stages,
 a few microseconds each.

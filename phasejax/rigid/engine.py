@@ -20,7 +20,7 @@ import time
 import mujoco
 import numpy as np
 
-from ..models.spec import ParameterError
+from ..errors import ParameterError
 from . import controller as _controller
 from . import observe
 from .mjcf import barrel_mjcf, resting_depth, rod_angles, scalar_params

@@ -43,7 +43,7 @@ import math
 
 import numpy as np
 
-from ..models.spec import ParameterError
+from ..errors import ParameterError
 
 #: MuJoCo's inertias must stay well above its mjMINVAL (1e-15); the barrel's
 #: inertia about its axis after the balls' spin is taken out must be at least this

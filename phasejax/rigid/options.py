@@ -31,7 +31,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from ..models.spec import ParameterError
+from ..errors import ParameterError
 
 INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
 #: the coarsest MuJoCo step accepted (s)

@@ -34,32 +34,32 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import neuron, spec
-from ._base import AbstractModel, AbstractParams, Quantity
-from .fixed_rod import G
+from .._base import AbstractModel, AbstractParams, Quantity
+from . import neuron
+from .tables import BARREL_CONSTRAINTS, BARREL_DEFAULTS, BARREL_UNITS, LONG_NAMES, barrel_state_names
 
 
 class BarrelParams(AbstractParams):
-    """Parameters of the rolling barrel (SI units; defaults from the paper).
+    """Parameters of the rolling barrel (SI units; defaults from the paper, `tables.BARREL_DEFAULTS`).
 
     `inertia_factor` sets I_B = inertia_factor · M R² (½: solid homogeneous
     cylinder; 1: thin-walled tube).
     """
 
-    a: float = 1.9
-    eps: float = 0.25
-    omega2: float = 200.0
-    gamma: float = 2.0 * 200.0**0.5
-    m: float = 1.0
-    M: float = 1.0
-    R: float = 1.0
-    psi: float = 0.3
-    inertia_factor: float = 0.5
-    g: float = G
+    a: float = BARREL_DEFAULTS["a"]
+    eps: float = BARREL_DEFAULTS["eps"]
+    omega2: float = BARREL_DEFAULTS["omega2"]
+    gamma: float = BARREL_DEFAULTS["gamma"]
+    m: float = BARREL_DEFAULTS["m"]
+    M: float = BARREL_DEFAULTS["M"]
+    R: float = BARREL_DEFAULTS["R"]
+    psi: float = BARREL_DEFAULTS["psi"]
+    inertia_factor: float = BARREL_DEFAULTS["inertia_factor"]
+    g: float = BARREL_DEFAULTS["g"]
 
-    constraints: ClassVar[dict[str, str]] = spec.BARREL_CONSTRAINTS
-    units: ClassVar[dict[str, str]] = spec.BARREL_UNITS
-    long_names: ClassVar[dict[str, str]] = spec.LONG_NAMES
+    constraints: ClassVar[dict[str, str]] = BARREL_CONSTRAINTS
+    units: ClassVar[dict[str, str]] = BARREL_UNITS
+    long_names: ClassVar[dict[str, str]] = LONG_NAMES
 
 
 def _mod_2pi_close(angle: float, target: float) -> bool:
@@ -89,12 +89,7 @@ class Barrel(AbstractModel):
 
     @property
     def state_names(self):
-        names = ["phi", "dphi"]
-        for k in range(1, self.n_rods + 1):
-            names += [f"x{k}", f"dx{k}", f"b{k}"]
-        if self.n_rods == 1:
-            names[2:] = ["x", "dx", "b"]
-        return tuple(names)
+        return barrel_state_names(self.n_rods)
 
     @property
     def angle_indices(self):

@@ -20,26 +20,25 @@ import phasejax._jaxconfig  # noqa: F401  (float64 and the compilation cache, be
 import jax.numpy as jnp
 import numpy as np
 
-from . import neuron, spec
-from ._base import AbstractModel, AbstractParams
-
-G = spec.G
+from .._base import AbstractModel, AbstractParams
+from . import neuron
+from .tables import FIXED_ROD_CONSTRAINTS, FIXED_ROD_DEFAULTS, FIXED_ROD_STATE_NAMES, FIXED_ROD_UNITS, LONG_NAMES
 
 
 class FixedRodParams(AbstractParams):
-    """Parameters of model A (per unit ball mass; defaults from the paper)."""
+    """Parameters of model A (per unit ball mass; defaults from the paper, `tables.FIXED_ROD_DEFAULTS`)."""
 
-    a: float = 1.9
-    eps: float = 0.25
-    omega2: float = 200.0
-    gamma: float = 2.0 * 200.0**0.5
-    R: float = 1.0
-    phi0: float = 0.0
-    g: float = G
+    a: float = FIXED_ROD_DEFAULTS["a"]
+    eps: float = FIXED_ROD_DEFAULTS["eps"]
+    omega2: float = FIXED_ROD_DEFAULTS["omega2"]
+    gamma: float = FIXED_ROD_DEFAULTS["gamma"]
+    R: float = FIXED_ROD_DEFAULTS["R"]
+    phi0: float = FIXED_ROD_DEFAULTS["phi0"]
+    g: float = FIXED_ROD_DEFAULTS["g"]
 
-    constraints: ClassVar[dict[str, str]] = spec.FIXED_ROD_CONSTRAINTS
-    units: ClassVar[dict[str, str]] = spec.FIXED_ROD_UNITS
-    long_names: ClassVar[dict[str, str]] = spec.LONG_NAMES
+    constraints: ClassVar[dict[str, str]] = FIXED_ROD_CONSTRAINTS
+    units: ClassVar[dict[str, str]] = FIXED_ROD_UNITS
+    long_names: ClassVar[dict[str, str]] = LONG_NAMES
 
 
 class FixedRod(AbstractModel):
@@ -50,7 +49,7 @@ class FixedRod(AbstractModel):
 
     @property
     def state_names(self):
-        return ("x", "v", "b")
+        return FIXED_ROD_STATE_NAMES
 
     @property
     def state_units(self):
