@@ -8,7 +8,8 @@ The graph is read from the source with `ast`, without importing anything:
   import), under ``try`` or ``if``. Relative imports are resolved against the module's package.
   ``import a.b.c`` imports ``a.b.c``; ``from a.b import c`` imports the module ``a.b.c`` where there is one,
   otherwise the package ``a.b`` (its ``__init__``). A lazy loader counts as importing what it can load:
-  ``importlib.import_module("literal", ...)``, and, in a module that calls ``import_module``, every string
+  ``importlib.import_module("literal", ...)``, and, in a module that calls ``import_module`` or
+  ``lazy_attributes`` (phasejax/_lazy.py), every string
   constant of a module-level assignment, however deep in its value, that names a module of the package,
   as ``module`` or ``module:attribute`` (the ``_LAZY`` tables of the ``__init__`` files, the classes of
   ``phasejax.models.registry``).
@@ -80,10 +81,10 @@ def _imported(module: str, path: Path, modules: dict[str, Path]) -> list[tuple[s
         if name is not None and name in modules and name != module:
             found.append((name, line, on_import))
 
-    calls_import_module = False
+    loads_lazily = False
 
     def visit(node: ast.AST, on_import: bool) -> None:
-        nonlocal calls_import_module
+        nonlocal loads_lazily
         if isinstance(node, ast.Import):
             for alias in node.names:
                 add(alias.name, node.lineno, on_import)
@@ -96,8 +97,8 @@ def _imported(module: str, path: Path, modules: dict[str, Path]) -> list[tuple[s
         elif isinstance(node, ast.Call):
             func = node.func
             called = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", None)
-            if called == "import_module":
-                calls_import_module = True
+            if called in ("import_module", "lazy_attributes"):
+                loads_lazily = True
                 if node.args and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str):
                     add(_module_named(module, path, node.args[0].value), node.lineno, on_import)
         inside_function = isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda))
@@ -105,7 +106,7 @@ def _imported(module: str, path: Path, modules: dict[str, Path]) -> list[tuple[s
             visit(child, on_import and not inside_function)
 
     visit(tree, True)
-    if calls_import_module:  # a lazy table: loaded on first use, never when the module is imported
+    if loads_lazily:  # a lazy table: loaded on first use, never when the module is imported
         for statement in tree.body:
             value = statement.value if isinstance(statement, (ast.Assign, ast.AnnAssign)) else None
             for entry in ast.walk(value) if value is not None else ():
@@ -244,7 +245,7 @@ def test_phasejax_has_no_import_circle():
     # the registry's classes are loaded on first use, and seen as such
     assert {"phasejax.models.barrel.rolling", "phasejax.models.barrel.fixed_rod"} <= set(
         graph["phasejax.models.registry"])
-    assert graph["phasejax.models.barrel (on import)"] == {}  # importing the tables runs no model module
+    assert set(graph["phasejax.models.barrel (on import)"]) == {"phasejax._lazy"}  # the tables run no model
     found = circles(PACKAGE_ROOT)
     assert not found, "import circles in phasejax/:\n" + "\n".join(found)
 
@@ -299,6 +300,10 @@ def test_the_rules_on_a_made_up_package(tmp_path):
         "pkg/reg.py": "import importlib\nTABLE = {'x': dict(cls='.made:Made', note='no.such:Thing')}\n"
                       "def build(k):\n    return importlib.import_module(TABLE[k]['cls'], __package__)\n",
         "pkg/made.py": "from .reg import TABLE\nMade = 1\n",
+        # a lazy table handed to phasejax._lazy.lazy_attributes
+        "pkg/shelf/__init__.py": "from phasejax._lazy import lazy_attributes\n_LAZY = {'Book': '.book'}\n"
+                                 "__getattr__, __dir__ = lazy_attributes(__name__, _LAZY, globals())\n",
+        "pkg/shelf/book.py": "Book = 1\n",
     })
     graph = import_graph(pkg)
     assert set(graph["pkg"]) == {"pkg.low"}  # the lazy table
@@ -315,6 +320,7 @@ def test_the_rules_on_a_made_up_package(tmp_path):
     assert set(graph["pkg.core (on import)"]) == {"pkg.core.shoot"}
     assert set(graph["pkg.high.by_name"]) == {"pkg.core2"}
     assert graph["pkg.reg"] == {"pkg.made": "line 2"}
+    assert set(graph["pkg.shelf"]) == {"pkg.shelf.book"} and graph["pkg.shelf (on import)"] == {}
     found = circles(pkg)
     assert len(found) == 5, found
     assert "['pkg.back', 'pkg.back.foo']" in found[0] and "pkg.back.foo (line 1) -> pkg.back" in found[0]

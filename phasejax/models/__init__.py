@@ -14,8 +14,7 @@ JAX; the model classes are imported on first use.
 
 from __future__ import annotations
 
-import importlib
-
+from .._lazy import lazy_attributes
 from ..errors import ParameterError
 from . import spec
 from .registry import BUILT_IN, MODEL_NAMES
@@ -24,15 +23,7 @@ _LAZY = {"AbstractModel": "._base", "AbstractParams": "._base", "Quantity": "._b
          "Barrel": ".barrel.rolling", "BarrelParams": ".barrel.rolling", "FixedRod": ".barrel.fixed_rod",
          "FixedRodParams": ".barrel.fixed_rod"}
 
-
-def __getattr__(name: str):
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name], __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY, globals())
 
 
 def get_model(name: str, field: str = "model"):

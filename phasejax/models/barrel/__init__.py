@@ -11,20 +11,11 @@ Importing the package imports no JAX; the model classes are imported on first us
 
 from __future__ import annotations
 
-import importlib
+from ..._lazy import lazy_attributes
 
 _LAZY = {"Barrel": ".rolling", "BarrelParams": ".rolling", "FixedRod": ".fixed_rod",
          "FixedRodParams": ".fixed_rod"}
 
-
-def __getattr__(name: str):
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name], __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
-
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY, globals())
 
 __all__ = ["Barrel", "BarrelParams", "FixedRod", "FixedRodParams"]
