@@ -301,8 +301,8 @@ def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1
     included; the persistent compilation cache as it is), its wall time from
     `run_job`'s start to its summary. `rows` = K: K rows of the job's grid, evenly
     spaced over its first axis (each seeded from the one before, as in a whole run),
-    without the Hopf line and borders, after a warm-up job of one other row that pays
-    the compiles; the wall time is extrapolated to the whole grid as measured × rows / K
+    without the Hopf line and borders, after a warm-up job of one other row (the one
+    nearest the middle of the axis) that pays the compiles; the wall time is extrapolated to the whole grid as measured × rows / K
     (steady state: compiles, Hopf line and borders not counted). `w1_size` =
     (trajectories, t1) shrinks W1 (tests); `directory` is where the job's store goes (a
     temporary folder by default)."""
@@ -336,7 +336,10 @@ def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1
         if not 1 <= rows < len(axis):
             raise ValueError(f"rows = {rows}: between 1 and {len(axis) - 1} (or None for the whole job)")
         picked = np.unique(np.round(np.linspace(0, len(axis) - 1, rows)).astype(int))
-        spare = next(i for i in range(len(axis)) if i not in picked)
+        # the warm-up row pays the compiles: the unmeasured row nearest the middle of the
+        # axis, where the job's kinds of attractor (and so its compiled helpers) are likely
+        # all met; an edge row may have none of them, and the measured rows then paid them
+        spare = min((i for i in range(len(axis)) if i not in picked), key=lambda i: abs(i - (len(axis) - 1) / 2))
         measured_rows = len(picked)
         part = dict(spec, hopf_line=False, borders=None)
 
