@@ -18,8 +18,8 @@ mapping:
   t_transient: 10
   window: 50
   max_time: 600
-  # RK4 at 0.02 s: <v_b> and periods within 1e-5 of Dopri8 at 1e-10, the same basins
-  # (docs/performance.md); half the cost of 0.01 s
+  # RK4 at 0.02 s, half the cost of 0.01 s: the phase error along a cycle does not move
+  # what the search reads, its returns, period and <v_b> (docs/performance.md, accuracy)
   solver: {dt: 0.02}
 hopf_line: false
 output:

@@ -19,8 +19,8 @@ mapping:
   t_transient: 10
   window: 50
   max_time: 800
-  # RK4 at 0.02 s: <v_b> and periods within 1e-5 of Dopri8 at 1e-10, the same basins
-  # (docs/performance.md); half the cost of 0.01 s
+  # RK4 at 0.02 s, half the cost of 0.01 s: the phase error along a cycle does not move
+  # what the search reads, its returns, period and <v_b> (docs/performance.md, accuracy)
   solver: {dt: 0.02}
 # borders of the n_r regions by continuation of the special points of each 1:M mode's branch
 # (docs/jobs.md, "Borders"), compared with the certified map cell by cell

@@ -254,16 +254,14 @@ def _phase_diagram(records: dict) -> list[str]:
 
 
 def _stream(record: dict) -> list[str]:
-    lines = ["| model | dt (s) | lanes × seconds | stream, block of B steps | stream, block of 10 B | `integrate` | "
-             "stream / integrate | bookkeeping per lane-block (µs CPU) |",
-             "| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: |"]
+    lines = ["| model | dt (s) | lanes × seconds | stream, blocks of B steps | `integrate` | stream / integrate |",
+             "| --- | ---: | --- | ---: | ---: | ---: |"]
     for row in record["result"]:
         rates = row["M_lane_steps_per_cpu_s"]
         b = row["block"]
         lines.append(f"| {row['model']} | {row['dt']:g} | {row['n']} × {row['seconds']:g} | "
-                     f"{rates[f'stream_block_{b}']:.3g} (B = {b}) | {rates[f'stream_block_{10 * b}']:.3g} | "
-                     f"{rates['integrate']:.3g} | {row['stream_over_integrate']:.3g} | "
-                     f"{row['bookkeeping_us_per_lane_block']:.3g} |")
+                     f"{rates['stream']:.3g} (B = {b}) | {rates['integrate']:.3g} | "
+                     f"{row['stream_over_integrate']:.3g} |")
     return ["Million lane-steps per CPU-second (both host devices' threads counted).", ""] + lines
 
 

@@ -2,12 +2,11 @@
 
 For each model, the same initial conditions run (a) through the streaming search
 (`attractors/stream.py`) with a settle tolerance no trajectory meets, so every lane
-integrates the same `--seconds` and the loop's bookkeeping runs as in a real search,
-at the model's block size and at ten times it; (b) through `flow.integrate` (RK4, no
+integrates the same `--seconds` and the loop's bookkeeping runs as in a real search
+(blocks of the model's own size); (b) through `flow.integrate` (RK4, no
 bookkeeping). Cost is process CPU time (both host devices' threads), so the ratio
 holds on a loaded machine too; printed are the medians of `--repeats` runs, in
-million lane-steps per CPU-second, and the stream's cost per lane-block (what the
-bookkeeping between blocks adds) from the two block sizes.
+million lane-steps per CPU-second.
 
     python scripts/stream_step_cost.py [--models pendulum,barrel1] [--n 2048] [--seconds 200] [--json]
 """
@@ -51,18 +50,13 @@ def measure(name: str, n: int, seconds: float, repeats: int) -> dict:
             times.append(time.process_time() - start)
         return statistics.median(times)
 
-    rates = {}
-    for b in (block, 10 * block):
-        settings = dataclasses.replace(options.stream(), lanes=1024, block=b)
-        rates[f"stream_block_{b}"] = lane_steps / cpu(lambda: stream.stream_search(model, params, y0, settings)) / 1e6
-    rates["integrate"] = lane_steps / cpu(lambda: integrate(model, params, y0, seconds, solver=RungeKutta(dt=dt),
-                                                            chunk_size=n)) / 1e6
-    short, long_ = 1 / rates[f"stream_block_{block}"], 1 / rates[f"stream_block_{10 * block}"]  # µs a lane-step
-    per_block = (short - long_) / (1 / block - 1 / (10 * block))
+    settings = dataclasses.replace(options.stream(), lanes=1024)
+    rates = {"stream": lane_steps / cpu(lambda: stream.stream_search(model, params, y0, settings)) / 1e6,
+             "integrate": lane_steps / cpu(lambda: integrate(model, params, y0, seconds, solver=RungeKutta(dt=dt),
+                                                             chunk_size=n)) / 1e6}
     return {"model": name, "dt": dt, "n": n, "seconds": seconds, "block": block,
             "M_lane_steps_per_cpu_s": {k: round(v, 2) for k, v in rates.items()},
-            "stream_over_integrate": round(rates[f"stream_block_{block}"] / rates["integrate"], 3),
-            "bookkeeping_us_per_lane_block": round(per_block, 2)}
+            "stream_over_integrate": round(rates["stream"] / rates["integrate"], 3)}
 
 
 def main() -> None:
@@ -81,8 +75,7 @@ def main() -> None:
         r = row["M_lane_steps_per_cpu_s"]
         print(f"{row['model']} (dt {row['dt']} s, block {row['block']} steps): "
               + ", ".join(f"{k} {v} M/CPU-s" for k, v in r.items())
-              + f"; stream / integrate {row['stream_over_integrate']}; "
-              f"bookkeeping {row['bookkeeping_us_per_lane_block']} µs CPU a lane-block")
+              + f"; stream / integrate {row['stream_over_integrate']}")
 
 
 if __name__ == "__main__":
