@@ -302,7 +302,8 @@ def run_phase_diagram_benchmark(job_path, rows: int | None = None, log=print, w1
     `run_job`'s start to its summary. `rows` = K: K rows of the job's grid, evenly
     spaced over its first axis (each seeded from the one before, as in a whole run),
     without the Hopf line and borders, after a warm-up job of one other row (the one
-    nearest the middle of the axis) that pays the compiles; the wall time is extrapolated to the whole grid as measured × rows / K
+    nearest the middle of the axis) that pays the compiles; the wall time is
+    extrapolated to the whole grid as measured × rows / K
     (steady state: compiles, Hopf line and borders not counted). `w1_size` =
     (trajectories, t1) shrinks W1 (tests); `directory` is where the job's store goes (a
     temporary folder by default)."""

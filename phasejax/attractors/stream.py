@@ -14,8 +14,9 @@ recorded window was used for is kept in each lane's loop carry instead:
   Hermite interpolant of its step (the rates at the step's two ends evaluated
   again, at those steps only), so a section point is accurate to O(dt⁴). Every
   row a step writes costs a pass over the lanes; the work after a block is a
-  few passes over the buffer and reads at the crossings' steps. The last `k_max` returns (state, time, winding angle, and what the
-  actuators and the velocity did since the return before) sit in a circular
+  few passes over the buffer and reads at the crossings' steps. The last
+  `k_max` returns (state, time, winding angle, and what the actuators and the
+  velocity did since the return before) sit in a circular
   ring per lane: a return writes one entry over the oldest, "k returns back"
   is a gather at head − k + 1, and a reduction over the last k returns masks
   the ring's positions by their age.
