@@ -2,11 +2,11 @@
 
 The estimate is deliberately pessimistic: every trajectory is taken to run its
 whole `max_time` budget (early stopping, which usually ends most of them far
-sooner, is not counted on), at a conservative rate of trajectory-steps per
-second for this project's 2-core machine (docs/performance.md measured the
-RK4 kernel at 21–40 M/s for the one-rod barrel; 20 M/s is used here, less for
-the bigger models), plus certification
-per cell and the borders per branch. `phasejax run` refuses a job estimated
+sooner, is not counted on), at about the streaming search's rate of
+trajectory-steps per second on this project's 2-core machine (its table in
+docs/performance.md; less for the bigger models), plus certification per cell
+and the borders per branch, both set well above what a typical cell and branch
+take. `phasejax run` refuses a job estimated
 beyond `LIMIT_S` unless given `--yes` (docs/reliability.md); the commands that
 run one attractor search (`attractors`, and `cycle`, `continue` through the
 catalogue that finds their mode) refuse one estimated beyond `LIMIT_S` or
@@ -20,10 +20,10 @@ import math
 import os
 
 LIMIT_S = 30 * 60
-# trajectory-steps per second: RK4 on 2 cores (conservative, docs/performance.md)
+# trajectory-steps per second of the search on 2 cores, wall time (docs/performance.md)
 RK4_RATE = {"fixed_rod": 30e6, "barrel1": 20e6, "barrel2": 10e6}
-CERTIFY_S_PER_CELL = 0.1   # fig2: ~150 s of certification over 2 500 cells
-BORDERS_S_PER_BRANCH = 90.0  # measured 21-22 s a branch (fig2 256 s for 12; quick 65 s for 3), kept
+CERTIFY_S_PER_CELL = 0.1  # a cell's share of shooting and Floquet multipliers, with room
+BORDERS_S_PER_BRANCH = 90.0  # a branch's continuation and curves, several times a typical one
 
 
 def estimate(job) -> dict:
