@@ -269,8 +269,9 @@ _SLOTS = ("slot_y", "slot_t", "slot_w", "slot_amin", "slot_amax", "slot_vmin", "
 #: what a step writes to its row of the block's buffer (tuples of (block, n) arrays, carried
 #: from block to block: every row is written again, so they are never cleared)
 _BUFFER = ("buf_u", "buf_swing", "buf_amin", "buf_amax", "buf_vmin", "buf_vmax")
-#: what forgetting a lane's returns resets
-_COUNTERS = ("count", "run", "run_div", "gcnt", "ep_cnt", "gmax", "ep_dmax", "ep_late", "ep_early", "gprev", "gprev2")
+#: what forgetting a lane's returns resets, and to what (a fresh lane's values)
+_COUNTERS = {"count": 0, "run": 0, "run_div": 0, "gcnt": 0, "ep_cnt": 0, "gmax": 0.0, "ep_dmax": 0.0,
+             "ep_late": math.inf, "ep_early": math.inf, "gprev": math.inf, "gprev2": math.inf}
 
 
 def _records_buffer(layout: _Layout, n: int, dtype):
@@ -497,17 +498,9 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         counters = jax.lax.cond(jnp.any(where), lambda k: _forget(k, where), lambda k: dict(k), counters)
         return {**c, **counters}
 
-    def _forget(c, where):
-        c = dict(c)
-        for name in ("count", "run", "run_div", "gcnt", "ep_cnt"):
-            c[name] = jnp.where(where, 0, c[name])
-        c["gmax"] = jnp.where(where, 0.0, c["gmax"])
-        c["ep_dmax"] = jnp.where(where, 0.0, c["ep_dmax"])
-        c["ep_late"] = jnp.where(where, jnp.inf, c["ep_late"])
-        c["ep_early"] = jnp.where(where, jnp.inf, c["ep_early"])
-        c["gprev"] = jnp.where(where, jnp.inf, c["gprev"])
-        c["gprev2"] = jnp.where(where, jnp.inf, c["gprev2"])
-        return c
+    def _forget(counters, where):
+        return {name: jnp.where(where, jnp.asarray(_COUNTERS[name], value.dtype), value)
+                for name, value in counters.items()}
 
     def block_end(state):
         c, out, written, taken = state
@@ -529,11 +522,12 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         # by δ a period (a slow decay) is J δ off, while round-off and interpolation jitter
         # stay what they are.
         head = c["head"]
-        t_last = newest(c["ring_t"], jnp.ones((1, 1), jnp.int32), head)  # (1, n)
+        one = jnp.ones((1, 1), jnp.int32)  # "1 return back": the newest
+        t_last = newest(c["ring_t"], one, head)  # (1, n)
         t_k = t_last - newest(c["ring_t"], ks + 1, head)  # (L, n) k returns' time
         periods = jnp.ceil(epoch_steps * dt / jnp.where(t_k > 0, t_k, 1.0))
         back = (jnp.clip(periods, 2, jnp.maximum(L // ks, 1)) * ks + 1).astype(jnp.int32)  # (L, n)
-        last = newest(c["ring_y"], jnp.ones((1, 1), jnp.int32), head)  # (1, dim, n)
+        last = newest(c["ring_y"], one, head)  # (1, dim, n)
         drift = distance(newest(c["ring_y"], back, head), last)
         settled_k = (c["run"] >= 2 * ks) & (c["count"][None] >= back) & (drift < tol) & (t_k > 0)
         any_k = jnp.any(settled_k, axis=0)
@@ -588,7 +582,6 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         done = periodic | fixpoint | out_of_time | stopped
 
         # the record of a lane that is done
-        one = jnp.ones((1, 1), jnp.int32)
         last = last[0]  # (dim, n)
         t_now, t_then = t_last[0], newest(c["ring_t"], k[None] + 1, head)[0]
         w_now, w_then = newest(c["ring_w"], one, head)[0], newest(c["ring_w"], k[None] + 1, head)[0]
