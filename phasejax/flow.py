@@ -213,6 +213,76 @@ RK3 = ButcherTableau("rk3", a=((), (0.5,), (-1.0, 2.0)), b=(1 / 6, 2 / 3, 1 / 6)
 HEUN = ButcherTableau("heun", a=((), (1.0,)), b=(0.5, 0.5), c=(0.0, 1.0), order=2)
 MIDPOINT = ButcherTableau("midpoint", a=((), (0.5,)), b=(0.0, 1.0), c=(0.0, 0.5), order=2)
 RALSTON = ButcherTableau("ralston", a=((), (2 / 3,)), b=(0.25, 0.75), c=(0.0, 2 / 3), order=2)
+@dataclasses.dataclass(frozen=True)
+class EmbeddedPair(ButcherTableau):
+    """An embedded explicit Runge–Kutta pair: the tableau's `b` advance the
+    solution (order `order`), `b_hat` give a second solution of order
+    `embedded_order` from the same stages, and their difference
+    e = h Σ_i (b_i − b̂_i) k_i estimates the local error of the lower-order one,
+    O(h^(embedded_order + 1)), which a step-size controller keeps below a
+    tolerance. `fsal` (first same as last): the last stage row of `a` is `b`
+    (and b's last weight is 0), so the last stage is f(y_{n+1}), the first
+    stage of the next step (checked)."""
+
+    b_hat: tuple[float, ...] = ()
+    embedded_order: int = 0
+    fsal: bool = False
+
+    def __post_init__(self):
+        super().__post_init__()
+        if len(self.b_hat) != self.stages:
+            raise ParameterError("tableau", self.name, "as many embedded weights b_hat as stages")
+        if not math.isclose(sum(self.b_hat), 1.0, rel_tol=0, abs_tol=1e-12):
+            raise ParameterError("tableau", self.name, "embedded weights b_hat summing to 1 (a consistent method)")
+        if self.fsal and not (self.b[-1] == 0 and self.a[-1] == self.b[:-1]):
+            raise ParameterError("tableau", self.name, "a last stage row equal to b (and b's last weight 0) "
+                                                       "where fsal is set")
+
+
+def embedded_step(f, y, h, pair: EmbeddedPair, k1=None):
+    """One step of `pair` from y (a tuple of rows, the structure of arrays of the
+    batched kernels), unrolled over its static coefficients; `h` a step per lane
+    (or one). Returns (y_{n+1}, the error estimate e = y_{n+1} − ŷ_{n+1} as rows,
+    f(y_{n+1}) where the pair is FSAL, else None). `k1`: f(y), where the caller
+    has it (an FSAL pair's previous step made it)."""
+    ks = [f(y) if k1 is None else k1]
+    rows = pair.a[:-1] if pair.fsal else pair.a
+    for row in rows[1:]:
+        point = y
+        for a_ij, k in zip(row, ks):
+            if a_ij != 0:
+                point = tuple(yr + (a_ij * h) * kr for yr, kr in zip(point, k))
+        ks.append(f(point))
+
+    def combination(weights, r):  # Σ_i w_i k_i[r] over the nonzero weights
+        terms = [w * k[r] for w, k in zip(weights, ks) if w != 0]
+        return functools.reduce(lambda p, q: p + q, terms)
+
+    new = tuple(yr + h * combination(pair.b, r) for r, yr in enumerate(y))
+    last = None
+    if pair.fsal:
+        last = f(new)
+        ks.append(last)
+    difference = tuple(bi - bh for bi, bh in zip(pair.b, pair.b_hat))
+    error = tuple(h * combination(difference, r) for r in range(len(y)))
+    return new, error, last
+
+
+#: Dormand and Prince's 5(4) pair (J. Comput. Appl. Math. 6, 1980): order 5 advancing,
+#: an order-4 error estimate, seven stages of which the last is the next step's first
+DOPRI5 = EmbeddedPair(
+    "dopri5",
+    a=((), (1 / 5,), (3 / 40, 9 / 40), (44 / 45, -56 / 15, 32 / 9),
+       (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
+       (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656),
+       (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84)),
+    b=(35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0),
+    c=(0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0), order=5,
+    b_hat=(5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40),
+    embedded_order=4, fsal=True)
+#: the embedded pairs the streaming attractor search steps with, by name (a job's
+#: `mapping.solver.method`; `integrate` runs these names through diffrax instead)
+EMBEDDED_PAIRS = {p.name: p for p in (DOPRI5,)}
 #: the fixed-step methods by name (`Solver(method=...)`, a job's `mapping.solver.method`)
 TABLEAUS = {t.name: t for t in (RK4, RK3, HEUN, MIDPOINT, RALSTON)}
 #: the adaptive diffrax solvers by name

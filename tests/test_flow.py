@@ -334,6 +334,54 @@ def test_tableau_engines_converge_at_their_order(name):
         np.testing.assert_allclose(orders, tableau.order, atol=0.15)
 
 
+def _riccati_rates(rows):
+    """t' = 1, u' = u² cos t: a nonlinear system (not a scalar equation, whose order
+    conditions coincide beyond order 4) with the closed form 1/u(t) = 1/u(t0) − sin t + sin t0."""
+    t, u = rows
+    return (jnp.ones_like(t), u * u * jnp.cos(t))
+
+
+def _riccati_exact(u0, t0, t):
+    """u(t) from u(t0) = u0."""
+    return 1.0 / (1.0 / u0 - math.sin(t) + math.sin(t0))
+
+
+def test_dopri5_pair_local_errors_have_the_orders_of_its_two_solutions():
+    """One step from the exact solution: the pair's solution is off by O(h^6) (order 5),
+    the embedded one, y − e, by O(h^5) (order 4): halving h divides the errors by 2^6 and
+    2^5 (at a point where the h^6 term's coefficient is not near zero: from (0.3, 0.8) it
+    changes sign between h = 0.1 and 0.05). The last stage is f at the new state (FSAL),
+    which the next step reuses."""
+    from phasejax.flow import DOPRI5, EMBEDDED_PAIRS, embedded_step
+
+    assert EMBEDDED_PAIRS["dopri5"] is DOPRI5 and DOPRI5.fsal
+    t0, u0 = 2.0, 0.5
+    y = (jnp.asarray([t0]), jnp.asarray([u0]))
+    main, embedded = [], []
+    for h in (0.2, 0.1, 0.05):
+        new, error, last = embedded_step(_riccati_rates, y, h, DOPRI5)
+        exact = _riccati_exact(u0, t0, t0 + h)
+        main.append(abs(float(new[1][0]) - exact))
+        embedded.append(abs(float(new[1][0] - error[1][0]) - exact))
+        np.testing.assert_allclose([float(v[0]) for v in last], [float(v[0]) for v in _riccati_rates(new)],
+                                   rtol=1e-15)
+    for errs, order in ((main, DOPRI5.order), (embedded, DOPRI5.embedded_order)):
+        observed = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+        np.testing.assert_allclose(observed, order + 1, atol=0.3)
+
+
+def test_embedded_pairs_are_checked_like_tableaus():
+    from phasejax.flow import DOPRI5, EmbeddedPair
+
+    fields = dict(a=DOPRI5.a, b=DOPRI5.b, c=DOPRI5.c, order=5, embedded_order=4, fsal=True)
+    with pytest.raises(ParameterError, match="b_hat summing to 1"):
+        EmbeddedPair("bad", b_hat=(1.0,) + DOPRI5.b_hat[1:], **fields)
+    with pytest.raises(ParameterError, match="as many embedded weights"):
+        EmbeddedPair("bad", b_hat=DOPRI5.b_hat[:-1], **fields)
+    with pytest.raises(ParameterError, match="last stage row equal to b"):
+        EmbeddedPair("bad", **{**fields, "b": DOPRI5.b_hat, "b_hat": DOPRI5.b})
+
+
 def test_rk4_tableau_engine_is_the_hand_written_rk4_step(barrel1):
     """The default engine reproduces the classical RK4 formula as the kernel wrote it before
     tableaus (k1 + 2 (k2 + k3) + k4, a step of dt/6, in the model's integration rows)."""
