@@ -26,7 +26,10 @@ from ..models import AbstractModel
 from .classify import Outcome
 from .detect import VELOCITY_TOL, Features, orbit_mean_velocity
 from .kinds import Kind
-from .stream import FIXPOINT, PERIODIC, Records, StreamSettings, stream_search
+from .stream import FIXPOINT, PERIODIC, Records, StreamSettings, step_control, stream_search
+
+#: steps a block of the adaptive search (at most 2 s of them: `StreamSettings.max_step`)
+ADAPTIVE_BLOCK = 16
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,7 +66,9 @@ class MappingOptions:
     `settle_tol`, `k_max`, `hysteresis`: the return test, the longest period
     in returns, the zig-zag filter's depth; `lyapunov_*`: the exponent of
     trajectories still unsettled at `max_time`; `solver`: a fixed-step
-    `RungeKutta` engine; `lanes`: trajectories integrated side by side per
+    `RungeKutta` engine, or an adaptive engine of one of the search's embedded
+    pairs (``Solver("dopri5", rtol=..., atol=..., dt=first step)``: each lane
+    controls its own step, `stream.StreamSettings`); `lanes`: trajectories integrated side by side per
     host device; `save_dt`: the spacing of the one-period orbit samples that
     grouping compares (at most 128 a period); `grouping`: how outcomes are
     grouped into attractors (`GroupingOptions`)."""
@@ -98,13 +103,15 @@ class MappingOptions:
         if not (isinstance(self.lanes, int) and self.lanes >= 64):
             raise ParameterError("lanes", self.lanes, "an integer >= 64")
         if self.solver.adaptive:
-            raise ParameterError("solver", self.solver.method, "a fixed-step Runge-Kutta engine for the search")
+            step_control(self.solver)
 
     def stream(self) -> StreamSettings:
+        # a block is 2 s of fixed steps; an adaptive lane's blocks are ADAPTIVE_BLOCK steps of at
+        # most 2 s / ADAPTIVE_BLOCK each (its step is not known in advance)
+        block = ADAPTIVE_BLOCK if self.solver.adaptive else max(8, int(round(2.0 / self.solver.dt)))
         return StreamSettings(engine=self.solver, min_time=self.t_transient, max_time=self.max_time,
                               epoch=self.window / 2, settle_tol=self.settle_tol, k_max=self.k_max,
-                              hysteresis=self.hysteresis, lanes=self.lanes,
-                              block=max(8, int(round(2.0 / self.solver.dt))))
+                              hysteresis=self.hysteresis, lanes=self.lanes, block=block)
 
 
 @dataclasses.dataclass

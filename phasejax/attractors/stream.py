@@ -71,7 +71,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..flow import RungeKutta, Status, host_devices, rk_step
+from ..errors import ParameterError
+from ..flow import EMBEDDED_PAIRS, AbstractEngine, RungeKutta, Status, embedded_step, host_devices, rk_step
 from ..models import AbstractModel
 from .detect import VELOCITY_TOL
 #: an orbit whose actuator range is below this fraction of its range J periods earlier is still shrinking
@@ -83,6 +84,28 @@ RELATIVE_DRIFT = 0.05
 LEVEL_SLACK = 0.4
 #: record kinds
 UNSETTLED, FIXPOINT, PERIODIC = 0, 1, 2
+#: the step-size controller of the embedded pairs: h ← h · clip(SAFETY · ‖e‖^(−1/(q+1)), *STEP_FACTORS),
+#: q the embedded solution's order (an I controller; SAFETY keeps most proposed steps accepted)
+SAFETY = 0.9
+STEP_FACTORS = (0.2, 5.0)
+#: a lane whose rejected steps shrink below this (s) is stopped as ``solver_failed``
+MIN_STEP = 1e-10
+
+
+def step_control(engine: AbstractEngine):
+    """(the embedded pair, rtol, atol) the search steps with for an adaptive `engine`:
+    the pair of the engine's method name (`flow.EMBEDDED_PAIRS`) and its controller's
+    tolerances. A `ParameterError` names what the search cannot run."""
+    if engine.method not in EMBEDDED_PAIRS:
+        raise ParameterError("solver", engine.method, "a fixed-step Runge-Kutta engine, or an adaptive one of "
+                             f"the search's embedded pairs ({', '.join(EMBEDDED_PAIRS)})")
+    controller = getattr(engine, "controller", None)
+    rtol, atol = getattr(controller, "rtol", None), getattr(controller, "atol", None)
+    for name, value in (("rtol", rtol), ("atol", atol)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ParameterError(name, value, "a finite number > 0 (the search's step control reads the "
+                                              "engine's controller rtol and atol)")
+    return EMBEDDED_PAIRS[engine.method], float(rtol), float(atol)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,9 +114,16 @@ class StreamSettings:
     static shape: the engine's tableau, `k_max`, `lanes` per device, `block` (steps
     between the loop's bookkeeping), `slots` (returns a lane may make within a block).
     Only the shape, the tableau and the model key a compiled loop (`_shape`): the numbers
-    are traced (`knobs`)."""
+    are traced (`knobs`).
 
-    engine: RungeKutta
+    `engine`: a fixed-step `RungeKutta` (its tableau at step dt; time is counted in
+    steps), or an adaptive engine whose method names an embedded pair
+    (`step_control`): every lane then carries its own step and time, the step
+    controlled to the engine's controller rtol and atol, starting at the engine's dt
+    and at most `max_step` (by default 2 s a block, as the fixed path's blocks), at
+    most the engine's `max_steps` steps (accepted or not) a trajectory."""
+
+    engine: AbstractEngine
     min_time: float
     max_time: float
     epoch: float
@@ -105,6 +135,24 @@ class StreamSettings:
     block: int = 32  # steps between the loop's bookkeeping
     slots: int = 4  # section returns a lane may make within one block
     queue_chunk: int = 4096  # initial conditions handed to one compiled call, per device (a fixed shape)
+    max_step: float | None = None  # the adaptive path's largest step (s); None: 2 s / block
+
+    def __post_init__(self):
+        if self.adaptive:
+            step_control(self.engine)
+
+    @property
+    def adaptive(self) -> bool:
+        return self.engine.adaptive
+
+    @property
+    def tableau(self):
+        """The fixed-step engine's tableau, or the adaptive engine's embedded pair."""
+        return step_control(self.engine)[0] if self.adaptive else self.engine.tableau
+
+    @property
+    def largest_step(self) -> float:
+        return 2.0 / self.block if self.max_step is None else self.max_step
 
     @property
     def dt(self) -> float:
@@ -119,12 +167,24 @@ class StreamSettings:
 
     def _shape(self, lanes: int) -> "StreamSettings":
         """What keys a compiled loop: the numbers set to fixed placeholders."""
-        return StreamSettings(engine=RungeKutta(tableau=self.engine.tableau), min_time=0.0, max_time=1.0, epoch=1.0,
+        engine = RungeKutta(tableau=self.engine.tableau) if not self.adaptive else dataclasses.replace(
+            self.engine, dt=1.0, max_steps=1, divergence_bound=1.0,
+            controller=type(self.engine.controller)(rtol=1.0, atol=1.0))
+        return StreamSettings(engine=engine, min_time=0.0, max_time=1.0, epoch=1.0,
                               settle_tol=1.0, k_max=self.k_max, hysteresis=0.5, lanes=lanes, block=self.block,
                               slots=self.slots, queue_chunk=self.queue_chunk)
 
     def knobs(self) -> dict:
         i32 = lambda v: np.int32(v)  # noqa: E731
+        if self.adaptive:
+            _, rtol, atol = step_control(self.engine)
+            return dict(first_step=np.float64(self.dt), rtol=np.float64(rtol), atol=np.float64(atol),
+                        max_step=np.float64(self.largest_step), max_steps=i32(self.engine.max_steps),
+                        settle_tol=np.float64(self.settle_tol), hysteresis=np.float64(self.hysteresis),
+                        divisor_tol=np.float64(self.divisor_tol),
+                        divergence_bound=np.float64(self.engine.divergence_bound),
+                        min_time=np.float64(self.min_time), max_time=np.float64(self.max_time),
+                        epoch=np.float64(self.epoch))
         return dict(dt=np.float64(self.dt), settle_tol=np.float64(self.settle_tol),
                     hysteresis=np.float64(self.hysteresis), divisor_tol=np.float64(self.divisor_tol),
                     divergence_bound=np.float64(self.engine.divergence_bound),
@@ -215,6 +275,11 @@ class _Layout:
         self.rolls = model.rolls
         self.K = len(self.actuators)
         self.L = settings.k_max  # the periods k = 1 … k_max tried
+        self.adaptive = settings.adaptive
+        # an adaptive lane's time and next step travel with the steps, and each row of the
+        # block's buffer says when it ended and what step it took (0: rejected)
+        self.hot = _HOT + (("t", "h") if self.adaptive else ())
+        self.buffer = _BUFFER + (("buf_t", "buf_h") if self.adaptive else ())
         self.ring = settings.k_max + 1  # returns kept: r_m back to r_{m − k_max}
         divides = np.zeros((self.L, self.L), dtype=bool)
         for k in range(1, self.L + 1):
@@ -243,14 +308,18 @@ def _fresh_lanes(layout: _Layout, n: int, params_like, dtype):
         ep_dmax=z(L), ep_cnt=zi(L), ep_late=z(L) + jnp.inf, ep_early=z(L) + jnp.inf,
         run=zi(L), run_div=zi(L), gcnt=zi(L), gmax=z(L), gprev=z(L) + jnp.inf, gprev2=z(L) + jnp.inf,
         **_buffers(layout, n, u_dim, dtype),
+        **(dict(t=z(), h=z(), epochs=zi()) if layout.adaptive else {}),
     )
 
 
 def _buffers(layout: _Layout, n: int, u_dim: int, dtype) -> dict:
     rows = lambda count, dt=dtype: tuple(jnp.zeros((layout.s.block, n), dt) for _ in range(count))  # noqa: E731
     K = layout.K
-    return dict(buf_u=rows(u_dim), buf_swing=rows(K, jnp.int32), buf_amin=rows(K), buf_amax=rows(K),
-                buf_vmin=rows(1), buf_vmax=rows(1))
+    out = dict(buf_u=rows(u_dim), buf_swing=rows(K, jnp.int32), buf_amin=rows(K), buf_amax=rows(K),
+               buf_vmin=rows(1), buf_vmax=rows(1))
+    if layout.adaptive:
+        out.update(buf_t=rows(1), buf_h=rows(1))
+    return out
 
 
 def _counted_periods(k, k_max: int):
@@ -291,9 +360,14 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
     written, taken)."""
     model, s = layout.model, layout.s
     dim, K, L, R = layout.dim, layout.K, layout.L, s.slots
-    dt = knobs["dt"].astype(queue_y.dtype)
     tol = knobs["settle_tol"]
-    min_steps, max_steps, epoch_steps = knobs["min_steps"], knobs["max_steps"], knobs["epoch_blocks"] * s.block
+    if layout.adaptive:
+        pair = s.tableau
+        rtol, atol, max_step = knobs["rtol"], knobs["atol"], knobs["max_step"]
+        epoch_time = knobs["epoch"]
+    else:
+        dt = knobs["dt"].astype(queue_y.dtype)
+        min_steps, max_steps, epoch_steps = knobs["min_steps"], knobs["max_steps"], knobs["epoch_blocks"] * s.block
     unbounded = [i for i in range(len(carry["u"])) if i not in layout.angles]
     bound = knobs["divergence_bound"]
     ks = jnp.arange(1, L + 1, dtype=jnp.int32)[:, None]  # (L, 1)
@@ -308,6 +382,54 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
 
     # -- one step of every lane ------------------------------------------------
 
+    def stopped_by(new, params, alive):
+        """The status of the lanes whose step ends at `new`: outside the model's domain, or
+        non-finite (a non-angle coordinate beyond the divergence bound, or NaN)."""
+        off = model.outside_domain_rows(new, params)
+        largest = functools.reduce(jnp.maximum, [jnp.abs(new[k]) for k in unbounded])
+        bad = ~(largest <= bound)
+        return off, bad
+
+    def fixed_advance(h, params, alive):
+        """A step of dt of every live lane: (the hot entries it changes, which lanes moved)."""
+        u = h["u"]
+        new = rk_step(lambda v: rates(v, params), u, dt, s.engine.tableau, rows=True)
+        off, bad = stopped_by(new, params, alive)
+        status = jnp.where(alive & off, jnp.int8(Status.OUTSIDE_DOMAIN),
+                           jnp.where(alive & bad, jnp.int8(Status.NON_FINITE), h["status"]))
+        moving = alive & (status == Status.OK)
+        u1 = tuple(jnp.where(moving, a, b) for a, b in zip(new, u))
+        return dict(status=status, steps=h["steps"] + moving, u=u1), moving
+
+    def adaptive_advance(h, params, alive):
+        """A step of the embedded pair, each lane at its own h: accepted where the error
+        estimate's scaled RMS norm ‖e‖ = (mean_i (e_i / (atol + rtol max(|y_i|, |y'_i|)))²)^½
+        is at most 1 (NaN is not), which moves the lane and its time by h; a rejected step
+        leaves both. Either way the next h is h · clip(SAFETY ‖e‖^(−1/(q+1)), *STEP_FACTORS),
+        at most `max_step`. `steps` counts a lane's tries: at `max_steps` it stops as
+        ``max_steps``, and one whose rejected steps shrink below MIN_STEP as ``solver_failed``."""
+        u, hs, k1 = h["u"], h["h"], (h["k1"] if pair.fsal else None)
+        new, error, k_new = embedded_step(lambda v: rates(v, params), u, hs, pair, k1=k1)
+        scaled = [e / (atol + rtol * jnp.maximum(jnp.abs(a), jnp.abs(b))) for e, a, b in zip(error, u, new)]
+        norm = jnp.sqrt(functools.reduce(jnp.add, [r * r for r in scaled]) / len(scaled))
+        accept = norm <= 1.0
+        off, bad = stopped_by(new, params, alive)
+        status = jnp.where(alive & accept & off, jnp.int8(Status.OUTSIDE_DOMAIN),
+                           jnp.where(alive & accept & bad, jnp.int8(Status.NON_FINITE), h["status"]))
+        moving = alive & accept & (status == Status.OK)
+        factor = jnp.clip(SAFETY * norm ** (-1.0 / (pair.embedded_order + 1)), *STEP_FACTORS)
+        h_next = jnp.minimum(hs * jnp.where(jnp.isnan(norm), STEP_FACTORS[0], factor), max_step)
+        tries = h["steps"] + alive
+        going = alive & (status == Status.OK)
+        status = jnp.where(going & (tries >= knobs["max_steps"]), jnp.int8(Status.MAX_STEPS),
+                           jnp.where(going & ~accept & (h_next < MIN_STEP), jnp.int8(Status.SOLVER_FAILED), status))
+        u1 = tuple(jnp.where(moving, a, b) for a, b in zip(new, u))
+        out = dict(status=status, steps=tries, u=u1, t=h["t"] + jnp.where(moving, hs, 0.0),
+                   h=jnp.where(alive, h_next, hs))
+        if pair.fsal:  # the last stage is f at the new state: the next step's first
+            out["k1"] = tuple(jnp.where(moving, a, b) for a, b in zip(k_new, k1))
+        return out, moving
+
     def step(i, h, cold):
         """One step of every lane, as lean as the plain engine's: the Runge–Kutta step,
         the status checks and the zig-zag filter (a state machine: it runs step by
@@ -318,15 +440,8 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         better than stacked arrays); `cold` the rest, unchanged within a block."""
         u, params = h["u"], cold["params"]
         alive = (h["status"] == Status.OK) & (cold["traj"] >= 0)
-        new = rk_step(lambda v: rates(v, params), u, dt, s.engine.tableau, rows=True)
-        off = model.outside_domain_rows(new, params)
-        largest = functools.reduce(jnp.maximum, [jnp.abs(new[k]) for k in unbounded])
-        bad = ~(largest <= bound)
-        status = jnp.where(alive & off, jnp.int8(Status.OUTSIDE_DOMAIN),
-                           jnp.where(alive & bad, jnp.int8(Status.NON_FINITE), h["status"]))
-        moving = alive & (status == Status.OK)
-        u1 = tuple(jnp.where(moving, a, b) for a, b in zip(new, u))
-        out = dict(status=status, steps=h["steps"] + moving, u=u1)
+        out, moving = (adaptive_advance if layout.adaptive else fixed_advance)(h, params, alive)
+        u1 = out["u"]
         zdir, zext, zlow, zhigh, swing = [], [], [], [], []
         for a in range(K):
             x, d, e, lo, hi, delta = (u1[layout.actuators[a]], h["zdir"][a], h["zext"][a], h["zlow"][a],
@@ -354,6 +469,8 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         xs = tuple(u1[a] for a in layout.actuators)
         v = (velocity(u1[:dim], params),)
         written = {"buf_u": u1, "buf_swing": swing}
+        if layout.adaptive:  # when the row ends, and the step it took (0: none, the row repeats the last)
+            written.update(buf_t=(out["t"],), buf_h=(jnp.where(moving, h["h"], 0.0),))
         for name, pick, rows in (("amin", jnp.minimum, xs), ("amax", jnp.maximum, xs),
                                  ("vmin", jnp.minimum, v), ("vmax", jnp.maximum, v)):
             closed = tuple(pick(run, x) for run, x in zip(h[name], rows))
@@ -366,7 +483,9 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
     def crossings(c, u_start, steps_start):
         """The block's section returns, read from its buffer of states: the first `slots`
         upward crossings of each lane, each located on the cubic Hermite interpolant of
-        its step (the rates at both ends evaluated again, at those steps only), with the
+        its step (the rates at both ends evaluated again, at those steps only; an adaptive
+        lane's step and its end time are in the buffer, and a rejected step's row repeats
+        the state before it, so it crosses nothing and widens no extreme), with the
         extremes of the actuators and the velocity over the interval it closes (as the
         step wrote them at the crossing), the swing count and the winding. Fills the
         slot entries that `add_return` reads."""
@@ -398,14 +517,19 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             u0 = tuple(jnp.where(first, u_start[k], at(us[k], prev)) for k in range(len(us)))
             u1 = tuple(at(us[k], idx) for k in range(len(us)))
             f0, f1 = rates(u0, params), rates(u1, params)
+            if layout.adaptive:  # the crossing's own step, and when it ended
+                step_h = at(c["buf_h"][0], idx)
+                t_end = at(c["buf_t"][0], idx)
+            else:
+                step_h = dt
             a0, a1 = u0[sec] - level, u1[sec] - level
             theta = jnp.clip(a0 / jnp.where(a0 != a1, a0 - a1, 1.0), 0.0, 1.0)
             for _ in range(2):
-                value = _hermite(u0[sec], u1[sec], f0[sec], f1[sec], dt, theta) - level
-                slope = _hermite_slope(u0[sec], u1[sec], f0[sec], f1[sec], dt, theta)
+                value = _hermite(u0[sec], u1[sec], f0[sec], f1[sec], step_h, theta) - level
+                slope = _hermite_slope(u0[sec], u1[sec], f0[sec], f1[sec], step_h, theta)
                 theta = jnp.clip(theta - value / jnp.where(slope == 0, 1.0, slope), 0.0, 1.0)
-            y_cross = [_hermite(u0[k], u1[k], f0[k], f1[k], dt, theta) for k in range(dim)]
-            t_cross = (steps_start + idx + theta) * dt
+            y_cross = [_hermite(u0[k], u1[k], f0[k], f1[k], step_h, theta) for k in range(dim)]
+            t_cross = t_end - (1.0 - theta) * step_h if layout.adaptive else (steps_start + idx + theta) * dt
             slots["slot_y"].append(jnp.stack(y_cross))
             slots["slot_t"].append(t_cross)
             slots["slot_w"].append(y_cross[layout.winding] if layout.winding is not None else t_cross)
@@ -525,7 +649,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         one = jnp.ones((1, 1), jnp.int32)  # "1 return back": the newest
         t_last = newest(c["ring_t"], one, head)  # (1, n)
         t_k = t_last - newest(c["ring_t"], ks + 1, head)  # (L, n) k returns' time
-        periods = jnp.ceil(epoch_steps * dt / jnp.where(t_k > 0, t_k, 1.0))
+        periods = jnp.ceil((epoch_time if layout.adaptive else epoch_steps * dt) / jnp.where(t_k > 0, t_k, 1.0))
         back = (jnp.clip(periods, 2, jnp.maximum(L // ks, 1)) * ks + 1).astype(jnp.int32)  # (L, n)
         last = newest(c["ring_y"], one, head)  # (1, dim, n)
         drift = distance(newest(c["ring_y"], back, head), last)
@@ -536,7 +660,8 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         divisors = jnp.asarray(layout.divides)[k - 1].T  # (L, n): d | k
         reduced = divisors & (c["run_div"] >= k[None])
         k = jnp.where(jnp.any(reduced, axis=0), _first(reduced) + 1, k)
-        old_enough = steps >= min_steps
+        t_lane = c["t"] if layout.adaptive else steps * dt  # the lanes' time
+        old_enough = t_lane >= knobs["min_time"] if layout.adaptive else steps >= min_steps
         # A settled lane first confirms its orbit for one more period with the zig-zag
         # filter's depth set from that period's own ranges (before, it was set from the
         # last epoch's, which a transient can have widened): q is counted then.
@@ -573,11 +698,16 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         k = jnp.where(confirmed, ck, k)
 
         # fixpoint at an epoch's end: every coordinate still within settle_tol over it
-        epoch_end = alive & (steps > 0) & (jnp.mod(steps, epoch_steps) == 0)
+        if layout.adaptive:  # the first block end after each multiple of the epoch
+            epoch_end = alive & (t_lane >= (c["epochs"] + 1) * epoch_time)
+            c["epochs"] = c["epochs"] + epoch_end
+        else:
+            epoch_end = alive & (steps > 0) & (jnp.mod(steps, epoch_steps) == 0)
         extent = jnp.max(c["emax"] - c["emin"], axis=0)
         fixpoint = epoch_end & (extent < tol) & old_enough & ~periodic
 
-        out_of_time = alive & (steps >= max_steps) & ~periodic & ~fixpoint
+        spent = t_lane >= knobs["max_time"] if layout.adaptive else steps >= max_steps
+        out_of_time = alive & spent & ~periodic & ~fixpoint
         stopped = busy & (c["status"] != Status.OK)
         done = periodic | fixpoint | out_of_time | stopped
 
@@ -611,7 +741,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
                               jnp.take_along_axis(c["ep_early"], best[None], axis=0)[0])
         t_then_mean = jnp.where(c["prev_start_t"] < c["ep_start_t"], c["prev_start_t"], c["ep_start_t"])
         start_state = jnp.where(c["prev_start_t"] < c["ep_start_t"], c["prev_start"], c["ep_start"])
-        elapsed = steps * dt - t_then_mean
+        elapsed = t_lane - t_then_mean
         if layout.rolls:
             wvel = model.mean_velocity(start_state.T, y.T, jnp.where(elapsed > 0, elapsed, 1.0), c["params"])
         else:
@@ -624,7 +754,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
             amplitude=jnp.where(periodic, 0.5 * jnp.max(ranges, axis=0),
                                 jnp.where(fixpoint, 0.0, 0.5 * jnp.max(c["prev_range"], axis=0))),
             return_error=jnp.where(fixpoint, 0.0, err), return_error_early=jnp.where(fixpoint, 0.0, err_early),
-            window_velocity=wvel, time=steps * dt, state=jnp.where(periodic[None], last, y), traj=c["traj"],
+            window_velocity=wvel, time=t_lane, state=jnp.where(periodic[None], last, y), traj=c["traj"],
         )
         position = written + _cumsum(done.astype(jnp.int32)) - 1
         target = jnp.where(done, position, out["traj"].shape[0])  # beyond the buffer: dropped
@@ -662,7 +792,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         c["prev_start"] = jnp.where(epoch_end[None], c["ep_start"], c["prev_start"])
         c["prev_start_t"] = jnp.where(epoch_end, c["ep_start_t"], c["prev_start_t"])
         c["ep_start"] = jnp.where(epoch_end[None], y, c["ep_start"])
-        c["ep_start_t"] = jnp.where(epoch_end, steps * dt, c["ep_start_t"])
+        c["ep_start_t"] = jnp.where(epoch_end, t_lane, c["ep_start_t"])
         c["emin"] = jnp.where(epoch_end[None], y, c["emin"])
         c["emax"] = jnp.where(epoch_end[None], y, c["emax"])
 
@@ -682,12 +812,14 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         xs0 = jnp.stack([y0[i] for i in layout.actuators])
         v0 = velocity(tuple(y0), lane_params)
         fresh.update(amin=xs0, amax=xs0, vmin=v0, vmax=v0, zext=xs0, zlow=xs0, zhigh=xs0)
+        if layout.adaptive:
+            fresh["h"] = jnp.full_like(fresh["h"], knobs["first_step"])
         if fixed is not None:
             fresh["level"] = jnp.broadcast_to(jnp.asarray(fixed, dtype=y0.dtype), (y0.shape[1],))
             fresh["level_set"] = jnp.ones((y0.shape[1],), bool)
         # the rings stay: a fresh lane's count is 0, and nothing reads an entry older than it
         fresh = {name: value for name, value in fresh.items() if not name.startswith("ring_")
-                 and name not in _BUFFER}
+                 and name not in layout.buffer}
         c.update(jax.tree_util.tree_map(
             lambda f, o: jnp.where(take.reshape((1,) * (o.ndim - 1) + (-1,)), f, o), fresh,
             {name: c[name] for name in fresh}))
@@ -705,11 +837,16 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         # Only what a step changes travels through the steps' loop: the rings and the
         # per-k counters would be copied at every step.
         n = c["traj"].shape[0]
-        cold = {name: value for name, value in c.items() if name not in _HOT + _HOT_ROWS + _BUFFER}
-        hot = {name: c[name] for name in _HOT + _BUFFER}
+        cold = {name: value for name, value in c.items() if name not in layout.hot + _HOT_ROWS + layout.buffer}
+        hot = {name: c[name] for name in layout.hot + layout.buffer}
         hot.update({name: tuple(c[name].reshape(-1, n)) for name in _HOT_ROWS})
+        if layout.adaptive and s.tableau.fsal:
+            # the rates at the block's first state (renormalised, or a lane's new start): one
+            # evaluation a block, after which each accepted step hands its last stage on
+            hot["k1"] = rates(hot["u"], c["params"])
         hot = jax.lax.fori_loop(0, s.block, lambda i, h: step(i, h, cold), hot)
-        buffers = {name: hot.pop(name) for name in _BUFFER}
+        hot.pop("k1", None)
+        buffers = {name: hot.pop(name) for name in layout.buffer}
         for name in _HOT_ROWS:  # back to the carry's arrays (K = 0: an empty tuple, an empty array)
             hot[name] = jnp.stack(hot[name]).reshape(c[name].shape) if hot[name] else c[name]
         after = crossings({**cold, **hot, **buffers}, c["u"], c["steps"])
