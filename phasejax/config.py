@@ -161,6 +161,8 @@ class Axis(_Strict):
 # a job does not start JAX; tests/test_flow.py checks that the two lists agree
 FIXED_STEP_METHODS = ("rk4", "rk3", "heun", "midpoint", "ralston")
 ADAPTIVE_METHODS = ("tsit5", "dopri5", "dopri8")
+#: the adaptive methods the attractor search runs as its own in-loop embedded pair (phasejax.flow.EMBEDDED_PAIRS)
+SEARCH_PAIRS = ("dopri5",)
 
 
 class SolverConfig(_Strict):
@@ -168,7 +170,8 @@ class SolverConfig(_Strict):
 
     method: Literal["rk4", "rk3", "heun", "midpoint", "ralston", "tsit5", "dopri5", "dopri8"] = Field(
         "rk4", description="rk4 (production), rk3, heun, midpoint, ralston: fixed-step Runge-Kutta; tsit5, dopri5, "
-                           "dopri8: adaptive (diffrax, rtol and atol).")
+                           "dopri8: adaptive (diffrax, rtol and atol); the attractor search takes the fixed-step "
+                           "ones and dopri5 (its own embedded pair, a step per trajectory).")
     dt: Annotated[float, Field(ge=1e-5, le=0.05)] = Field(
         0.01, description="Step of the fixed-step methods, first step of the adaptive ones (s).")
     rtol: Annotated[float, Field(gt=0, lt=1)] = 1e-8
@@ -198,11 +201,12 @@ class MappingConfig(_Strict):
         if self.t_transient + self.window > self.max_time:
             raise ValueError(f"max_time = {self.max_time} must be >= t_transient + window = "
                              f"{self.t_transient + self.window}")
-        if not self.solver.fixed_step:
+        if not (self.solver.fixed_step or self.solver.method in SEARCH_PAIRS):
             raise ValueError(f"solver.method = {self.solver.method!r} is not allowed for the attractor search: it "
-                             f"needs one of the fixed-step methods {', '.join(FIXED_STEP_METHODS)}")
+                             f"needs one of the fixed-step methods {', '.join(FIXED_STEP_METHODS)} or an embedded "
+                             f"pair of its own ({', '.join(SEARCH_PAIRS)})")
         steps = self.max_time / self.solver.dt
-        if steps > 2**31 - 1:  # the streaming search counts a trajectory's steps in a 32-bit integer
+        if self.solver.fixed_step and steps > 2**31 - 1:  # the search counts a trajectory's steps in 32 bits
             raise ValueError(f"max_time = {self.max_time} must be <= {(2**31 - 1) * self.solver.dt:g} "
                              f"at solver.dt = {self.solver.dt} (2^31 steps a trajectory)")
         if self.window < 4 * self.save_dt:

@@ -441,11 +441,12 @@ def test_diffrax_engine_takes_any_solver_and_controller():
 def test_method_names_map_onto_engines_as_job_files_name_them():
     import diffrax
 
-    from phasejax.config import ADAPTIVE_METHODS, FIXED_STEP_METHODS, ConfigError, parse_job
-    from phasejax.flow import DIFFRAX_SOLVERS, RK3, TABLEAUS, ButcherTableau, Diffrax, RungeKutta
+    from phasejax.config import ADAPTIVE_METHODS, FIXED_STEP_METHODS, SEARCH_PAIRS, ConfigError, parse_job
+    from phasejax.flow import DIFFRAX_SOLVERS, EMBEDDED_PAIRS, RK3, TABLEAUS, ButcherTableau, Diffrax, RungeKutta
     from phasejax.sweeps.phase_diagram import mapping_options
 
     assert FIXED_STEP_METHODS == tuple(TABLEAUS) and ADAPTIVE_METHODS == tuple(DIFFRAX_SOLVERS)
+    assert SEARCH_PAIRS == tuple(EMBEDDED_PAIRS) and set(SEARCH_PAIRS) <= set(ADAPTIVE_METHODS)
 
     def engine(solver):
         job = {"kind": "phase_diagram", "name": "j", "model": "barrel1", "grid": {"a": {"values": [1.9]}},
@@ -456,8 +457,9 @@ def test_method_names_map_onto_engines_as_job_files_name_them():
     assert engine({"method": "rk3"}) == RungeKutta(tableau=RK3, dt=0.01)
     assert Solver("dopri8", rtol=1e-9, atol=1e-7) == Diffrax(
         solver=diffrax.Dopri8(), controller=diffrax.PIDController(rtol=1e-9, atol=1e-7), dt=0.01)
-    with pytest.raises(ConfigError, match="fixed-step"):  # the attractor search steps with a tableau
+    with pytest.raises(ConfigError, match="fixed-step.*dopri5"):  # the search: a tableau or its own pair
         engine({"method": "dopri8"})
+    assert engine({"method": "dopri5", "rtol": 1e-6, "atol": 1e-7}) == Solver("dopri5", rtol=1e-6, atol=1e-7)
     with pytest.raises(ParameterError, match="tableau"):
         ButcherTableau("bad", a=((), (0.5,)), b=(0.5, 0.4), c=(0.0, 0.5), order=2)
     with pytest.raises(ParameterError, match="tableau"):

@@ -23,13 +23,24 @@ def provenance(job) -> dict:
 
     config = resolved(job)
     seed = config.get("initial_conditions", {}).get("seed")
-    return {
+    return {**search_engine(job.mapping.solver),
         "phasejax_version": _version("phasejax"), "jax_version": _version("jax"),
         "diffrax_version": _version("diffrax"), "numpy_version": _version("numpy"),
         "python_version": platform.python_version(),
         "config": json.dumps(config, sort_keys=True), "seed": -1 if seed is None else int(seed),
         "job_name": job.name, "model": job.model, **(model_source(job.model) if is_model_spec(job.model) else {}),
     }
+
+
+def search_engine(solver) -> dict:
+    """How the attractor search integrated (a job's `mapping.solver`): `search_engine` the
+    method, and its step (`search_dt`, fixed-step methods) or its step control
+    (`search_rtol`, `search_atol` and the first step `search_first_step`: the embedded
+    pair's, docs/attractors.md, "Adaptive steps")."""
+    if solver.fixed_step:
+        return {"search_engine": solver.method, "search_dt": float(solver.dt)}
+    return {"search_engine": solver.method, "search_rtol": float(solver.rtol), "search_atol": float(solver.atol),
+            "search_first_step": float(solver.dt)}
 
 
 def resume_fingerprint(job) -> dict:
