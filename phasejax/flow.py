@@ -25,6 +25,11 @@ solver is data), with two implementations behind `AbstractEngine`:
   any diffrax solver and step-size controller, a vmapped
   `diffrax.diffeqsolve` with a terminating event.
 
+Beside the tableaus, `EmbeddedPair` (Dormand and Prince's 5(4), `DOPRI5`) adds
+an embedded solution's weights to a tableau, and `embedded_step` one step with
+its error estimate: the attractor search's own step control
+(`attractors/stream.py`, docs/attractors.md, "Adaptive steps").
+
 `Solver(method="rk4" | "rk3" | "heun" | "midpoint" | "ralston" | "tsit5" |
 "dopri5" | "dopri8", dt=…, rtol=…, atol=…)` builds the engine a method name
 stands for (the vocabulary of a job file's `mapping.solver`). `flow_map`, the

@@ -49,6 +49,15 @@ recorded window was used for is kept in each lane's loop carry instead:
   over the k intervals of a period they give q, the amplitude and whether the
   velocity changes sign.
 
+With an adaptive engine (`StreamSettings.engine` naming an embedded pair,
+`flow.EMBEDDED_PAIRS`) each lane steps with the pair at its own step size,
+controlled to the engine's rtol and atol, and carries its own time: a
+rejected step leaves the lane where it was (its row of the block's buffer
+repeats the lane's state, so it makes no crossing and widens no extreme), the
+buffer's rows hold each step's size and end time for the Hermite points, and
+`min_time`, `epoch` and `max_time` are compared with the lanes' times instead
+of step counts. The fixed-step loop is compiled without any of it.
+
 No lane settles before `min_time`. A lane that settles, is stopped (a `Status`
 other than ok) or reaches `max_time` writes a fixed-size record and takes the
 next initial condition of the queue (an index counter; the parameters travel
