@@ -70,6 +70,23 @@ def test_every_trajectory_has_a_status_and_a_step_budget_stops_it(pendulum):
     assert np.all((r.time > 0) & (r.time < 300 * settings.largest_step + 1e-9))
 
 
+@pytest.mark.parametrize("tol, first_step, accepted", [(1e-12, 0.125, False), (1e-2, 0.01, True)])
+def test_a_rejected_step_leaves_the_lane_where_it_was(pendulum, tol, first_step, accepted):
+    """One try each (max_steps = 1): a first step far too long for the tolerance is
+    rejected, and the lane stops at t = 0 in its initial state; a short one at a loose
+    tolerance is accepted and moves it by exactly that step."""
+    model, params, y0 = pendulum
+    engine = Solver("dopri5", rtol=tol, atol=tol, dt=first_step, max_steps=1)
+    r = stream.stream_search(model, params, y0, dataclasses.replace(ADAPTIVE.stream(), engine=engine))
+    assert np.all(r.status == Status.MAX_STEPS)
+    if accepted:
+        np.testing.assert_allclose(r.time, first_step, rtol=1e-15)
+        assert np.all(np.abs(r.state - y0).max(axis=1) > 0)
+    else:
+        np.testing.assert_array_equal(r.time, 0.0)
+        np.testing.assert_array_equal(r.state, y0)
+
+
 def test_each_lane_has_its_own_step(pendulum):
     """The steps the lanes end with: the rest's grows to the largest allowed (its error
     estimate vanishes as it settles), a rotating lane's stays where its error puts it,
