@@ -59,6 +59,19 @@ def test_the_pair_finds_the_attractors_of_the_fixed_step_search(both):
     assert np.all(np.abs(r.time[rest] - fixed.records.time[rest]) <= ADAPTIVE.window / 2 + 2.0)
 
 
+def test_a_trajectory_steps_alone_whatever_lanes_run_beside_it(pendulum, both):
+    """The same initial conditions in reverse order (other lane-mates, other lanes, other
+    refill times): every trajectory's record is the same, to round-off: its steps and
+    their control are its own."""
+    model, params, y0 = pendulum
+    r = both[1].records
+    again = stream.stream_search(model, params, y0[::-1], ADAPTIVE.stream())
+    for field in ("kind", "status", "k_returns", "p", "q"):
+        np.testing.assert_array_equal(getattr(again, field)[::-1], getattr(r, field), err_msg=field)
+    for field in ("period", "time", "amplitude"):
+        np.testing.assert_allclose(getattr(again, field)[::-1], getattr(r, field), rtol=1e-12, err_msg=field)
+
+
 def test_every_trajectory_has_a_status_and_a_step_budget_stops_it(pendulum):
     """At most `max_steps` tries a trajectory: with 300 none settles, each stops as
     max_steps well before max_time, and its record is still written."""
