@@ -136,6 +136,8 @@ def test_configurations_the_search_cannot_run_are_refused_by_name():
         MappingOptions(solver=constant)
     with pytest.raises(ParameterError, match="solver = 'tsit5'.*embedded pairs \\(dopri5\\)"):
         MappingOptions(solver=Solver("tsit5"))
+    with pytest.raises(ParameterError, match="max_step = -0.1"):
+        dataclasses.replace(ADAPTIVE.stream(), max_step=-0.1)
 
 
 def test_provenance_records_the_search_engine():

@@ -80,7 +80,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, check_value
 from ..flow import EMBEDDED_PAIRS, AbstractEngine, RungeKutta, Status, embedded_step, host_devices, rk_step
 from ..models import AbstractModel
 from .detect import VELOCITY_TOL
@@ -129,7 +129,7 @@ class StreamSettings:
     steps), or an adaptive engine whose method names an embedded pair
     (`step_control`): every lane then carries its own step and time, the step
     controlled to the engine's controller rtol and atol, starting at the engine's dt
-    and at most `max_step` (by default 2 s a block, as the fixed path's blocks), at
+    (at most `max_step`: by default 2 s a block, as the fixed path's blocks), at
     most the engine's `max_steps` steps (accepted or not) a trajectory."""
 
     engine: AbstractEngine
@@ -149,6 +149,8 @@ class StreamSettings:
     def __post_init__(self):
         if self.adaptive:
             step_control(self.engine)
+        if self.max_step is not None:
+            check_value("max_step", self.max_step)
 
     @property
     def adaptive(self) -> bool:
@@ -822,7 +824,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         v0 = velocity(tuple(y0), lane_params)
         fresh.update(amin=xs0, amax=xs0, vmin=v0, vmax=v0, zext=xs0, zlow=xs0, zhigh=xs0)
         if layout.adaptive:
-            fresh["h"] = jnp.full_like(fresh["h"], knobs["first_step"])
+            fresh["h"] = jnp.full_like(fresh["h"], jnp.minimum(knobs["first_step"], max_step))
         if fixed is not None:
             fresh["level"] = jnp.broadcast_to(jnp.asarray(fixed, dtype=y0.dtype), (y0.shape[1],))
             fresh["level_set"] = jnp.ones((y0.shape[1],), bool)
