@@ -393,9 +393,9 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
 
     # -- one step of every lane ------------------------------------------------
 
-    def stopped_by(new, params, alive):
-        """The status of the lanes whose step ends at `new`: outside the model's domain, or
-        non-finite (a non-angle coordinate beyond the divergence bound, or NaN)."""
+    def stopped_by(new, params):
+        """(outside the model's domain, non-finite): the lanes a step to `new` stops, the
+        second where a non-angle coordinate is beyond the divergence bound, or NaN."""
         off = model.outside_domain_rows(new, params)
         largest = functools.reduce(jnp.maximum, [jnp.abs(new[k]) for k in unbounded])
         bad = ~(largest <= bound)
@@ -405,7 +405,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         """A step of dt of every live lane: (the hot entries it changes, which lanes moved)."""
         u = h["u"]
         new = rk_step(lambda v: rates(v, params), u, dt, s.engine.tableau, rows=True)
-        off, bad = stopped_by(new, params, alive)
+        off, bad = stopped_by(new, params)
         status = jnp.where(alive & off, jnp.int8(Status.OUTSIDE_DOMAIN),
                            jnp.where(alive & bad, jnp.int8(Status.NON_FINITE), h["status"]))
         moving = alive & (status == Status.OK)
@@ -424,7 +424,7 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
         scaled = [e / (atol + rtol * jnp.maximum(jnp.abs(a), jnp.abs(b))) for e, a, b in zip(error, u, new)]
         norm = jnp.sqrt(functools.reduce(jnp.add, [r * r for r in scaled]) / len(scaled))
         accept = norm <= 1.0
-        off, bad = stopped_by(new, params, alive)
+        off, bad = stopped_by(new, params)
         status = jnp.where(alive & accept & off, jnp.int8(Status.OUTSIDE_DOMAIN),
                            jnp.where(alive & accept & bad, jnp.int8(Status.NON_FINITE), h["status"]))
         moving = alive & accept & (status == Status.OK)
