@@ -42,6 +42,7 @@ def test_phase_diagram_dataset_is_labelled_and_consistent(phase):
     assert ds["a"].attrs["units"] == "1/m" and ds["eps"].attrs["units"] == "m²/s"
     assert json.loads(ds.attrs["config"])["initial_conditions"]["seed"] == 3 and ds.attrs["seed"] == 3
     assert ds.attrs["jax_version"] and ds.attrs["diffrax_version"]
+    assert ds.attrs["search_engine"] == "rk4" and ds.attrs["search_dt"] == 0.01  # the default solver
     names = list(ds["class"].values)
     label = ds["label"].values
     assert label.min() >= 0 and label.max() < len(names)  # every trajectory accounted for
