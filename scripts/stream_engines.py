@@ -12,12 +12,14 @@ returns a period, k, is the same (the section's level is the midpoint of a lane'
 range, which can put two or three returns in one period of a 1:3 orbit, with either
 engine). For the pendulum also the rotation's period against its certified value.
 
-    python scripts/stream_engines.py [--models pendulum,barrel1] [--n 2048] [--repeats 3] [--tols 1e-6,1e-8] [--json]
+    python scripts/stream_engines.py [--models pendulum,barrel1] [--n 2048] [--repeats 3] [--tols 1e-6,1e-8]
+        [--block 32] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import pathlib
 import statistics
@@ -71,7 +73,7 @@ def summary(records) -> dict:
             "mean_time_s": round(float(records.time.mean()), 1)}
 
 
-def measure(name: str, n: int, repeats: int, max_time: float, tols=None) -> dict:
+def measure(name: str, n: int, repeats: int, max_time: float, tols=None, block: int | None = None) -> dict:
     make, fixed_params, dt, window, default_tols = MODELS[name]
     tols = default_tols if tols is None else tols
     model = make()
@@ -81,6 +83,8 @@ def measure(name: str, n: int, repeats: int, max_time: float, tols=None) -> dict
     engines.update({f"dopri5 {tol:g}": Solver("dopri5", rtol=tol, atol=tol, dt=dt) for tol in tols})
     settings = {key: MappingOptions(t_transient=10.0, window=window, max_time=max_time, solver=engine).stream()
                 for key, engine in engines.items()}
+    if block is not None:  # the pair's blocks: `block` steps of at most 2 s / block
+        settings.update({key: dataclasses.replace(s, block=block) for key, s in settings.items() if key != "rk4"})
     records = {key: stream.stream_search(model, params, y0, s) for key, s in settings.items()}  # compiles
     times = {key: [] for key in settings}
     for _ in range(repeats):
@@ -113,10 +117,12 @@ def main():
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--max-time", type=float, default=400.0)
     parser.add_argument("--tols", default=None, help="the pair's rtol = atol, comma-separated (default: per model)")
+    parser.add_argument("--block", type=int, default=None,
+                        help="the pair's steps a block (default: the search's, mapping.ADAPTIVE_BLOCK)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     tols = None if args.tols is None else [float(t) for t in args.tols.split(",")]
-    results = [measure(name, args.n, args.repeats, args.max_time, tols) for name in args.models.split(",")]
+    results = [measure(name, args.n, args.repeats, args.max_time, tols, args.block) for name in args.models.split(",")]
     if args.json:
         print(json.dumps(results, indent=1))
         return
