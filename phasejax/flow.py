@@ -218,6 +218,8 @@ RK3 = ButcherTableau("rk3", a=((), (0.5,), (-1.0, 2.0)), b=(1 / 6, 2 / 3, 1 / 6)
 HEUN = ButcherTableau("heun", a=((), (1.0,)), b=(0.5, 0.5), c=(0.0, 1.0), order=2)
 MIDPOINT = ButcherTableau("midpoint", a=((), (0.5,)), b=(0.0, 1.0), c=(0.0, 0.5), order=2)
 RALSTON = ButcherTableau("ralston", a=((), (2 / 3,)), b=(0.25, 0.75), c=(0.0, 2 / 3), order=2)
+
+
 @dataclasses.dataclass(frozen=True)
 class EmbeddedPair(ButcherTableau):
     """An embedded explicit Runge–Kutta pair: the tableau's `b` advance the
