@@ -10,7 +10,7 @@ import pytest
 from phasejax.attractors import Attractor, GroupingOptions, Kind
 from phasejax.attractors.classify import Outcome
 from phasejax.attractors.detect import Features
-from phasejax.attractors.group import _feature_clusters, symmetry_classes
+from phasejax.attractors.group import _feature_clusters, _keys, symmetry_classes
 from phasejax.models import ParameterError, get_model
 from phasejax.sweeps.classes import AttractorClass, ClassRegistry
 
@@ -95,12 +95,12 @@ def _outcome(kind, v, amplitude=0.5):
 def test_grouping_tolerances_come_from_the_options():
     # quasi-periodic outcomes 4 % apart in <v_b> are one attractor at the default 5 %, two at 3 %
     kinds = np.array([Kind.QUASIPERIODIC, Kind.QUASIPERIODIC], dtype=object)
-    labels, directions = np.array([None, None], dtype=object), np.array([1, 1])
+    keys = _keys(kinds, np.zeros(2, int), np.zeros(2, int), np.array([1, 1]))
     features = np.array([[2.0, 0.0, 0.5], [2.08, 0.0, 0.5]])  # <v_b>, period, amplitude
     rows = np.arange(2)
-    clusters = _feature_clusters(kinds, labels, directions, features, rows, GroupingOptions())
+    clusters = _feature_clusters(kinds, keys, features, rows, GroupingOptions())
     assert [list(c) for c in clusters] == [[0, 1]]
-    clusters = _feature_clusters(kinds, labels, directions, features, rows, GroupingOptions(irregular_tol=0.03))
+    clusters = _feature_clusters(kinds, keys, features, rows, GroupingOptions(irregular_tol=0.03))
     assert [list(c) for c in clusters] == [[0], [1]]
     with pytest.raises(ParameterError):
         GroupingOptions(orbit_tol=0.0)
@@ -119,3 +119,25 @@ def test_irregular_mirror_twins_share_a_class():
     assert classes[2] not in (classes[0], classes[1])  # another kind
     assert classes[3] == classes[5] != classes[4]  # twins; 18 % larger amplitude: not a twin
     assert len(set(classes)) == 4
+
+
+def test_feature_clusters_split_by_key_in_order_of_first_appearance():
+    """Rows group by (kind, p:q, direction) first, then by features; p and q count only for
+    settled kinds (two unsettled rows with different recorded p are one key); clusters come in
+    the order their first row appears, members in row order (the catalogue numbers attractors
+    from it)."""
+    R, F, Q = Kind.ROLLING, Kind.FIXPOINT, Kind.QUASIPERIODIC
+    kinds = np.array([R, F, R, Q, R, Q, R, F], dtype=object)
+    p = np.array([1, 0, 1, 5, -1, 7, 1, 0])
+    q = np.array([3, 0, 3, 2, 3, 9, 1, 0])
+    directions = np.array([1, 0, 1, 1, -1, 1, 1, 0])
+    features = np.array([[2.0, 3.0, 0.4], [0, 0, 0], [2.01, 3.0, 0.4], [1.0, 0, 0.3], [-2.0, 3.0, 0.4],
+                         [1.01, 0, 0.3], [5.0, 1.0, 0.4], [0, 0, 0]])
+    clusters = _feature_clusters(kinds, _keys(kinds, p, q, directions), features, np.arange(8), GroupingOptions())
+    # 1:3 + (rows 0, 2), the rest (1, 7), the torus (3, 5: unsettled, so its p:q is no key),
+    # 1:3 - (4: the other direction), 1:1 + (6)
+    assert [list(c) for c in clusters] == [[0, 2], [1, 7], [3, 5], [4], [6]]
+    # a subset of rows keeps the subset's order
+    clusters = _feature_clusters(kinds, _keys(kinds, p, q, directions), features, np.array([6, 4, 0]),
+                                 GroupingOptions())
+    assert [list(c) for c in clusters] == [[6], [4], [0]]

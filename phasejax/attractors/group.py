@@ -150,23 +150,38 @@ def _same_attractor(model, maps, opts: GroupingOptions, rep: Outcome, rep_images
     return _nearest_image_distance(images, embedded_orbit()) <= opts.orbit_tol + images.spacing
 
 
-def _feature_clusters(kinds, labels, directions, features: np.ndarray, rows: np.ndarray,
+def _keys(kinds, p, q, directions) -> np.ndarray:
+    """One integer row (kind, |p|, q, direction) per trajectory: the key outcomes must share
+    to be one attractor (p and q count for settled kinds only)."""
+    codes = {kind: k for k, kind in enumerate(Kind)}
+    kind = np.fromiter((codes[k] for k in kinds), dtype=np.int64, count=len(kinds))
+    settled = np.fromiter((k.is_settled for k in kinds), dtype=bool, count=len(kinds))
+    return np.stack([kind, np.where(settled, np.abs(p), -1), np.where(settled, q, -1),
+                     np.asarray(directions, dtype=np.int64)], axis=1)
+
+
+def _feature_clusters(kinds, keys: np.ndarray, features: np.ndarray, rows: np.ndarray,
                       opts: GroupingOptions) -> list[np.ndarray]:
-    """Rows with one (kind, label, direction) whose features (⟨v⟩, period, amplitude: the
-    columns of `features`) agree with their cluster's first row to `feature_tol`
-    (`irregular_tol` for quasi-periodic and chaotic rows); kinds that are no attractor
-    form one cluster per key. Vectorised over rows; a loop over clusters."""
+    """Rows with one key (`_keys`: kind, p:q, direction) whose features (⟨v⟩, period,
+    amplitude: the columns of `features`) agree with their cluster's first row to
+    `feature_tol` (`irregular_tol` for quasi-periodic and chaotic rows); kinds that are no
+    attractor form one cluster per key. Keys in order of first appearance, each key's rows
+    in the order of `rows`. Vectorised over rows; a loop over clusters."""
     clusters = []
-    keys: dict[tuple, list[int]] = {}
-    for position, i in enumerate(rows):
-        keys.setdefault((kinds[i], labels[i], directions[i]), []).append(position)
-    for (kind, _, _), positions in keys.items():
-        members = rows[np.asarray(positions)]
+    if not len(rows):
+        return clusters
+    _, first, inverse = np.unique(keys[rows], axis=0, return_index=True, return_inverse=True)
+    by_key = np.argsort(inverse.reshape(-1), kind="stable")
+    bounds = np.cumsum(np.bincount(inverse.reshape(-1)))[:-1]
+    groups = np.split(rows[by_key], bounds)
+    floors = np.array([1.0, 1e-9, 1.0])
+    for g in np.argsort(first, kind="stable"):
+        members = groups[g]
+        kind = kinds[members[0]]
         if not kind.is_attractor:
             clusters.append(members)
             continue
         rel = opts.irregular_tol if kind.is_irregular else opts.feature_tol
-        floors = np.array([1.0, 1e-9, 1.0])
         while members.size:
             lead = features[members[0]]
             f = features[members]
@@ -202,14 +217,12 @@ def group_records(model: AbstractModel, mapped, cells: list[np.ndarray], orbit_s
     periodic trajectories `rows` (all cells' representatives of a round at once)."""
     maps = same_motion_group(model)
     r = mapped.records
-    labels = np.array([None if not k.is_settled else f"{abs(p)}:{q}" for k, p, q in zip(mapped.kinds, r.p, r.q)],
-                      dtype=object)
+    keys = _keys(mapped.kinds, r.p, r.q, mapped.directions)
     features = np.stack([mapped.mean_velocity, r.period, r.amplitude], axis=1)
     pending = []  # (cell, members) clusters whose members still need the orbit test
     done: list[list[np.ndarray]] = [[] for _ in cells]
     for c, rows in enumerate(cells):
-        for members in _feature_clusters(mapped.kinds, labels, mapped.directions, features, np.asarray(rows),
-                                         options):
+        for members in _feature_clusters(mapped.kinds, keys, features, np.asarray(rows), options):
             if mapped.kinds[members[0]].is_settled:
                 pending.append((c, members))
             else:
@@ -235,9 +248,11 @@ def group_records(model: AbstractModel, mapped, cells: list[np.ndarray], orbit_s
                 again.append((c, members[~inside]))
         pending = again
     out = []
+    position = np.zeros(len(r.kind), dtype=np.int64)  # of each trajectory within its cell's rows
     for c, rows in enumerate(cells):
-        position = {int(i): k for k, i in enumerate(rows)}
-        clusters = sorted(done[c], key=lambda m: position[int(m[0])])
+        rows = np.asarray(rows)
+        position[rows] = np.arange(len(rows))
+        clusters = sorted(done[c], key=lambda m: position[m[0]])
         reps = []
         for members in clusters:
             rep = mapped.outcome(int(members[0]))
@@ -246,7 +261,7 @@ def group_records(model: AbstractModel, mapped, cells: list[np.ndarray], orbit_s
             elif rep.kind is Kind.FIXPOINT:
                 rep.features.orbit = rep.features.state[None]
             reps.append(rep)
-        out.append(([np.array([position[int(i)] for i in m], dtype=int) for m in clusters], reps))
+        out.append(([position[m] for m in clusters], reps))
     return out
 
 
