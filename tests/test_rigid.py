@@ -86,6 +86,7 @@ except SystemExit as err:
     ({"friction": 0.0}, "friction"), ({"timestep": -1e-3}, "timestep"), ({"timeconst": 1e-3}, "timeconst"),
     ({"impedance": (0.9, 1.0, 0.001)}, "impedance"), ({"cone": "round"}, "cone"),
     ({"integrator": "leapfrog"}, "integrator"), ({"noslip_iterations": -1}, "noslip_iterations"),
+    ({"rod_mass": -0.1}, "rod_mass"), ({"rod_mass": math.nan}, "rod_mass"), ({"rod_mass": "0.2"}, "rod_mass"),
 ])
 def test_bad_options_are_refused_naming_the_field(change, field):
     from phasejax.rigid import RigidOptions, barrel_mjcf
@@ -169,6 +170,82 @@ def test_the_mujoco_model_has_the_reduced_equations_of_motion(rod_angles):
         rates = np.asarray(model.vector_field(0.0, jnp.asarray(y), params))
         np.testing.assert_allclose(accelerations, [rates[1]] + [rates[3 + 3 * k] for k in range(K)], atol=1e-10)
         np.testing.assert_allclose([data.act_dot[i] for i in smap.threshold], rates[4::3], atol=1e-12)
+
+
+def _rolling_mass_matrix(barrel):
+    """J^T M J at the barrel's current state: MuJoCo's mass matrix restricted to rolling without slip,
+    J the rolling map (φ', x_k') ↦ qvel (X' = −R φ')."""
+    mujoco = _mujoco()
+    data, mj_model, smap = barrel.data, barrel.mj_model, barrel.map
+    nv = mj_model.nv
+    J = np.zeros((nv, 1 + barrel.n_rods))
+    J[smap.x_vel, 0], J[smap.phi_vel, 0] = -barrel.params["R"], 1.0
+    for k, dof in enumerate(smap.ball_vel):
+        J[dof, 1 + k] = 1.0
+    mass = np.zeros((nv, nv))
+    for i in range(nv):
+        unit, column = np.zeros(nv), np.zeros(nv)
+        unit[i] = 1.0
+        mujoco.mj_mulM(mj_model, data, column, unit)
+        mass[:, i] = column
+    return J.T @ mass @ J
+
+
+@pytest.mark.parametrize("rod_angles", [(0.0,), (0.0, math.pi / 2)], ids=["one rod", "two rods"])
+def test_a_rods_mass_adds_its_inertia_about_the_contact_line_by_the_parallel_axis_rule(rod_angles):
+    """A rod of mass m_r (a uniform cylinder of length 2R and radius r = R/100 through the axis) adds,
+    per rod, m_r to the barrel's mass and, rolling, m_r ((2R)²/12 + r²/4) + m_r R² to its inertia about
+    the contact line (the parallel-axis rule: the rod's centre is on the axis, R above the ground);
+    nothing to the balls' rows of the mass matrix."""
+    _mujoco()
+    from phasejax.models import Barrel
+    from phasejax.rigid import RigidBarrel, RigidOptions
+
+    model = Barrel(rod_angles=rod_angles)
+    params = model.default_params()
+    R, K, rod_mass = params.R, len(rod_angles), 0.2
+    y = np.r_[0.7, 1.3, [0.31, -0.4, 0.05] * K]
+    light, heavy = (RigidBarrel(model, params, RigidOptions(rod_mass=m)) for m in (0.0, rod_mass))
+    for barrel in (light, heavy):
+        barrel.set_state(y)
+    difference = _rolling_mass_matrix(heavy) - _rolling_mass_matrix(light)
+    expected = np.zeros_like(difference)
+    expected[0, 0] = K * rod_mass * ((2 * R) ** 2 / 12 + (R / 100) ** 2 / 4 + R**2)
+    np.testing.assert_allclose(difference, expected, atol=1e-12)
+    barrel_id = heavy.mj_model.body("barrel").id
+    assert heavy.mj_model.body_subtreemass[barrel_id] - light.mj_model.body_subtreemass[barrel_id] == (
+        pytest.approx(K * rod_mass, rel=1e-12))
+
+
+def test_massless_rods_are_the_model_without_rod_bodies_and_a_rods_mass_is_a_heavier_barrel():
+    """rod_mass = 0 writes no rod body; rods of a vanishing mass (1e-12 kg, bodies written) follow the same
+    trajectory to round-off; rods of 0.2 kg follow the massless model with M and inertia_factor as
+    `equivalent_params` gives them (0.2 kg added to M, the rod's inertia to I_B), 2 s from a rolling start."""
+    _mujoco()
+    from phasejax.rigid import RigidBarrel, RigidOptions, equivalent_params
+
+    model = get_model("barrel1")
+    params = model.default_params()
+    y0 = [0.0, 4.0, 0.0, 0.0, 0.0]
+    massless = RigidBarrel(model, params, RigidOptions(rod_mass=0.0))
+    assert '<body name="rod1"' not in massless.xml
+    assert '<body name="rod1"' in RigidBarrel(model, params, RigidOptions(rod_mass=1e-12)).xml
+
+    def states(barrel):
+        return barrel.run(y0, 2.0, save_dt=0.01).window
+
+    today = states(massless)
+    np.testing.assert_allclose(states(RigidBarrel(model, params, RigidOptions(rod_mass=1e-12))), today,
+                               rtol=0, atol=1e-9)
+    heavy = RigidOptions(rod_mass=0.2)
+    matched = equivalent_params(model, params, heavy)
+    R = params.R
+    assert matched.M == pytest.approx(params.M + 0.2)
+    assert matched.inertia_factor * matched.M * R**2 == pytest.approx(
+        params.inertia_factor * params.M * R**2 + 0.2 * ((2 * R) ** 2 / 12 + (R / 100) ** 2 / 4))
+    with_rod = states(RigidBarrel(model, params, heavy))
+    np.testing.assert_allclose(with_rod, states(RigidBarrel(model, matched)), rtol=0, atol=1e-8)
+    assert np.max(np.abs(with_rod - today)) > 1e-2  # and the rod's mass does change the motion
 
 
 def test_states_map_both_ways_with_the_sign_conventions_of_the_reduced_model():
@@ -455,6 +532,8 @@ def test_rigid_command_reports_as_simulate_does(capsys):
     (["--model", "fixed_rod", "--y0", "0,0,0"], "--model = 'fixed_rod' is not allowed: model must be a rolling"),
     (["--model", "barrel2", "--y0", "0,4,0,0,0"], "--y0 = '0,4,0,0,0' is not allowed: barrel2 needs 8 numbers"),
     (["--model", "barrel1", "--y0", "0,4,0,0,0", "--friction", "0"], "--friction = 0.0 is not allowed"),
+    (["--model", "barrel1", "--y0", "0,4,0,0,0", "--rod-mass", "-1"], "--rod-mass = -1.0 is not allowed: "
+     "rod_mass must be finite and >= 0"),
     (["--model", "barrel1", "--y0", "0,4,0,0,0", "--timestep", "0.5"], "--timestep = 0.5 is not allowed: "
      "timestep must be <= 0.01 s"),
     (["--model", "barrel1", "--y0", "0,4,0,0,0", "--t1", "-1"], "--t1 = -1.0 is not allowed"),

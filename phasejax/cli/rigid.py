@@ -10,7 +10,7 @@ import click
 
 from ._app import OPTION_OF_FIELD, CliError, app, model_and_params, parse_floats, trajectory_options
 
-OPTION_OF_FIELD.update({"friction": "--friction", "timestep": "--timestep"})
+OPTION_OF_FIELD.update({"friction": "--friction", "timestep": "--timestep", "rod_mass": "--rod-mass"})
 
 #: MuJoCo steps of the one-rod barrel per second of wall time on one core, measured
 #: (docs/rigid.md, "Speed") and rounded down: the estimate behind the refusal of long runs
@@ -34,11 +34,13 @@ def _floats(values) -> list:
               help="Coulomb friction coefficient between barrel and ground.")
 @click.option("--timestep", type=float, default=1e-3, show_default=True,
               help="MuJoCo's step (s), at most 0.01; the contact's time constant is twice it.")
+@click.option("--rod-mass", type=float, default=0.0, show_default=True,
+              help="Mass of each rod (kg), a thin cylinder through the axis; 0: massless, as in the reduced model.")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE",
               help="Any other parameter (repeatable), e.g. --set psi=0.2.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--yes", is_flag=True, help=f"Run even if estimated beyond {MAX_SECONDS // 60} min.")
-def rigid(model, y0, a, eps, t1, window, save_dt, friction, timestep, set_, json_output, yes):
+def rigid(model, y0, a, eps, t1, window, save_dt, friction, timestep, rod_mass, set_, json_output, yes):
     """Integrate one trajectory of the barrel in the 3-D rigid-body engine MuJoCo."""
     from ..rigid import MISSING, mujoco_available
 
@@ -51,7 +53,7 @@ def rigid(model, y0, a, eps, t1, window, save_dt, friction, timestep, set_, json
     state = parse_floats("--y0", y0)
     if len(state) != m.dim:
         raise CliError(f"--y0 = {y0!r} is not allowed: {model} needs {m.dim} numbers ({','.join(m.state_names)})")
-    options = RigidOptions(friction=friction, timestep=timestep).validate()
+    options = RigidOptions(friction=friction, timestep=timestep, rod_mass=rod_mass).validate()
     if math.isfinite(t1) and t1 > 0 and not yes:
         seconds = t1 / timestep / STEPS_PER_SECOND
         if seconds > MAX_SECONDS:

@@ -8,6 +8,8 @@ of phasejax do not. Its names are imported on first use:
   coordinates, `run(y0, t1, window=…)` → `RigidResult` (`engine.py`);
 - `RigidOptions`: contact, integrator and body sizes (`options.py`);
 - `barrel_mjcf(model, params, options)`: the MJCF text (`mjcf.py`);
+  `equivalent_params(model, params, options)`: the reduced model's parameters
+  of the MuJoCo barrel whose rods have mass (`RigidOptions.rod_mass`);
 - `ground_reaction`, `required_friction`: the ground's force on the reduced
   model's barrel, and the friction it needs to roll without slipping
   (`ground.py`; these two need no MuJoCo).
@@ -18,6 +20,7 @@ import importlib as _importlib
 MISSING = "phasejax rigid needs MuJoCo: pip install 'phasejax[rigid]'"
 
 _LAZY = {"RigidBarrel": ".engine", "RigidResult": ".engine", "RigidOptions": ".options", "barrel_mjcf": ".mjcf",
+         "equivalent_params": ".mjcf",
          "ground_reaction": ".ground", "required_friction": ".ground"}
 _NEEDS_MUJOCO = {".engine"}
 

@@ -28,6 +28,15 @@ rods are geoms of the barrel body without mass: massless, as in the reduced
 model. About the other two axes the barrel's inertia (I_B) is never used: the
 joints allow no turn about them.
 
+With `RigidOptions.rod_mass` > 0 each rod is also a body of its own, fixed to
+the barrel (no joint): a uniform solid cylinder of mass m_rod, length 2R and
+the drawn rod's radius r_rod = 0.01 R along the rod, centred on the axis. It
+adds m_rod to the barrel's mass and m_rod (R²/3 + r_rod²/4) to its inertia
+about the axis (`rod_axis_inertia`), and as its centre is on the axis it
+changes nothing else: the barrel with such rods is the reduced model's with
+M and I_B increased by those sums (`equivalent_params`). At 0 no rod body is
+written: the model is the one without the option.
+
 Each ball is a body of mass m on a slide joint `ball{k}` along rod k through
 the axis, x_k its position, with end stops at x_k = ±R (a joint limit as stiff
 as the contact). Two actuators act on it: `drive{k}`, a motor whose control is
@@ -87,6 +96,31 @@ def barrel_axis_inertia(model, params: dict[str, float], options) -> float:
     return inertia
 
 
+#: the radius of the drawn rods, and of the rods' bodies where they have mass, as a fraction of R
+ROD_RADIUS = 0.01
+
+
+def rod_axis_inertia(params: dict[str, float], options) -> float:
+    """One rod's inertia about the barrel's axis: a solid cylinder of mass `rod_mass`, length 2R and radius
+    r_rod = `ROD_RADIUS` R about a diameter through its centre, m_rod ((2R)²/12 + r_rod²/4)."""
+    R = params["R"]
+    return options.rod_mass * ((2 * R) ** 2 / 12 + (ROD_RADIUS * R) ** 2 / 4)
+
+
+def equivalent_params(model, params, options):
+    """The reduced model's parameters that describe the MuJoCo barrel with `options.rod_mass`: M + K m_rod
+    and inertia_factor = (I_B + K I_rod) / ((M + K m_rod) R²) (the rods' centres are on the axis, so they
+    only add mass and inertia to the barrel). `params` itself where `rod_mass` is 0; array fields stay arrays
+    (a batch of reduced barrels)."""
+    if options.rod_mass == 0:
+        return params
+    K = len(rod_angles(model))
+    M, R = np.asarray(params.M, dtype=float), np.asarray(params.R, dtype=float)
+    mass = M + K * options.rod_mass
+    inertia = np.asarray(params.inertia_factor, dtype=float) * M * R**2 + K * rod_axis_inertia({"R": R}, options)
+    return params.replace(M=mass, inertia_factor=inertia / (mass * R**2))
+
+
 def resting_depth(options, g: float) -> float:
     """How deep MuJoCo's soft contact lets a body at rest sink into the ground (m).
 
@@ -124,11 +158,18 @@ def barrel_mjcf(model, params, options) -> str:
     stiff = f'solref="{_vec(options.contact_timeconst, options.dampratio)}" solimp="{_vec(*options.impedance)}"'
     mu = options.friction
 
-    balls, rods, actuators = [], [], []
+    balls, rods, rod_bodies, actuators = [], [], [], []
     for k, alpha in enumerate(angles, start=1):
         c, s = math.cos(alpha), math.sin(alpha)
         rods.append(f'      <geom name="rod{k}" type="capsule" fromto="{_vec(-R * c, 0, -R * s, R * c, 0, R * s)}" '
-                    f'size="{_num(0.01 * R)}" rgba="0.3 0.3 0.3 1"/>')
+                    f'size="{_num(ROD_RADIUS * R)}" rgba="0.3 0.3 0.3 1"/>')
+        if options.rod_mass > 0:  # its body's z axis along the rod: about z the cylinder's m r²/2
+            along = options.rod_mass * (ROD_RADIUS * R) ** 2 / 2
+            across = rod_axis_inertia(p, options)
+            rod_bodies.append(f'      <body name="rod{k}" zaxis="{_vec(c, 0, s)}">\n'
+                              f'        <inertial pos="0 0 0" mass="{_num(options.rod_mass)}" '
+                              f'diaginertia="{_vec(across, across, along)}"/>\n'
+                              f'      </body>')
         balls.append(
             f'      <body name="ball{k}">\n'
             f'        <joint name="ball{k}" type="slide" axis="{_vec(c, 0, s)}" limited="true" '
@@ -158,7 +199,7 @@ def barrel_mjcf(model, params, options) -> str:
       <geom name="shell" type="cylinder" size="{_vec(R, options.barrel_length / 2)}" zaxis="0 1 0"
             rgba="0.6 0.7 0.9 0.4"/>
 {chr(10).join(rods)}
-{chr(10).join(balls)}
+{chr(10).join(balls + rod_bodies)}
     </body>
   </worldbody>
   <contact>

@@ -24,6 +24,11 @@ rolls without slipping as the reduced model assumes (docs/rigid.md, "Contact"):
   (2/5) m r² is taken out of the barrel's, so the total is exact) and the
   cylinder's length along its axis (contact and drawing only: the barrel's
   inertia is set explicitly).
+- `rod_mass` (kg, each rod): the reduced model's rods are massless, and so are
+  the MuJoCo model's at the default 0. Above 0 each rod is a thin uniform
+  cylinder of that mass through the axis, fixed to the barrel (`mjcf.py`): a
+  departure from the reduced model, which `mjcf.equivalent_params` says how to
+  match.
 """
 
 from __future__ import annotations
@@ -53,6 +58,7 @@ class RigidOptions:
     noslip_iterations: int = 0
     ball_radius: float = 0.05
     barrel_length: float = 0.4
+    rod_mass: float = 0.0
 
     def replace(self, **changes) -> "RigidOptions":
         unknown = sorted(set(changes) - {f.name for f in dataclasses.fields(self)})
@@ -80,6 +86,10 @@ class RigidOptions:
                 continue
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ParameterError(name, value, "finite and > 0")
+        if isinstance(self.rod_mass, bool) or not (isinstance(self.rod_mass, (int, float))
+                                                   and math.isfinite(self.rod_mass) and self.rod_mass >= 0):
+            raise ParameterError("rod_mass", self.rod_mass, "finite and >= 0 (kg, each rod; 0: massless rods, "
+                                 "as in the reduced model)")
         if self.timestep > MAX_TIMESTEP:
             raise ParameterError("timestep", self.timestep, f"<= {MAX_TIMESTEP:g} s (the reduced model's own RK4 step; "
                                  "the contact's time constant follows it, and the actuator's period is 0.44 s)")
