@@ -27,8 +27,9 @@ whether it stayed on its mode.
 Writes docs/figures/rigid_crosscheck.json (``--out DIR`` elsewhere). Run from
 the repository's root: ``python scripts/rigid_crosscheck.py`` (the time it
 took is in the JSON, with the machine's load average). ``--part slow``,
-``switch``, ``two_rod``, ``kicks``, ``kicks_eps1.5``, ``small``, ``hop`` run the paper's other
-claims instead (scripts/rigid_crosscheck_more.py), each into
+``switch``, ``two_rod``, ``kicks``, ``kicks_eps1.5``, ``kicks_eps1.263``,
+``small``, ``hop``, ``rod_mass`` run the paper's other claims, and the rods
+with mass, instead (scripts/rigid_crosscheck_more.py), each into
 docs/figures/rigid_crosscheck_<part>.json.
 """
 
@@ -152,7 +153,8 @@ def ground_scan(model, states: dict) -> dict:
     return out
 
 
-PARTS = ("modes", "slow", "switch", "two_rod", "kicks", "kicks_eps1.5", "small", "hop")
+PARTS = ("modes", "slow", "switch", "two_rod", "kicks", "kicks_eps1.5", "kicks_eps1.263", "small", "hop",
+         "rod_mass")
 
 
 if __name__ == "__main__":
@@ -161,7 +163,8 @@ if __name__ == "__main__":
     parser.add_argument("--part", choices=PARTS, default="modes",
                         help="modes: rigid_crosscheck.json; the others rigid_crosscheck_<part>.json "
                              "(scripts/rigid_crosscheck_more.py)")
-    parser.add_argument("--kicks", type=int, default=48, help="kicked starts of --part kicks")
+    parser.add_argument("--kicks", type=int, default=48,
+                        help="kicked starts of --part kicks, kicks_eps1.5, kicks_eps1.263")
     args = parser.parse_args()
     if args.part == "modes":
         crosscheck(args.out)

@@ -27,6 +27,9 @@ load average:
   over each half of them).
 - ``kicks_eps1.5``: the same at ε = 1.5 (the paper's 1:5), from the 1:1 and
   the 0:1 there (`KICK_FROM`).
+- ``kicks_eps1.263``: the same at ε = 1.263 (the paper's 1:6), from the 1:1
+  and the 0:1, run with ``--kicks 24``; only the first `FOLLOW_AT_1263` ends
+  that are none of the reduced model's cycles are followed for 300 s.
 - ``small``: the small-basin families of docs/paper.md rows 3 and 14, from
   their catalogue states (`SMALL_MODES`): the two-rod 1:2 at (1.9, 0.5), the
   one-rod 3:9 at the six n_r = 3–4 cells that hold it and the one-rod 1:2 at
@@ -35,6 +38,12 @@ load average:
   from the reduced orbit at each ε of `HOP_EPS` (300 s of the reduced ODE from
   the 1:1 state of ε = 0.25), 60 s in MuJoCo with the default contact, with
   MuJoCo's default (softer) contact, and at μ = 1.
+- ``rod_mass``: the one-rod barrel with rods of mass (`ROD_MASSES`, a thin
+  cylinder through the axis, `RigidOptions.rod_mass`): the 1:1 and 1:3 of
+  (1.9, 0.25) from their massless cycle states, 300 s, and the hop grid's
+  1:1 (`HOP_EPS`, 60 s), each beside the reduced ODE of the same barrel
+  (`equivalent_params`: M and I_B with the rods' mass and inertia) and the
+  massless one. ⟨v_b⟩ over the last whole revolutions within the window.
 """
 
 from __future__ import annotations
@@ -50,7 +59,7 @@ from rigid_crosscheck import _mean_over_periods
 
 from phasejax import flow
 from phasejax.models import get_model
-from phasejax.rigid import RigidBarrel, RigidOptions, required_friction
+from phasejax.rigid import RigidBarrel, RigidOptions, equivalent_params, required_friction
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLVER = flow.Solver(method="tsit5", rtol=1e-8, atol=1e-8)
@@ -63,9 +72,17 @@ KICK_EPS, KICK_SIZES, KICK_T1, KICK_WINDOW = 0.61, (0.5, 1.5, 3.0), 100.0, 50.0
 #: number is the ε of that mode's state in docs/figures/modes.json; the 0:1's state is the catalogue's at (1.9, 0.5)
 ZERO_ONE_STATE = (0.7853981633974481, 0.0, 0.0028355909693850425, 3.6429271009143807, -0.10011789330359372,
                0.0028355909693845703, 3.6429271009143815, -0.1001178933035937)
-KICK_FROM = {0.61: (("1:1", 1.0), ("1:3", 0.5)), 1.5: (("1:1", 1.0), ("0:1", ZERO_ONE_STATE))}
+KICK_FROM = {0.61: (("1:1", 1.0), ("1:3", 0.5)), 1.5: (("1:1", 1.0), ("0:1", ZERO_ONE_STATE)),
+             1.263: (("1:1", 1.0), ("0:1", ZERO_ONE_STATE))}
+#: part kicks_eps1.263 follows only this many of its ends that are none of the reduced model's cycles for T1
+FOLLOW_AT_1263 = 4
 HOP_EPS = (0.25, 0.2625, 0.275, 0.2875, 0.3, 0.3125, 0.325, 0.35)
 HOP_T1 = 60.0
+#: each rod's mass in part rod_mass (kg): 5 % and 20 % of the barrel's M = 1 kg
+ROD_MASSES = (0.05, 0.2)
+#: the friction needed and the smallest normal force of part rod_mass: over the last GROUND_SPAN s of the reduced
+#: run (longer than the 1:3's period, 3.18 s)
+GROUND_SPAN = 4.0
 #: (model, a, eps, label, period, ⟨v_b⟩, state) from `phasejax attractors --model MODEL --a A --eps EPS --json`
 #: (256 starts, seed 0, certified stable)
 SMALL_MODES = (
@@ -237,7 +254,7 @@ def classify(row, reference):
     return f"other (winding per revolution {ratio:.2f})" if ratio is not None else "other (less than half a turn)"
 
 
-def part_kicks(n_kicks, eps=KICK_EPS):
+def part_kicks(n_kicks, eps=KICK_EPS, max_follow=None):
     model = get_model("barrel2")
     params = model.default_params().replace(a=1.9, eps=eps)
     rng = np.random.default_rng(0)
@@ -264,7 +281,9 @@ def part_kicks(n_kicks, eps=KICK_EPS):
         mj, _ = mujoco_row(model, params, start, KICK_T1, KICK_WINDOW)
         mj.pop("final_state")
         red["outcome"], mj["outcome"] = classify(red, references), classify(mj, references)
-        if mj["outcome"].startswith("other"):  # none of the reduced model's cycles: followed for T1, over WINDOW
+        followed = sum("long" in r["mujoco"] for r in rows)
+        if mj["outcome"].startswith("other") and (max_follow is None or followed < max_follow):
+            # none of the reduced model's cycles: followed for T1, over WINDOW
             long_row, long_run = mujoco_row(model, params, start, T1, WINDOW)
             long_row.pop("final_state")
             if long_row["status"] == "ok":  # ⟨v_b⟩ over each half of the window: equal where the motion is steady
@@ -280,7 +299,7 @@ def part_kicks(n_kicks, eps=KICK_EPS):
               f"(v {mj.get('mean_velocity')}, winding/rev {mj.get('winding_per_revolution')}, air "
               f"{mj['airborne_time']:.1f} s)", flush=True)
     return {"eps": eps, "kick_sizes": list(KICK_SIZES), "t1": KICK_T1, "window": KICK_WINDOW,
-            "reference_velocities": references, "rows": rows}
+            "max_follow": max_follow, "reference_velocities": references, "rows": rows}
 
 
 def part_hop():
@@ -306,11 +325,77 @@ def part_hop():
     return {"t1": HOP_T1, "window": HOP_T1 / 2, "settle_reduced": T1, "rows": rows}
 
 
+def mean_over_revolutions(t, window, R):
+    """R 2π n / (time of the last n whole revolutions) within the window (n >= 1), else R Δφ / Δt: for a cycle
+    of one revolution per period, its ⟨v_b⟩ whatever the period."""
+    phi = window[:, 0] * np.sign(window[-1, 0] - window[0, 0])
+    n = math.floor((phi[-1] - phi[0]) / (2 * math.pi))
+    if n < 1:
+        return float(R * (window[-1, 0] - window[0, 0]) / (t[-1] - t[0]))
+    target = phi[-1] - 2 * math.pi * n
+    i = int(np.searchsorted(phi, target))  # phi rises over whole revolutions; interpolate the crossing
+    i = min(max(i, 1), len(phi) - 1)
+    t_start = t[i - 1] + (target - phi[i - 1]) / (phi[i] - phi[i - 1]) * (t[i] - t[i - 1])
+    return float(np.sign(window[-1, 0] - window[0, 0]) * R * 2 * math.pi * n / (t[-1] - t_start))
+
+
+def _rod_row(model, params, y0, t1, window, rod_mass):
+    """MuJoCo with `rod_mass` beside the reduced ODE of the same barrel (`equivalent_params`)."""
+    options = RigidOptions(rod_mass=rod_mass)
+    matched = equivalent_params(model, params, options)
+    mj, run = mujoco_row(model, params, y0, t1, window, options=options)
+    mj.pop("final_state")
+    result = flow.integrate(model, matched, np.asarray(y0, float), t1, window=window, save_dt=1e-3, solver=SOLVER)
+    reduced = {"status": flow.Status(int(result.status)).label}
+    R = float(params.R)
+    if mj["status"] == "ok":
+        mj["mean_velocity_revolutions"] = mean_over_revolutions(run.window_t, run.window, R)
+    if reduced["status"] == "ok":
+        t, states = np.asarray(result.window_t), np.asarray(result.window)
+        reduced.update(_summary(t, states, R, None), mean_velocity_revolutions=mean_over_revolutions(t, states, R))
+        need, lowest = required_friction(model, matched, states[t >= t[-1] - GROUND_SPAN])
+        reduced.update(required_friction=None if math.isinf(need) else need, min_normal_force=lowest)
+    return {"rod_mass": rod_mass, "M": float(matched.M), "inertia_factor": float(matched.inertia_factor),
+            "mujoco": mj, "reduced": reduced}
+
+
+def part_rod_mass():
+    model = get_model("barrel1")
+    params = model.default_params().replace(a=1.9, eps=0.25)
+    cycles = []
+    for label in ("1:1", "1:3"):
+        mode = _mode("barrel1", 0.25, label)
+        row = {"label": label, "state": mode["state"], "cycle_mean_velocity": mode["mean_velocity"],
+               "runs": [_rod_row(model, params, mode["state"], T1, WINDOW, m) for m in (0.0,) + ROD_MASSES]}
+        cycles.append(row)
+        print(f"{label}: " + "; ".join(
+            f"rod {r['rod_mass']:g} kg: mujoco {r['mujoco'].get('mean_velocity_revolutions')} (air "
+            f"{r['mujoco']['airborne_time']:.2f} s, slip {r['mujoco']['slip_max']:.1e}), reduced "
+            f"{r['reduced'].get('mean_velocity_revolutions')}" for r in row["runs"]), flush=True)
+    state = np.asarray(_mode("barrel1", 0.25, "1:1")["state"])
+    hop = []
+    for rod_mass in ROD_MASSES:
+        matched = equivalent_params(model, model.default_params().replace(a=1.9, eps=np.asarray(HOP_EPS)),
+                                    RigidOptions(rod_mass=rod_mass))
+        onto = np.asarray(flow.integrate(model, matched, state, T1, solver=SOLVER).final_state)
+        for eps, y0 in zip(HOP_EPS, onto):
+            row = {"eps": eps, "y0": y0.tolist(),
+                   **_rod_row(model, model.default_params().replace(a=1.9, eps=eps), y0, HOP_T1, HOP_T1 / 2,
+                              rod_mass)}
+            hop.append(row)
+            print(f"hop rod {rod_mass:g} eps {eps:g}: needs mu {row['reduced'].get('required_friction')}, "
+                  f"min N {row['reduced'].get('min_normal_force')}; mujoco air "
+                  f"{row['mujoco']['airborne_time']:.2f} s slip {row['mujoco']['slip_max']:.1e}", flush=True)
+    return {"a": 1.9, "rod_masses": list(ROD_MASSES), "t1": T1, "window": WINDOW, "hop_t1": HOP_T1,
+            "hop_window": HOP_T1 / 2, "settle_reduced": T1, "cycles": cycles, "hop": hop}
+
+
 def run_part(part, out: Path, n_kicks=48):
     start = time.perf_counter()
     result = {"slow": part_slow, "switch": part_switch, "two_rod": part_two_rod, "small": part_small,
-              "hop": part_hop, "kicks": lambda: part_kicks(n_kicks),
-              "kicks_eps1.5": lambda: part_kicks(n_kicks, 1.5)}[part]()
+              "hop": part_hop, "rod_mass": part_rod_mass, "kicks": lambda: part_kicks(n_kicks),
+              "kicks_eps1.5": lambda: part_kicks(n_kicks, 1.5),
+              "kicks_eps1.263": lambda: part_kicks(n_kicks, 1.263, FOLLOW_AT_1263)}[part]()
     result.update(part=part, persist_tolerance=PERSIST_TOLERANCE, elapsed=time.perf_counter() - start,
                   load_average_at_end=list(os.getloadavg()))
     out.mkdir(parents=True, exist_ok=True)
