@@ -227,6 +227,9 @@ class Records:
 
 _RECORD_FLOATS = ("period", "amplitude", "return_error", "return_error_early", "window_velocity", "time")
 _RECORD_INTS = ("kind", "status", "k_returns", "p", "q", "v_changes_sign")
+#: the integer fields' types in `Records` (the loop writes int32): a million records are 15 MB
+#: of them instead of 48 MB at int64
+_RECORD_INT_TYPES = {"kind": np.int8, "status": np.int8, "v_changes_sign": bool}
 
 
 def _wrap(delta):
@@ -931,8 +934,8 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
     chunk = min(settings.queue_chunk, max(MIN_LANES, 1 << max(0, (per_device - 1).bit_length())))
     knobs = settings.knobs()
     layout = _Layout(model, settings)
-    result = {name: np.zeros(n, np.int64 if name in _RECORD_INTS else dtype)
-              for name in _RECORD_INTS + _RECORD_FLOATS}
+    result = {name: np.zeros(n, _RECORD_INT_TYPES.get(name, np.int32)) for name in _RECORD_INTS}
+    result.update({name: np.zeros(n, dtype) for name in _RECORD_FLOATS})
     result["state"] = np.zeros((n, model.dim), dtype)
     seen = np.zeros(n, dtype=bool)
 
@@ -1005,9 +1008,4 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
         run = _compiled(model, settings._shape(lanes), n_dev)
     if not seen.all():
         raise RuntimeError(f"stream_search: {int((~seen).sum())} of {n} initial conditions got no record")
-    return Records(kind=result["kind"].astype(np.int8), status=result["status"].astype(np.int8),
-                   k_returns=result["k_returns"], p=result["p"], q=result["q"],
-                   v_changes_sign=result["v_changes_sign"].astype(bool), period=result["period"],
-                   amplitude=result["amplitude"], return_error=result["return_error"],
-                   return_error_early=result["return_error_early"], window_velocity=result["window_velocity"],
-                   time=result["time"], state=result["state"])
+    return Records(**result)
