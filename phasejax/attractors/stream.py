@@ -908,6 +908,18 @@ def _compiled(model: AbstractModel, settings: StreamSettings, n_devices: int):
     return jax.jit(run, donate_argnums=(0, 5))
 
 
+def _on_devices(tree, n_devices: int):
+    """`tree` (leaves with the lanes last) laid out over the host devices as the sharded loop
+    returns its carry. The loop is called with the carry it returned and, after a refill or
+    a shrink, with one built in numpy: jit compiles those two input layouts apart, so every
+    call is given the loop's own."""
+    if n_devices == 1:
+        return tree
+    mesh = jax.sharding.Mesh(np.array(host_devices()[:n_devices]), ("batch",))
+    return jax.tree_util.tree_map(lambda leaf: jax.device_put(leaf, jax.sharding.NamedSharding(
+        mesh, jax.sharding.PartitionSpec(*([None] * (np.ndim(leaf) - 1)), "batch"))), tree)
+
+
 def _stacked(per_device: list, axis=-1):
     return jax.tree_util.tree_map(lambda *leaves: np.concatenate(leaves, axis=axis), *per_device)
 
@@ -943,6 +955,11 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
         one = jax.device_get(_fresh_lanes(layout, lanes_per_device, flat, dtype))
         return _stacked([one] * n_dev)
 
+    def placed_carry(lanes_per_device, fill=None):
+        """A carry of idle lanes (`fill(tree)` changes it in numpy first) on the loop's devices."""
+        carry = fresh_carry(lanes_per_device)
+        return _on_devices(carry if fill is None else fill(carry), n_dev)
+
     def buffer(lanes_per_device):
         one = jax.device_get(_records_buffer(layout, chunk + lanes_per_device, dtype))
         return _stacked([one] * n_dev)
@@ -972,7 +989,7 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
         return (np.concatenate(qy, axis=1), _stacked(qp), np.concatenate(qi), np.asarray(nq, np.int32)), stop
 
     run = _compiled(model, settings._shape(lanes), n_dev)
-    carry = fresh_carry(lanes)
+    carry = placed_carry(lanes)
     start = 0
     empty = None
     while start < n:
@@ -997,14 +1014,12 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
         lanes = max(MIN_LANES, lanes // 4)
         # the busy lanes spread over the devices, the rest idle
         position = (np.arange(busy.size) % n_dev) * lanes + np.arange(busy.size) // n_dev
-        small = fresh_carry(lanes)
-
         def place(f, old):
             f = np.array(f)
             f[..., position] = old[..., busy]
             return f
 
-        carry = jax.tree_util.tree_map(place, small, carry)
+        carry = placed_carry(lanes, lambda small, old=carry: jax.tree_util.tree_map(place, small, old))
         run = _compiled(model, settings._shape(lanes), n_dev)
     if not seen.all():
         raise RuntimeError(f"stream_search: {int((~seen).sum())} of {n} initial conditions got no record")
