@@ -44,3 +44,14 @@ def barrel2():
 @pytest.fixture(scope="session")
 def fixed_rod():
     return get_model("fixed_rod")
+
+
+@pytest.fixture(scope="session")
+def barrel1_catalogue(barrel1):
+    """The certified catalogue of the one-rod barrel at its defaults (a = 1.9, ε = 0.25) from
+    64 starts of the default box (seed 0): the 1:1 and 1:3 rolling modes, each with its mirror
+    twin, and the 0:1 cycle (checked by tests/test_certify.py). Shared, as it is read only:
+    certification, cycles and kicks all start from it."""
+    from phasejax.attractors import catalogue
+
+    return catalogue(barrel1, barrel1.default_params(), n_ic=64, seed=0)

@@ -16,7 +16,7 @@ from toy_models import SADDLE_NODE_TILT, HopfParams, SubcriticalHopf, TiltedWell
 
 SHORT = MappingOptions(t_transient=20.0, window=40.0, max_time=300.0, lyapunov_time=100.0)
 TILTS = [0.0, 0.1, 0.2, 0.3, 0.36, 0.4, 0.5]  # the saddle-node 0.3849 between 0.36 and 0.4
-N_IC = 128
+N_IC = 120  # with the seeds under 128 trajectories a value: the search keeps to one device (one compiled loop)
 
 
 def middle_root(tilt: float) -> float:
@@ -56,7 +56,7 @@ def test_two_tracks_the_left_one_ends_at_the_saddle_node(sweep):
 
 def test_left_basin_counts_the_starts_left_of_the_saddle(sweep):
     """The same sample at every value: the left rest's count is the number of starts with
-    x0 < x_m, exactly (a start within round-off of the saddle is not among 128)."""
+    x0 < x_m, exactly (a start within round-off of the saddle is not among 120)."""
     model, result = sweep
     left, right = _left_right(result)
     x0 = sample_box(model, default_box(model, TiltedWellParams()), N_IC, 3)[:, 0]

@@ -101,9 +101,9 @@ def test_two_entries_of_one_orbit_are_merged_and_a_multiple_period_reduced():
 
 
 @pytest.fixture(scope="module")
-def barrel_certified(barrel1):
+def barrel_certified(barrel1, barrel1_catalogue):
     p = barrel1.default_params()
-    return p, catalogue(barrel1, p, n_ic=64, seed=0), catalogue(barrel1, p, n_ic=64, seed=0, certify=False)
+    return p, barrel1_catalogue, catalogue(barrel1, p, n_ic=64, seed=0, certify=False)
 
 
 def test_barrel_cycles_certified_stable_and_match_dopri8_shooting(barrel1, barrel_certified):

@@ -63,11 +63,6 @@ def test_driven_pendulum_rotation_matches_long_integration():
     assert fl.nontrivial[0].real == pytest.approx(math.exp(-p.damping * orbit.period), rel=1e-7)
 
 
-@pytest.fixture(scope="module")
-def barrel_catalogue(barrel1):
-    return catalogue(barrel1, barrel1.default_params(), n_ic=128, seed=0)
-
-
 def test_monodromy_from_the_shooting_jacobian_is_the_integrated_one():
     """The continuation takes M from the diagonal blocks of DF; `monodromy` integrates the
     variational equations segment by segment: the same M, and the exact multiplier."""
@@ -118,15 +113,15 @@ def test_with_value_replaces_one_field_as_tree_at_does():
 
 
 @pytest.fixture(scope="module")
-def rolling11(barrel1, barrel_catalogue):
-    return seed_orbit(barrel1, barrel1.default_params(), "1:1", cat=barrel_catalogue)
+def rolling11(barrel1, barrel1_catalogue):
+    return seed_orbit(barrel1, barrel1.default_params(), "1:1", cat=barrel1_catalogue)
 
 
-def test_barrel_cycles_agree_with_the_catalogue(barrel1, barrel_catalogue, rolling11):
+def test_barrel_cycles_agree_with_the_catalogue(barrel1, barrel1_catalogue, rolling11):
     p = barrel1.default_params()
-    for mode, orbit in (("1:1", rolling11), ("1:3", seed_orbit(barrel1, p, "1:3", cat=barrel_catalogue)),
-                        ("0:1", seed_orbit(barrel1, p, "0:1", cat=barrel_catalogue))):
-        entry = find_entry(barrel_catalogue, mode)
+    for mode, orbit in (("1:1", rolling11), ("1:3", seed_orbit(barrel1, p, "1:3", cat=barrel1_catalogue)),
+                        ("0:1", seed_orbit(barrel1, p, "0:1", cat=barrel1_catalogue))):
+        entry = find_entry(barrel1_catalogue, mode)
         assert orbit.converged and orbit.winding == entry.p
         assert orbit.period == pytest.approx(entry.period, rel=1e-4)
         assert orbit.mean_velocity(barrel1) == pytest.approx(entry.mean_velocity, rel=1e-4)

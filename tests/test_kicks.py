@@ -120,9 +120,8 @@ def test_hopf_from_the_cycle_the_smallest_kick_is_the_nearest_ray_into_the_unsta
 
 
 @pytest.fixture(scope="module")
-def barrel_on_mode(barrel1):
-    params = barrel1.default_params().replace(a=1.9, eps=0.25)
-    cat = catalogue(barrel1, params, n_ic=64)
+def barrel_on_mode(barrel1, barrel1_catalogue):
+    params, cat = barrel1.default_params(), barrel1_catalogue  # a = 1.9, eps = 0.25
     result = minimal_kicks(barrel1, params, cat, mode="0:1",
                            options=KickOptions(coords=("dphi", "x"), n_dir=4, n_phase=2, n_radii=5, bisections=6))
     return params, result

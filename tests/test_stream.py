@@ -51,20 +51,23 @@ def test_a_decaying_rocking_is_a_cycle_not_back_and_forth(barrel1):
 
 
 def test_refilled_lanes_give_the_records_of_one_lane_each(barrel1):
-    """300 trajectories through 64 lanes (each lane runs several, one after the other) and
-    through one lane each: the same records. A trajectory enters a lane at a block boundary,
-    so it meets the same steps and the same bookkeeping wherever it runs."""
+    """120 trajectories through 64 lanes (56 of them enter a lane another one left) and the
+    same trajectories 60 at a time, one lane each: the same records. A trajectory enters a
+    lane at a block boundary, so it meets the same steps and the same bookkeeping wherever
+    it runs. (Under 128 trajectories the search keeps to one device, and with queue chunks
+    of 64 all three searches run one compiled loop.)"""
     p = barrel1.default_params()
-    y0 = sample_box(barrel1, default_box(barrel1, p), 300, 5)
-    settings = dataclasses.replace(JOB_OPTIONS.stream(), max_time=300.0)
-    few = stream.stream_search(barrel1, p, y0, dataclasses.replace(settings, lanes=64))
-    many = stream.stream_search(barrel1, p, y0, dataclasses.replace(settings, lanes=1024))
+    y0 = sample_box(barrel1, default_box(barrel1, p), 120, 5)
+    settings = dataclasses.replace(JOB_OPTIONS.stream(), max_time=300.0, lanes=64, queue_chunk=64)
+    few = stream.stream_search(barrel1, p, y0, settings)
+    halves = [stream.stream_search(barrel1, p, y0[i:i + 60], settings) for i in (0, 60)]
+    many = lambda field: np.concatenate([getattr(h, field) for h in halves])
     assert set(few.status) >= {Status.OK, Status.OFF_ROD}
     for field in ("kind", "status", "k_returns", "p", "q", "v_changes_sign"):
-        np.testing.assert_array_equal(getattr(few, field), getattr(many, field), err_msg=field)
+        np.testing.assert_array_equal(getattr(few, field), many(field), err_msg=field)
     for field in ("period", "amplitude", "time", "window_velocity"):
-        np.testing.assert_allclose(getattr(few, field), getattr(many, field), rtol=1e-9, atol=1e-12, err_msg=field)
-    np.testing.assert_allclose(few.state, many.state, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(getattr(few, field), many(field), rtol=1e-9, atol=1e-12, err_msg=field)
+    np.testing.assert_allclose(few.state, many("state"), rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.slow  # two batch sizes, each through the loop
