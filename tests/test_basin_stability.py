@@ -176,7 +176,7 @@ def run_cli(capsys, *args):
 
 
 CLI = ("continue-attractors", "--model", "toy_models:TiltedWell", "--param", "tilt", "--from", "0.3", "--to", "0.4",
-       "--steps", "2", "--n-ic", "16", "--max-time", "300")
+       "--steps", "2", "--n-ic", "100", "--max-time", "300")  # with the seeds, the batch shape of `sweep`
 
 
 def test_cli_json_and_plot(capsys, tmp_path):

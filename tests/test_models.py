@@ -21,8 +21,9 @@ def test_closed_form_matches_lagrangian(name):
     rng = np.random.default_rng(2)
     params = BarrelParams(a=rng.uniform(0.5, 3, 64), eps=rng.uniform(0, 1.5, 64), psi=rng.uniform(0, 1, 64),
                           M=rng.uniform(0.5, 2, 64), inertia_factor=rng.uniform(0, 1, 64)).broadcast((64,))
-    closed = jax.vmap(lambda y, p: model.vector_field(0.0, y, p))(ys, params)
-    derived = jax.vmap(lambda y, p: model.lagrangian_vector_field(0.0, y, p))(ys, params)
+    # jitted: one program each, not one dispatch (and compilation) per operation of the derivation
+    closed = jax.jit(jax.vmap(lambda y, p: model.vector_field(0.0, y, p)))(ys, params)
+    derived = jax.jit(jax.vmap(lambda y, p: model.lagrangian_vector_field(0.0, y, p)))(ys, params)
     np.testing.assert_allclose(closed, derived, rtol=1e-12, atol=1e-11)
 
 
@@ -30,8 +31,8 @@ def test_other_rod_angles_match_lagrangian():
     model = Barrel(rod_angles=(0.0, 1.0, 2.5))
     ys = jnp.asarray(random_states(model, 16, seed=3))
     p = model.default_params()
-    closed = jax.vmap(lambda y: model.vector_field(0.0, y, p))(ys)
-    derived = jax.vmap(lambda y: model.lagrangian_vector_field(0.0, y, p))(ys)
+    closed = jax.jit(jax.vmap(lambda y: model.vector_field(0.0, y, p)))(ys)
+    derived = jax.jit(jax.vmap(lambda y: model.lagrangian_vector_field(0.0, y, p)))(ys)
     np.testing.assert_allclose(closed, derived, rtol=1e-12, atol=1e-11)
 
 
