@@ -161,6 +161,7 @@ def borders_job(tmp_path_factory):
     return ds, summary, directory, job
 
 
+@pytest.mark.slow  # a phase-diagram job with its borders end to end: the barrel's branches and fold curves continued
 def test_job_stores_draws_and_compares_borders(borders_job):
     from phasejax.plotting.sweeps import plot_dataset
 

@@ -24,7 +24,9 @@ from phasejax.sweeps.store import TileStore
 JOB = {"kind": "phase_diagram", "name": "tiny", "model": "barrel1",
        "grid": {"a": {"linspace": [1.5, 2.3, 6]}, "eps": {"logspace": [0.05, 0.8, 6]}},
        "initial_conditions": {"count": 2, "seed": 1, "seed_from_neighbours": 2},
-       "mapping": {"t_transient": 20, "window": 10, "max_time": 40, "solver": {"dt": 0.05}},
+       # RK4 at 0.02 s: the step of the other small jobs (tests/test_borders.py, the tour notebook),
+       # whose compiled search loop this job then shares
+       "mapping": {"t_transient": 20, "window": 10, "max_time": 40, "solver": {"dt": 0.02}},
        "hopf_line": False, "certify": False, "output": {"figures": False}}
 
 

@@ -24,9 +24,10 @@ def test_there_are_notebooks_and_they_are_stored_without_outputs():
 
 
 @pytest.mark.timeout(600)
-# the paper's figures notebook runs every figure's pipeline end to end: the slow tier
-@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.stem == "02_paper_figures" else p
-                                  for p in NOTEBOOKS], ids=[p.stem for p in NOTEBOOKS])
+# each notebook runs its pipelines end to end in a fresh kernel (the tour: from the models to a
+# phase-diagram job, each step of which the fast tier's unit tests check on its own): the slow tier
+@pytest.mark.slow
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs(path, tmp_path, monkeypatch):
     monkeypatch.setenv("PHASEJAX_NOTEBOOK_OUT", str(tmp_path))
     monkeypatch.delenv("PHASEJAX_FULL", raising=False)
