@@ -24,9 +24,8 @@ def test_there_are_notebooks_and_they_are_stored_without_outputs():
 
 
 @pytest.mark.timeout(600)
-# each notebook runs its pipelines end to end in a fresh kernel (the tour: from the models to a
-# phase-diagram job, each step of which the fast tier's unit tests check on its own): the slow tier
-@pytest.mark.slow
+# each notebook runs its pipelines end to end in a fresh kernel, in the README's test command:
+# a notebook that breaks fails it
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs(path, tmp_path, monkeypatch):
     monkeypatch.setenv("PHASEJAX_NOTEBOOK_OUT", str(tmp_path))
