@@ -3,7 +3,7 @@
     python scripts/phase_diagram_scaling.py > scaling.json
 
 Runs fig2_phase_diagram.yaml's settings (a in [1, 2.6], eps in [0.01, 1.5]
-log-spaced, 8 seeds per cell, RK4 at 0.02 s, 150 s + 50 s rounds up to 800 s)
+log-spaced, 8 seeds per cell, RK4 at 0.02 s, the streaming search up to 800 s a trajectory)
 at three grid sizes with 64 initial conditions per cell and at three numbers of
 initial conditions on an 8 x 8 grid, after a warm-up job that compiles the
 engine's padded shapes. Every attractor is certified, as in the job; the Hopf
