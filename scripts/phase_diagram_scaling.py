@@ -5,8 +5,8 @@
 Runs fig2_phase_diagram.yaml's settings (a in [1, 2.6], eps in [0.01, 1.5]
 log-spaced, 8 seeds per cell, RK4 at 0.02 s, the streaming search up to 800 s a trajectory)
 at three grid sizes with 64 initial conditions per cell and at three numbers of
-initial conditions on an 8 x 8 grid, after a warm-up job that compiles the
-engine's padded shapes. Every attractor is certified, as in the job; the Hopf
+initial conditions on an 8 x 8 grid, each timed on its second run (the first
+compiles its shapes). Every attractor is certified, as in the job; the Hopf
 line and the borders are left out: neither grows with cells or initial
 conditions (the borders' cost is per branch: docs/performance.md).
 """
@@ -34,6 +34,9 @@ def job(side: int, n_ic: int, name: str):
 
 
 def timed(side: int, n_ic: int) -> dict:
+    """The second of two runs of the job: the first pays the compiles of its shapes."""
+    with tempfile.TemporaryDirectory() as directory:
+        run_job(job(side, n_ic, f"warm{side}_n{n_ic}"), directory, log=lambda _: None)
     with tempfile.TemporaryDirectory() as directory:
         start = time.perf_counter()
         _, summary = run_job(job(side, n_ic, f"s{side}_n{n_ic}"), directory, log=lambda _: None)
@@ -44,7 +47,6 @@ def timed(side: int, n_ic: int) -> dict:
 
 
 def main():
-    timed(6, 64)  # warm-up: compiles
     out = {"cells": [timed(side, 64) for side in (4, 8, 16)],
            "initial_conditions": [timed(8, n) for n in (16, 64, 256)]}
     per_cell = out["cells"][-1]["ms_per_cell"]
