@@ -184,16 +184,15 @@ def _scaled_step(h, scale):
     return scale * h
 
 
-def rk_step(f, y, h, tableau: ButcherTableau, rows: bool, k1=None):
-    """One explicit Runge–Kutta step of `tableau` from y, unrolled over its static
-    coefficients; `f` gives the rates at a state. `rows`: the state is a tuple
-    of (n,) rows (the batched kernel's structure of arrays), else one array.
-    `k1`: f(y), where the caller has it already (the streaming search carries it)."""
+def _stages(f, y, h, a, rows: bool, k1=None) -> list:
+    """The stages k_i = f(y + h Σ_j a_ij k_j) for the rows `a` of a Butcher tableau,
+    unrolled over its static coefficients (zeros skipped, ones not multiplied); `rows`:
+    y is a tuple of (n,) rows, else one array; `k1`: f(y) where the caller has it."""
     def axpy(y, c, k):  # y + c·k on the state's layout
         return tuple(yi + c * ki for yi, ki in zip(y, k)) if rows else y + c * k
 
     ks = []
-    for row in tableau.a:
+    for row in a:
         if not ks and k1 is not None:
             ks.append(k1)
             continue
@@ -202,6 +201,15 @@ def rk_step(f, y, h, tableau: ButcherTableau, rows: bool, k1=None):
             if a_ij != 0:
                 point = axpy(point, h if a_ij == 1.0 else a_ij * h, k)
         ks.append(f(point))
+    return ks
+
+
+def rk_step(f, y, h, tableau: ButcherTableau, rows: bool, k1=None):
+    """One explicit Runge–Kutta step of `tableau` from y, unrolled over its static
+    coefficients; `f` gives the rates at a state. `rows`: the state is a tuple
+    of (n,) rows (the batched kernel's structure of arrays), else one array.
+    `k1`: f(y), where the caller has it already (the streaming search carries it)."""
+    ks = _stages(f, y, h, tableau.a, rows, k1)
     if not rows:
         scale, total = _weighted_sum(tableau.b, ks)
         return y + _scaled_step(h, scale) * total
@@ -252,14 +260,8 @@ def embedded_step(f, y, h, pair: EmbeddedPair, k1=None):
     (or one). Returns (y_{n+1}, the error estimate e = y_{n+1} − ŷ_{n+1} as rows,
     f(y_{n+1}) where the pair is FSAL, else None). `k1`: f(y), where the caller
     has it (an FSAL pair's previous step made it)."""
-    ks = [f(y) if k1 is None else k1]
-    rows = pair.a[:-1] if pair.fsal else pair.a
-    for row in rows[1:]:
-        point = y
-        for a_ij, k in zip(row, ks):
-            if a_ij != 0:
-                point = tuple(yr + (a_ij * h) * kr for yr, kr in zip(point, k))
-        ks.append(f(point))
+    # an FSAL pair's last stage is f at the new state, evaluated below once the state is known
+    ks = _stages(f, y, h, pair.a[:-1] if pair.fsal else pair.a, True, k1)
 
     def combination(weights, r):  # Σ_i w_i k_i[r] over the nonzero weights
         terms = [w * k[r] for w, k in zip(weights, ks) if w != 0]
