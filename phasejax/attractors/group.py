@@ -155,7 +155,7 @@ def _keys(kinds, p, q, directions) -> np.ndarray:
     to be one attractor (p and q count for settled kinds only)."""
     codes = {kind: k for k, kind in enumerate(Kind)}
     kind = np.fromiter((codes[k] for k in kinds), dtype=np.int64, count=len(kinds))
-    settled = np.fromiter((k.is_settled for k in kinds), dtype=bool, count=len(kinds))
+    settled = np.array([k.is_settled for k in Kind], dtype=bool)[kind]
     return np.stack([kind, np.where(settled, np.abs(p), -1), np.where(settled, q, -1),
                      np.asarray(directions, dtype=np.int64)], axis=1)
 

@@ -877,6 +877,17 @@ MIN_LANES = 64  # below this, idle lanes cost less than compiling a smaller loop
 GENERATIONS = 8  # trajectories a lane runs one after the other, at least (where the batch allows)
 
 
+def _mesh(n_devices: int):
+    """The host devices the sharded loop splits its lanes over."""
+    return jax.sharding.Mesh(np.array(host_devices()[:n_devices]), ("batch",))
+
+
+def _lanes_last(tree):
+    """Each leaf's partition: its last axis (the lanes) split over the mesh's devices."""
+    return jax.tree_util.tree_map(lambda leaf: jax.sharding.PartitionSpec(*([None] * (np.ndim(leaf) - 1)), "batch"),
+                                  tree)
+
+
 @functools.lru_cache(maxsize=16)
 def _compiled(model: AbstractModel, settings: StreamSettings, n_devices: int):
     layout = _Layout(model, settings)
@@ -887,11 +898,7 @@ def _compiled(model: AbstractModel, settings: StreamSettings, n_devices: int):
             return c, o, w[None], t[None]
         return jax.jit(one, donate_argnums=(0, 5))
 
-    mesh = jax.sharding.Mesh(np.array(host_devices()[:n_devices]), ("batch",))
-
-    def last_axis(tree):
-        return jax.tree_util.tree_map(
-            lambda leaf: jax.sharding.PartitionSpec(*([None] * (leaf.ndim - 1)), "batch"), tree)
+    mesh = _mesh(n_devices)
 
     def run(carry, qy, qp, qi, nq, out, stop, knobs):
         def local(carry, qy, qp, qi, nq, out, stop, knobs):
@@ -899,10 +906,10 @@ def _compiled(model: AbstractModel, settings: StreamSettings, n_devices: int):
             return c, o, w[None], t[None]
 
         batch, scalar = jax.sharding.PartitionSpec("batch"), jax.sharding.PartitionSpec()
-        specs = (last_axis(carry), last_axis(qy), last_axis(qp), batch, batch, last_axis(out), scalar,
+        specs = (_lanes_last(carry), _lanes_last(qy), _lanes_last(qp), batch, batch, _lanes_last(out), scalar,
                  jax.tree_util.tree_map(lambda _: scalar, knobs))
         mapped = jax.shard_map(local, mesh=mesh, in_specs=specs,
-                               out_specs=(last_axis(carry), last_axis(out), batch, batch), check_vma=False)
+                               out_specs=(_lanes_last(carry), _lanes_last(out), batch, batch), check_vma=False)
         return mapped(carry, qy, qp, qi, nq, out, stop, knobs)
 
     return jax.jit(run, donate_argnums=(0, 5))
@@ -915,9 +922,9 @@ def _on_devices(tree, n_devices: int):
     call is given the loop's own."""
     if n_devices == 1:
         return tree
-    mesh = jax.sharding.Mesh(np.array(host_devices()[:n_devices]), ("batch",))
-    return jax.tree_util.tree_map(lambda leaf: jax.device_put(leaf, jax.sharding.NamedSharding(
-        mesh, jax.sharding.PartitionSpec(*([None] * (np.ndim(leaf) - 1)), "batch"))), tree)
+    mesh = _mesh(n_devices)
+    return jax.tree_util.tree_map(lambda leaf, spec: jax.device_put(leaf, jax.sharding.NamedSharding(mesh, spec)),
+                                  tree, _lanes_last(tree))
 
 
 def _stacked(per_device: list, axis=-1):
@@ -955,11 +962,6 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
         one = jax.device_get(_fresh_lanes(layout, lanes_per_device, flat, dtype))
         return _stacked([one] * n_dev)
 
-    def placed_carry(lanes_per_device, fill=None):
-        """A carry of idle lanes (`fill(tree)` changes it in numpy first) on the loop's devices."""
-        carry = fresh_carry(lanes_per_device)
-        return _on_devices(carry if fill is None else fill(carry), n_dev)
-
     def buffer(lanes_per_device):
         one = jax.device_get(_records_buffer(layout, chunk + lanes_per_device, dtype))
         return _stacked([one] * n_dev)
@@ -989,7 +991,7 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
         return (np.concatenate(qy, axis=1), _stacked(qp), np.concatenate(qi), np.asarray(nq, np.int32)), stop
 
     run = _compiled(model, settings._shape(lanes), n_dev)
-    carry = placed_carry(lanes)
+    carry = _on_devices(fresh_carry(lanes), n_dev)
     start = 0
     empty = None
     while start < n:
@@ -1014,12 +1016,14 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
         lanes = max(MIN_LANES, lanes // 4)
         # the busy lanes spread over the devices, the rest idle
         position = (np.arange(busy.size) % n_dev) * lanes + np.arange(busy.size) // n_dev
+        small = fresh_carry(lanes)
+
         def place(f, old):
             f = np.array(f)
             f[..., position] = old[..., busy]
             return f
 
-        carry = placed_carry(lanes, lambda small, old=carry: jax.tree_util.tree_map(place, small, old))
+        carry = _on_devices(jax.tree_util.tree_map(place, small, carry), n_dev)
         run = _compiled(model, settings._shape(lanes), n_dev)
     if not seen.all():
         raise RuntimeError(f"stream_search: {int((~seen).sum())} of {n} initial conditions got no record")
