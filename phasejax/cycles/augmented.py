@@ -37,7 +37,7 @@ from jax.custom_derivatives import SymbolicZero
 from .._exported import filter_jit
 from ..flow import flow_map
 from .floquet import monodromy_from_jacobian
-from .shooting import return_residual
+from .shooting import orbit_states, return_residual
 
 #: a corrector iterate Z with |Z_i − Z_pred,i| > TRUST_RADIUS · (1 + |Z_pred,i|) for some i is
 #: diverging: it is not integrated (`_within_trust`)
@@ -304,12 +304,34 @@ def jacobian(kind: CurveType, model, opts, fields, Z, args):
     return jax.jacfwd(lambda Z: kind.residual(model, opts, fields, Z, args))(Z)
 
 
-@filter_jit
-def info(kind: CurveType, model, opts, fields, Z, args):
-    """At a point: the monodromy M, det F_u, V, G and W of the bordered system, and A."""
+def _info(kind: CurveType, model, opts, fields, Z, args):
+    if not kind.borders:  # a type without borders: the fold system's matrices give M and det F_u
+        u, lam, _ = kind.split(Z, args.T_fixed)
+        kind, Z = CURVE_CLASSES["fold"], jnp.concatenate([u, lam])
+        args = args._replace(B=jnp.zeros((u.size, 1)), C=jnp.zeros((u.size, 1)))
     F, Fu, M, A = _matrices(kind, model, opts, fields, Z, args)
     V, G, W = _bordered(A, args.B, args.C)
     return M, jnp.linalg.det(Fu), V, G, W, A
+
+
+@filter_jit
+def info(kind: CurveType, model, opts, fields, Z, args):
+    """At a point: the monodromy M, det F_u, V, G and W of the bordered system, and A."""
+    return _info(kind, model, opts, fields, Z, args)
+
+
+@filter_jit
+def evaluate(kind: CurveType, model, opts, fields, n_samples: int, Z, args):
+    """What the tracer needs at a corrected point, in one compiled call: the Jacobian DH(Z)
+    (for the tangent), `info`'s matrices (the test functions and the next borders), and
+    whether any of `n_samples` states over the orbit's period leaves the model's domain.
+    Each is the same computation as `jacobian`, `info` and `shooting.orbit_samples_outside`;
+    together they are dispatched once and share their inputs."""
+    J = jax.jacfwd(lambda Z: kind.residual(model, opts, fields, Z, args))(Z)
+    u, lam, _ = kind.split(Z, args.T_fixed)
+    p = args.params.with_value(fields[0], lam[0]).with_value(fields[1], lam[1])
+    samples = orbit_states(model, opts, n_samples, u[:model.dim], u[-1], p)
+    return J, _info(kind, model, opts, fields, Z, args), jnp.any(model.outside_domain(samples.T, p))
 
 
 def _within_trust(H, Z, Z_pred):
