@@ -11,11 +11,10 @@ from phasejax.config import parse_job
 from phasejax.sweeps import run_job
 from phasejax.sweeps.borders import (
     StableSegment,
-    _label_from_map,
-    _stability_passed_on,
     predict_n_r,
     reversing_side,
     segment_intervals,
+    stability_passed_on,
 )
 
 
@@ -72,12 +71,12 @@ def test_a_branch_point_between_two_stable_runs_bounds_nothing():
     curves = [bp, fold, far]
     one = StableSegment("1:3", 2.0, (0.15, 0.26), (1, 0), (14, 279))
     two = StableSegment("1:3", 2.0, (0.26, 1.5), (0, None), (281, 300))
-    out = _stability_passed_on([(one, 1, 0), (two, 0, None)], curves, 0)
+    out = stability_passed_on([(one, 1, 0), (two, 0, None)], curves, 0)
     assert [s.ends for s in out] == [(None, None), (None, None)]
-    kept = _stability_passed_on([(one, 1, 2), (two, 2, None)], curves, 0)
+    kept = stability_passed_on([(one, 1, 2), (two, 2, None)], curves, 0)
     assert [s.ends for s in kept] == [one.ends, two.ends]
     apart = dataclasses.replace(two, points=(290, 300))
-    assert [s.ends for s in _stability_passed_on([(one, 1, 0), (apart, 0, None)], curves, 0)] == [one.ends, two.ends]
+    assert [s.ends for s in stability_passed_on([(one, 1, 0), (apart, 0, None)], curves, 0)] == [one.ends, two.ends]
 
 
 def _reversal(eps, a, origin, rolling_side, label="1:1"):
@@ -114,17 +113,18 @@ def test_a_reversal_curve_cuts_the_region_where_the_cycle_stops_rolling():
 
 def _map(eps, entries):
     """A one-row certified map: `entries` {column: (class name, period)}, each a stable entry."""
-    import xarray as xr
+    from phasejax.sweeps.borders import CertifiedMap
+    from phasejax.sweeps.classes import AttractorClass
 
     names = sorted({name for name, _ in entries.values()})
     cls = np.full((1, eps.size, 1), -1, dtype=np.int32)
     period = np.full((1, eps.size, 1), np.nan)
     for j, (name, T) in entries.items():
         cls[0, j, 0], period[0, j, 0] = names.index(name), T
-    return xr.Dataset({"attractor_class": (("a", "eps", "slot"), cls),
-                       "attractor_period": (("a", "eps", "slot"), period),
-                       "attractor_certified": (("a", "eps", "slot"), np.ones_like(cls, dtype=np.int8))},
-                      coords={"a": [1.9], "eps": eps, "class": names})
+    return CertifiedMap(rows="a", cols="eps", row_values=[1.9], col_values=eps, attractor_class=cls,
+                        stable=np.ones_like(cls, dtype=bool), direction=np.ones_like(cls),
+                        fraction=np.ones(cls.shape), period=period, state=np.zeros(cls.shape + (2,)),
+                        classes=[AttractorClass.parse(name) for name in names])
 
 
 def test_a_segment_takes_the_label_of_the_map_cycle_with_its_interpolated_period():
@@ -132,17 +132,19 @@ def test_a_segment_takes_the_label_of_the_map_cycle_with_its_interpolated_period
     and 0.3 of periods 2 and 4, the cell at ε = 0.2 holds period 3 (either point's period is
     33 % off); a cell whose entry has another period is passed over, and with no match the
     segment keeps the start's label with a suffix."""
+    from phasejax.sweeps.borders import label_from_map
+
     eps = np.array([0.1, 0.15, 0.2, 0.25, 0.3])
     branch = types.SimpleNamespace(points=[types.SimpleNamespace(value=v, period=T)
                                            for v, T in ((0.05, 1.5), (0.1, 2.0), (0.3, 4.0), (0.35, 4.5))])
     seg = StableSegment("1:1", 1.9, (0.1, 0.3), (None, None), (1, 2))
-    ds = _map(eps, {2: ("rolling 1:3", 3.0)})
-    assert _label_from_map(seg, branch, ds, "eps", 0, 0).label == "1:3"
+    cmap = _map(eps, {2: ("rolling 1:3", 3.0)})
+    assert label_from_map(seg, branch, cmap, 0, 0).label == "1:3"
     # the middle cell holds another cycle; the next cell out (ε = 0.25, period 3.5) is the branch's
-    ds = _map(eps, {2: ("rolling 1:1", 9.0), 3: ("rolling 1:3", 3.5)})
-    assert _label_from_map(seg, branch, ds, "eps", 0, 0).label == "1:3"
-    ds = _map(eps, {2: ("rolling 1:3", 2.0)})  # the nearest point's period, not the branch's here
-    assert _label_from_map(seg, branch, ds, "eps", 0, 4).label == "1:1/4"
+    cmap = _map(eps, {2: ("rolling 1:1", 9.0), 3: ("rolling 1:3", 3.5)})
+    assert label_from_map(seg, branch, cmap, 0, 0).label == "1:3"
+    cmap = _map(eps, {2: ("rolling 1:3", 2.0)})  # the nearest point's period, not the branch's here
+    assert label_from_map(seg, branch, cmap, 0, 4).label == "1:1/4"
 
 
 @pytest.fixture(scope="module")
