@@ -87,6 +87,8 @@ except SystemExit as err:
     ({"impedance": (0.9, 1.0, 0.001)}, "impedance"), ({"cone": "round"}, "cone"),
     ({"integrator": "leapfrog"}, "integrator"), ({"noslip_iterations": -1}, "noslip_iterations"),
     ({"rod_mass": -0.1}, "rod_mass"), ({"rod_mass": math.nan}, "rod_mass"), ({"rod_mass": "0.2"}, "rod_mass"),
+    ({"solid_balls": "yes"}, "solid_balls"), ({"solid_balls": True, "ball_radius": 0.25}, "ball_radius"),
+    ({"solid_balls": True, "ball_radius": 1.0}, "ball_radius"),
 ])
 def test_bad_options_are_refused_naming_the_field(change, field):
     from phasejax.rigid import RigidOptions, barrel_mjcf
@@ -246,6 +248,60 @@ def test_massless_rods_are_the_model_without_rod_bodies_and_a_rods_mass_is_a_hea
     with_rod = states(RigidBarrel(model, params, heavy))
     np.testing.assert_allclose(with_rod, states(RigidBarrel(model, matched)), rtol=0, atol=1e-8)
     assert np.max(np.abs(with_rod - today)) > 1e-2  # and the rod's mass does change the motion
+
+
+@pytest.mark.parametrize("rod_angles", [(0.0,), (0.0, math.pi / 2)], ids=["one rod", "two rods"])
+def test_a_solid_ball_adds_its_spheres_inertia_about_the_axis_and_stops_where_the_sphere_meets_the_wall(
+        rod_angles):
+    """A solid ball of radius r slides on its rod and turns with the barrel: against point balls it adds, per
+    ball, its sphere's (2/5) m r² to the φ row of the rolling mass matrix (the spin it shares with the barrel)
+    and nothing to the balls' rows; its joint stops at ±(R − r)."""
+    _mujoco()
+    from phasejax.models import Barrel
+    from phasejax.rigid import RigidBarrel, RigidOptions
+
+    model = Barrel(rod_angles=rod_angles)
+    params = model.default_params()
+    R, K, m, r = params.R, len(rod_angles), params.m, 0.1
+    y = np.r_[0.7, 1.3, [0.31, -0.4, 0.05] * K]
+    point, solid = (RigidBarrel(model, params, options)
+                    for options in (RigidOptions(), RigidOptions(ball_radius=r, solid_balls=True)))
+    for barrel in (point, solid):
+        barrel.set_state(y)
+    difference = _rolling_mass_matrix(solid) - _rolling_mass_matrix(point)
+    expected = np.zeros_like(difference)
+    expected[0, 0] = K * 0.4 * m * r**2
+    np.testing.assert_allclose(difference, expected, atol=1e-12)
+    for k in range(1, K + 1):
+        np.testing.assert_allclose(solid.mj_model.joint(f"ball{k}").range, [-(R - r), R - r], rtol=1e-15)
+        np.testing.assert_allclose(point.mj_model.joint(f"ball{k}").range, [-R, R], rtol=1e-15)
+
+
+def test_solid_balls_are_the_reduced_barrel_with_their_spin_inertia_added():
+    """Solid balls of radius 0.1 m follow, 2 s from a rolling start, the point-ball MuJoCo model with
+    `equivalent_params` (M unchanged, I_B + (2/5) m r²), and not the point-ball barrel itself."""
+    _mujoco()
+    from phasejax.rigid import RigidBarrel, RigidOptions, equivalent_params
+
+    model = get_model("barrel1")
+    params = model.default_params()
+    y0 = [0.0, 4.0, 0.0, 0.0, 0.0]
+    solid = RigidOptions(ball_radius=0.1, solid_balls=True)
+    matched = equivalent_params(model, params, solid)
+    R = params.R
+    assert matched.M == params.M
+    assert matched.inertia_factor * matched.M * R**2 == pytest.approx(
+        params.inertia_factor * params.M * R**2 + 0.4 * params.m * 0.1**2, rel=1e-14)
+    assert equivalent_params(model, params, RigidOptions(ball_radius=0.1)) is params  # drawn only: point balls
+
+    def run(barrel):
+        result = barrel.run(y0, 2.0, save_dt=0.01)
+        assert result.end_stop_time == 0
+        return result.window
+
+    with_extent = run(RigidBarrel(model, params, solid))
+    np.testing.assert_allclose(with_extent, run(RigidBarrel(model, matched)), rtol=0, atol=1e-8)
+    assert np.max(np.abs(with_extent - run(RigidBarrel(model, params)))) > 1e-3  # the extent changes the motion
 
 
 def test_states_map_both_ways_with_the_sign_conventions_of_the_reduced_model():
@@ -534,6 +590,10 @@ def test_rigid_command_reports_as_simulate_does(capsys):
     (["--model", "barrel1", "--y0", "0,4,0,0,0", "--friction", "0"], "--friction = 0.0 is not allowed"),
     (["--model", "barrel1", "--y0", "0,4,0,0,0", "--rod-mass", "-1"], "--rod-mass = -1.0 is not allowed: "
      "rod_mass must be finite and >= 0"),
+    (["--model", "barrel1", "--y0", "0,4,0,0,0", "--ball-radius", "-0.1"], "--ball-radius = -0.1 is not "
+     "allowed: it must be finite and >= 0"),
+    (["--model", "barrel1", "--y0", "0,4,0,0,0", "--ball-radius", "0.3"], "--ball-radius = 0.3 is not allowed: "
+     "ball_radius must be <= barrel_length / 2 = 0.2 m for solid balls"),
     (["--model", "barrel1", "--y0", "0,4,0,0,0", "--timestep", "0.5"], "--timestep = 0.5 is not allowed: "
      "timestep must be <= 0.01 s"),
     (["--model", "barrel1", "--y0", "0,4,0,0,0", "--t1", "-1"], "--t1 = -1.0 is not allowed"),

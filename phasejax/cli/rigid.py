@@ -10,7 +10,8 @@ import click
 
 from ._app import OPTION_OF_FIELD, CliError, app, model_and_params, parse_floats, trajectory_options
 
-OPTION_OF_FIELD.update({"friction": "--friction", "timestep": "--timestep", "rod_mass": "--rod-mass"})
+OPTION_OF_FIELD.update({"friction": "--friction", "timestep": "--timestep", "rod_mass": "--rod-mass",
+                        "ball_radius": "--ball-radius"})
 
 #: MuJoCo steps of the one-rod barrel per second of wall time on one core, measured
 #: (docs/rigid.md, "Speed") and rounded down: the estimate behind the refusal of long runs
@@ -36,11 +37,15 @@ def _floats(values) -> list:
               help="MuJoCo's step (s), at most 0.01; the contact's time constant is twice it.")
 @click.option("--rod-mass", type=float, default=0.0, show_default=True,
               help="Mass of each rod (kg), a thin cylinder through the axis; 0: massless, as in the reduced model.")
+@click.option("--ball-radius", type=float, default=0.0, show_default=True,
+              help="Radius of each ball (m), a solid sphere sliding on its rod without spinning relative to it, "
+                   "its centre stopping at R minus the radius; 0: point balls, as in the reduced model.")
 @click.option("--set", "set_", multiple=True, metavar="NAME=VALUE",
               help="Any other parameter (repeatable), e.g. --set psi=0.2.")
 @click.option("--json", "json_output", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--yes", is_flag=True, help=f"Run even if estimated beyond {MAX_SECONDS // 60} min.")
-def rigid(model, y0, a, eps, t1, window, save_dt, friction, timestep, rod_mass, set_, json_output, yes):
+def rigid(model, y0, a, eps, t1, window, save_dt, friction, timestep, rod_mass, ball_radius, set_, json_output,
+          yes):
     """Integrate one trajectory of the barrel in the 3-D rigid-body engine MuJoCo."""
     from ..rigid import MISSING, mujoco_available
 
@@ -53,7 +58,11 @@ def rigid(model, y0, a, eps, t1, window, save_dt, friction, timestep, rod_mass, 
     state = parse_floats("--y0", y0)
     if len(state) != m.dim:
         raise CliError(f"--y0 = {y0!r} is not allowed: {model} needs {m.dim} numbers ({','.join(m.state_names)})")
-    options = RigidOptions(friction=friction, timestep=timestep, rod_mass=rod_mass).validate()
+    if not (math.isfinite(ball_radius) and ball_radius >= 0):
+        raise CliError(f"--ball-radius = {ball_radius!r} is not allowed: it must be finite and >= 0 (m; 0: point "
+                       "balls, as in the reduced model)")
+    solid = {"ball_radius": ball_radius, "solid_balls": True} if ball_radius > 0 else {}
+    options = RigidOptions(friction=friction, timestep=timestep, rod_mass=rod_mass, **solid).validate()
     if math.isfinite(t1) and t1 > 0 and not yes:
         seconds = t1 / timestep / STEPS_PER_SECOND
         if seconds > MAX_SECONDS:

@@ -9,7 +9,8 @@ of phasejax do not. Its names are imported on first use:
 - `RigidOptions`: contact, integrator and body sizes (`options.py`);
 - `barrel_mjcf(model, params, options)`: the MJCF text (`mjcf.py`);
   `equivalent_params(model, params, options)`: the reduced model's parameters
-  of the MuJoCo barrel whose rods have mass (`RigidOptions.rod_mass`);
+  of the MuJoCo barrel whose rods have mass (`RigidOptions.rod_mass`) or whose
+  balls are solid spheres (`RigidOptions.solid_balls`);
 - `ground_reaction`, `required_friction`: the ground's force on the reduced
   model's barrel, and the friction it needs to roll without slipping
   (`ground.py`; these two need no MuJoCo).

@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import ParameterError
 from . import controller as _controller
 from . import observe
-from .mjcf import barrel_mjcf, resting_depth, rod_angles, scalar_params
+from .mjcf import ball_stop, barrel_mjcf, resting_depth, rod_angles, scalar_params
 from .options import RigidOptions
 from .state import StateMap
 
@@ -167,7 +167,7 @@ class RigidBarrel:
 
         max_depth = airborne = at_stop = 0.0
         status, warnings = "ok", _instability_count(data)
-        balls, R = smap.ball_pos, self.params["R"]
+        balls, stop = smap.ball_pos, ball_stop(self.params, self.options)
         # checked: the last step at which the state was found sound; sound: the records then
         step, checked = 0, 0
         sound = (slip.copy(), slip_window.copy(), max_depth, airborne, at_stop)
@@ -185,7 +185,7 @@ class RigidBarrel:
                     if step > first:
                         slip_window.add(abs(v_c))
                     max_depth = max(max_depth, observe.penetration(data))
-                if any(abs(data.qpos[i]) > R for i in balls):
+                if any(abs(data.qpos[i]) > stop for i in balls):
                     at_stop += dt
                 if step % CHECK_EVERY == 0 or step == n_steps:
                     if _instability_count(data) > warnings or not np.all(np.isfinite(data.qpos)):

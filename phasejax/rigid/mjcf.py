@@ -23,7 +23,16 @@ Masses and inertias are set explicitly (`inertiafromgeom="false"`): the
 barrel body has mass M and, about the axis, I_B − K i, where
 I_B = inertia_factor · M R² and i = (2/5) m r² is the inertia of each ball's
 drawn sphere of radius r. Each ball turns with the barrel, so its own spin
-adds K i φ'²/2 back: the kinetic energy is exactly the reduced model's T. The
+adds K i φ'²/2 back: the kinetic energy is exactly the reduced model's T.
+
+With `RigidOptions.solid_balls` the sphere is the ball's own extent: the
+barrel body carries I_B, so the balls' spin adds K i to it. A sphere on a
+slide joint turns with the barrel (angular velocity φ' about the axis, none
+relative to its rod), so its kinetic energy is m |v_centre|²/2 + i φ'²/2:
+the point ball's plus i φ'²/2, with the same centre of mass and so the same
+potential energy. The barrel with solid balls is the reduced model's with
+I_B + K i (`equivalent_params`), as long as no sphere reaches the barrel's
+wall: its centre then stops at ±(R − r), where the point ball stops at ±R. The
 rods are geoms of the barrel body without mass: massless, as in the reduced
 model. About the other two axes the barrel's inertia (I_B) is never used: the
 joints allow no turn about them.
@@ -38,8 +47,8 @@ M and I_B increased by those sums (`equivalent_params`). At 0 no rod body is
 written: the model is the one without the option.
 
 Each ball is a body of mass m on a slide joint `ball{k}` along rod k through
-the axis, x_k its position, with end stops at x_k = ±R (a joint limit as stiff
-as the contact). Two actuators act on it: `drive{k}`, a motor whose control is
+the axis, x_k its position, with end stops at x_k = ±R (±(R − r) for solid
+balls; a joint limit as stiff as the contact). Two actuators act on it: `drive{k}`, a motor whose control is
 the actuator force F_act,k, and `neuron{k}`, of zero gain, whose activation
 (dynamics "integrator": act' = ctrl) is the threshold b_k. Both controls are
 set from the state at every evaluation of the dynamics (`controller.py`), so
@@ -80,19 +89,21 @@ def rod_angles(model) -> tuple[float, ...]:
 
 
 def ball_inertia(params: dict[str, float], options) -> float:
-    """i = (2/5) m r², the spin inertia of one ball's drawn sphere."""
+    """i = (2/5) m r², the spin inertia of one ball's sphere (drawn, or solid with `solid_balls`)."""
     return 0.4 * params["m"] * options.ball_radius**2
 
 
 def barrel_axis_inertia(model, params: dict[str, float], options) -> float:
-    """I_B − K i: what the barrel body itself must carry about its axis."""
-    inertia = params["inertia_factor"] * params["M"] * params["R"] ** 2 - len(rod_angles(model)) * ball_inertia(
-        params, options)
+    """I_B − K i: what the barrel body itself must carry about its axis (I_B with `solid_balls`, whose inertia
+    is added to the barrel's)."""
+    carried = 0.0 if options.solid_balls else len(rod_angles(model)) * ball_inertia(params, options)
+    inertia = params["inertia_factor"] * params["M"] * params["R"] ** 2 - carried
     if inertia < MIN_INERTIA:
-        need = (len(rod_angles(model)) * ball_inertia(params, options) + MIN_INERTIA) / (params["M"] * params["R"] ** 2)
-        raise ParameterError("inertia_factor", params["inertia_factor"],
-                             f">= {need:.3g} in the MuJoCo model (its balls' drawn spheres, radius "
-                             f"{options.ball_radius:g} m, already carry that much of the barrel's inertia)")
+        need = (carried + MIN_INERTIA) / (params["M"] * params["R"] ** 2)
+        why = ("a body with joints must have some inertia" if options.solid_balls else
+               f"its balls' drawn spheres, radius {options.ball_radius:g} m, already carry that much of the "
+               "barrel's inertia")
+        raise ParameterError("inertia_factor", params["inertia_factor"], f">= {need:.3g} in the MuJoCo model ({why})")
     return inertia
 
 
@@ -107,17 +118,26 @@ def rod_axis_inertia(params: dict[str, float], options) -> float:
     return options.rod_mass * ((2 * R) ** 2 / 12 + (ROD_RADIUS * R) ** 2 / 4)
 
 
+def ball_stop(params: dict[str, float], options) -> float:
+    """Where a ball's centre stops on its rod: R for a point ball, R − r for a solid ball of radius r (its
+    sphere then touches the barrel's wall)."""
+    return params["R"] - options.ball_radius if options.solid_balls else params["R"]
+
+
 def equivalent_params(model, params, options):
-    """The reduced model's parameters that describe the MuJoCo barrel with `options.rod_mass`: M + K m_rod
-    and inertia_factor = (I_B + K I_rod) / ((M + K m_rod) R²) (the rods' centres are on the axis, so they
-    only add mass and inertia to the barrel). `params` itself where `rod_mass` is 0; array fields stay arrays
-    (a batch of reduced barrels)."""
-    if options.rod_mass == 0:
+    """The reduced model's parameters that describe the MuJoCo barrel with `options.rod_mass` and
+    `options.solid_balls`: M + K m_rod and inertia_factor = (I_B + K I_rod + K i) / ((M + K m_rod) R²), with
+    i = (2/5) m r² where the balls are solid, else 0 (the rods' centres are on the axis, so they only add mass
+    and inertia to the barrel; a solid ball adds its spin inertia, module docstring). `params` itself where
+    neither is set; array fields stay arrays (a batch of reduced barrels)."""
+    if options.rod_mass == 0 and not options.solid_balls:
         return params
     K = len(rod_angles(model))
     M, R = np.asarray(params.M, dtype=float), np.asarray(params.R, dtype=float)
     mass = M + K * options.rod_mass
     inertia = np.asarray(params.inertia_factor, dtype=float) * M * R**2 + K * rod_axis_inertia({"R": R}, options)
+    if options.solid_balls:
+        inertia = inertia + K * ball_inertia({"m": np.asarray(params.m, dtype=float)}, options)
     return params.replace(M=mass, inertia_factor=inertia / (mass * R**2))
 
 
@@ -152,6 +172,11 @@ def barrel_mjcf(model, params, options) -> str:
     R, m = p["R"], p["m"]
     if options.ball_radius >= R:
         raise ParameterError("ball_radius", options.ball_radius, f"< R = {R:g} m")
+    if options.solid_balls and 2 * options.ball_radius > options.barrel_length:
+        raise ParameterError("ball_radius", options.ball_radius,
+                             f"<= barrel_length / 2 = {options.barrel_length / 2:g} m for solid balls (the sphere "
+                             "must fit inside the barrel along its axis)")
+    stop = ball_stop(p, options)
     i_axis = barrel_axis_inertia(model, p, options)
     i_ball = ball_inertia(p, options)
     I_B = p["inertia_factor"] * p["M"] * R**2
@@ -173,7 +198,7 @@ def barrel_mjcf(model, params, options) -> str:
         balls.append(
             f'      <body name="ball{k}">\n'
             f'        <joint name="ball{k}" type="slide" axis="{_vec(c, 0, s)}" limited="true" '
-            f'range="{_vec(-R, R)}" solreflimit="{_vec(options.contact_timeconst, options.dampratio)}" '
+            f'range="{_vec(-stop, stop)}" solreflimit="{_vec(options.contact_timeconst, options.dampratio)}" '
             f'solimplimit="{_vec(*options.impedance)}"/>\n'
             f'        <inertial pos="0 0 0" mass="{_num(m)}" diaginertia="{_vec(i_ball, i_ball, i_ball)}"/>\n'
             f'        <geom name="ball{k}" type="sphere" size="{_num(options.ball_radius)}" rgba="0.8 0.2 0.1 1"/>\n'

@@ -24,6 +24,13 @@ rolls without slipping as the reduced model assumes (docs/rigid.md, "Contact"):
   (2/5) m r² is taken out of the barrel's, so the total is exact) and the
   cylinder's length along its axis (contact and drawing only: the barrel's
   inertia is set explicitly).
+- `solid_balls`: False (the default), the balls are points as in the reduced
+  model and their spheres only drawn; True, each ball is a solid sphere of
+  radius `ball_radius` sliding on its rod without spinning relative to it:
+  its inertia (2/5) m r² about the axis is added to the barrel's, and its
+  centre stops at ±(R − r), where the sphere meets the barrel's wall (a
+  departure from the reduced model, which `mjcf.equivalent_params` matches
+  by raising I_B).
 - `rod_mass` (kg, each rod): the reduced model's rods are massless, and so are
   the MuJoCo model's at the default 0. Above 0 each rod is a thin uniform
   cylinder of that mass through the axis, fixed to the barrel (`mjcf.py`): a
@@ -59,6 +66,7 @@ class RigidOptions:
     ball_radius: float = 0.05
     barrel_length: float = 0.4
     rod_mass: float = 0.0
+    solid_balls: bool = False
 
     def replace(self, **changes) -> "RigidOptions":
         unknown = sorted(set(changes) - {f.name for f in dataclasses.fields(self)})
@@ -90,6 +98,10 @@ class RigidOptions:
                                                    and math.isfinite(self.rod_mass) and self.rod_mass >= 0):
             raise ParameterError("rod_mass", self.rod_mass, "finite and >= 0 (kg, each rod; 0: massless rods, "
                                  "as in the reduced model)")
+        if not isinstance(self.solid_balls, bool):
+            raise ParameterError("solid_balls", self.solid_balls, "True or False (True: each ball a solid sphere "
+                                 "of radius ball_radius whose inertia counts; False: point balls, as in the reduced "
+                                 "model)")
         if self.timestep > MAX_TIMESTEP:
             raise ParameterError("timestep", self.timestep, f"<= {MAX_TIMESTEP:g} s (the reduced model's own RK4 step; "
                                  "the contact's time constant follows it, and the actuator's period is 0.44 s)")
