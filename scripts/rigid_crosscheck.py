@@ -28,8 +28,10 @@ Writes docs/figures/rigid_crosscheck.json (``--out DIR`` elsewhere). Run from
 the repository's root: ``python scripts/rigid_crosscheck.py`` (the time it
 took is in the JSON, with the machine's load average). ``--part slow``,
 ``switch``, ``two_rod``, ``kicks``, ``kicks_eps1.5``, ``kicks_eps1.263``,
-``small``, ``hop``, ``rod_mass`` run the paper's other claims, and the rods
-with mass, instead (scripts/rigid_crosscheck_more.py), each into
+``kicks_eps0.76``, ``kicks_eps0.92``, ``kicks_eps1.009``, ``kicks_eps1.122``,
+``kicks_eps1.37``, ``small``, ``hop``, ``rod_mass``, ``ball_radius`` run the
+paper's other claims, and the rods with mass and the solid balls, instead
+(scripts/rigid_crosscheck_more.py), each into
 docs/figures/rigid_crosscheck_<part>.json.
 """
 
@@ -153,8 +155,9 @@ def ground_scan(model, states: dict) -> dict:
     return out
 
 
-PARTS = ("modes", "slow", "switch", "two_rod", "kicks", "kicks_eps1.5", "kicks_eps1.263", "small", "hop",
-         "rod_mass")
+PARTS = ("modes", "slow", "switch", "two_rod", "kicks", "kicks_eps1.5", "kicks_eps1.263", "kicks_eps0.76",
+         "kicks_eps0.92", "kicks_eps1.009", "kicks_eps1.122", "kicks_eps1.37", "small", "hop", "rod_mass",
+         "ball_radius")
 
 
 if __name__ == "__main__":
@@ -164,7 +167,8 @@ if __name__ == "__main__":
                         help="modes: rigid_crosscheck.json; the others rigid_crosscheck_<part>.json "
                              "(scripts/rigid_crosscheck_more.py)")
     parser.add_argument("--kicks", type=int, default=48,
-                        help="kicked starts of --part kicks, kicks_eps1.5, kicks_eps1.263")
+                        help="kicked starts of the parts kicks and kicks_eps<EPS>, split evenly over the "
+                             "attractors they start from")
     args = parser.parse_args()
     if args.part == "modes":
         crosscheck(args.out)

@@ -28,8 +28,13 @@ load average:
 - ``kicks_eps1.5``: the same at ε = 1.5 (the paper's 1:5), from the 1:1 and
   the 0:1 there (`KICK_FROM`).
 - ``kicks_eps1.263``: the same at ε = 1.263 (the paper's 1:6), from the 1:1
-  and the 0:1, run with ``--kicks 24``; only the first `FOLLOW_AT_1263` ends
+  and the 0:1, run with ``--kicks 24``; only the first `MAX_FOLLOW` ends
   that are none of the reduced model's cycles are followed for 300 s.
+- ``kicks_eps0.76``, ``kicks_eps0.92``, ``kicks_eps1.009``, ``kicks_eps1.122``
+  (the paper's 1:13, 1:21, 1:8, 1:7), from the 1:1, the 1:3 and the 0:1, and
+  ``kicks_eps1.37`` (its 1:11), from the 1:1 and the 0:1: the same as
+  ``kicks_eps1.263``, run with ``--kicks 24`` (the kicks split evenly over
+  the attractors of `KICK_FROM`).
 - ``small``: the small-basin families of docs/paper.md rows 3 and 14, from
   their catalogue states (`SMALL_MODES`): the two-rod 1:2 at (1.9, 0.5), the
   one-rod 3:9 at the six n_r = 3–4 cells that hold it and the one-rod 1:2 at
@@ -44,6 +49,10 @@ load average:
   1:1 (`HOP_EPS`, 60 s), each beside the reduced ODE of the same barrel
   (`equivalent_params`: M and I_B with the rods' mass and inertia) and the
   massless one. ⟨v_b⟩ over the last whole revolutions within the window.
+- ``ball_radius``: the same with solid balls (`BALL_RADII`,
+  `RigidOptions.solid_balls`: each ball a sphere sliding on its rod, its
+  centre stopping at R − r) in place of the rods' mass, and point balls
+  beside them: the reduced ODE of the same barrel raises I_B by (2/5) m r².
 """
 
 from __future__ import annotations
@@ -72,16 +81,28 @@ KICK_EPS, KICK_SIZES, KICK_T1, KICK_WINDOW = 0.61, (0.5, 1.5, 3.0), 100.0, 50.0
 #: number is the ε of that mode's state in docs/figures/modes.json; the 0:1's state is the catalogue's at (1.9, 0.5)
 ZERO_ONE_STATE = (0.7853981633974481, 0.0, 0.0028355909693850425, 3.6429271009143807, -0.10011789330359372,
                0.0028355909693845703, 3.6429271009143815, -0.1001178933035937)
+#: the 1:3 at ε = 1.122: modes.json's 1:3 of ε = 1.0 carried 120 s at each of ε = 1.03, 1.06, 1.09, 1.11, 1.122
+#: (⟨v_b⟩ 2.8734 m/s, winding −3.00 over the last 20 periods; carried straight from 1.0 it falls on the fast torus)
+ONE_THREE_STATE_1122 = (3.8433063050441874, 2.6373893121361003, 0.27866225786683135, -2.3750339325480336,
+                        0.09499263245019625, -0.15224553746756506, -5.504585237775016, 0.16396272421574407)
 KICK_FROM = {0.61: (("1:1", 1.0), ("1:3", 0.5)), 1.5: (("1:1", 1.0), ("0:1", ZERO_ONE_STATE)),
-             1.263: (("1:1", 1.0), ("0:1", ZERO_ONE_STATE))}
-#: part kicks_eps1.263 follows only this many of its ends that are none of the reduced model's cycles for T1
-FOLLOW_AT_1263 = 4
+             1.263: (("1:1", 1.0), ("0:1", ZERO_ONE_STATE)),
+             **{eps: (("1:1", 1.0), ("1:3", 1.0), ("0:1", ZERO_ONE_STATE)) for eps in (0.76, 0.92, 1.009)},
+             1.122: (("1:1", 1.0), ("1:3", ONE_THREE_STATE_1122), ("0:1", ZERO_ONE_STATE)),
+             1.37: (("1:1", 1.0), ("0:1", ZERO_ONE_STATE))}
+#: the parts kicks_eps<ε> at these ε follow only this many of their ends that are none of the reduced model's
+#: cycles for T1 (at 0.61 and 1.5 every one)
+MAX_FOLLOW = {eps: 4 for eps in (0.76, 0.92, 1.009, 1.122, 1.263, 1.37)}
+#: the kick parts: `kicks` at KICK_EPS, `kicks_eps<ε>` at the others
+KICK_PARTS = {("kicks" if eps == KICK_EPS else f"kicks_eps{eps:g}"): eps for eps in KICK_FROM}
 HOP_EPS = (0.25, 0.2625, 0.275, 0.2875, 0.3, 0.3125, 0.325, 0.35)
 HOP_T1 = 60.0
 #: each rod's mass in part rod_mass (kg): 5 % and 20 % of the barrel's M = 1 kg
 ROD_MASSES = (0.05, 0.2)
-#: the friction needed and the smallest normal force of part rod_mass: over the last GROUND_SPAN s of the reduced
-#: run (longer than the 1:3's period, 3.18 s)
+#: each ball's radius in part ball_radius (m): 5 % and 10 % of the barrel's R = 1 m
+BALL_RADII = (0.05, 0.1)
+#: the friction needed and the smallest normal force of parts rod_mass and ball_radius: over the last GROUND_SPAN s
+#: of the reduced run (longer than the 1:3's period, 3.18 s)
 GROUND_SPAN = 4.0
 #: (model, a, eps, label, period, ⟨v_b⟩, state) from `phasejax attractors --model MODEL --a A --eps EPS --json`
 #: (256 starts, seed 0, certified stable)
@@ -267,9 +288,10 @@ def part_kicks(n_kicks, eps=KICK_EPS, max_follow=None):
         window = np.asarray(onto.window)
         if label != "0:1":
             references[label] = float(params.R * (window[-1, 0] - window[0, 0]) / 20.0)
-        starts += [window[i] for i in rng.integers(0, len(window), n_kicks // 2)]
-        sources += [label] * (n_kicks // 2)
-    sizes = np.resize(np.array(KICK_SIZES), len(starts))  # the sizes in turn, on either attractor
+        per_attractor = n_kicks // len(KICK_FROM[eps])
+        starts += [window[i] for i in rng.integers(0, len(window), per_attractor)]
+        sources += [label] * per_attractor
+    sizes = np.resize(np.array(KICK_SIZES), len(starts))  # the sizes in turn, on every attractor
     y0 = np.array(starts)
     y0[:, [1, 3, 6]] += rng.normal(size=(len(starts), 3)) * sizes[:, None]
     reduced = flow.integrate(model, params, y0, KICK_T1, window=KICK_WINDOW, save_dt=1e-3, solver=SOLVER)
@@ -341,7 +363,11 @@ def mean_over_revolutions(t, window, R):
 
 def _rod_row(model, params, y0, t1, window, rod_mass):
     """MuJoCo with `rod_mass` beside the reduced ODE of the same barrel (`equivalent_params`)."""
-    options = RigidOptions(rod_mass=rod_mass)
+    return {"rod_mass": rod_mass, **_matched_row(model, params, y0, t1, window, RigidOptions(rod_mass=rod_mass))}
+
+
+def _matched_row(model, params, y0, t1, window, options):
+    """MuJoCo with `options` beside the reduced ODE of the barrel `equivalent_params` makes of it."""
     matched = equivalent_params(model, params, options)
     mj, run = mujoco_row(model, params, y0, t1, window, options=options)
     mj.pop("final_state")
@@ -350,13 +376,13 @@ def _rod_row(model, params, y0, t1, window, rod_mass):
     R = float(params.R)
     if mj["status"] == "ok":
         mj["mean_velocity_revolutions"] = mean_over_revolutions(run.window_t, run.window, R)
+        mj["x_abs_max"] = float(np.max(np.abs(run.window[:, 2::3])))  # the balls' farthest reach in the window
     if reduced["status"] == "ok":
         t, states = np.asarray(result.window_t), np.asarray(result.window)
         reduced.update(_summary(t, states, R, None), mean_velocity_revolutions=mean_over_revolutions(t, states, R))
         need, lowest = required_friction(model, matched, states[t >= t[-1] - GROUND_SPAN])
         reduced.update(required_friction=None if math.isinf(need) else need, min_normal_force=lowest)
-    return {"rod_mass": rod_mass, "M": float(matched.M), "inertia_factor": float(matched.inertia_factor),
-            "mujoco": mj, "reduced": reduced}
+    return {"M": float(matched.M), "inertia_factor": float(matched.inertia_factor), "mujoco": mj, "reduced": reduced}
 
 
 def part_rod_mass():
@@ -390,12 +416,55 @@ def part_rod_mass():
             "hop_window": HOP_T1 / 2, "settle_reduced": T1, "cycles": cycles, "hop": hop}
 
 
+def _ball_options(radius):
+    """Point balls (the default options) at radius 0, else solid balls of that radius."""
+    return RigidOptions(ball_radius=radius, solid_balls=True) if radius > 0 else RigidOptions()
+
+
+def _ball_row(model, params, y0, t1, window, radius):
+    row = {"ball_radius": radius, **_matched_row(model, params, y0, t1, window, _ball_options(radius))}
+    row["mujoco"]["ball_stop"] = float(params.R) - radius
+    return row
+
+
+def part_ball_radius():
+    model = get_model("barrel1")
+    params = model.default_params().replace(a=1.9, eps=0.25)
+    cycles = []
+    for label in ("1:1", "1:3"):
+        mode = _mode("barrel1", 0.25, label)
+        row = {"label": label, "state": mode["state"], "cycle_mean_velocity": mode["mean_velocity"],
+               "runs": [_ball_row(model, params, mode["state"], T1, WINDOW, r) for r in (0.0,) + BALL_RADII]}
+        cycles.append(row)
+        print(f"{label}: " + "; ".join(
+            f"ball r {r['ball_radius']:g} m: mujoco {r['mujoco'].get('mean_velocity_revolutions')} (air "
+            f"{r['mujoco']['airborne_time']:.2f} s, at the stops {r['mujoco']['end_stop_time']:g} s, |x| <= "
+            f"{r['mujoco'].get('x_abs_max')}), reduced {r['reduced'].get('mean_velocity_revolutions')}"
+            for r in row["runs"]), flush=True)
+    state = np.asarray(_mode("barrel1", 0.25, "1:1")["state"])
+    hop = []
+    for radius in BALL_RADII:
+        matched = equivalent_params(model, model.default_params().replace(a=1.9, eps=np.asarray(HOP_EPS)),
+                                    _ball_options(radius))
+        onto = np.asarray(flow.integrate(model, matched, state, T1, solver=SOLVER).final_state)
+        for eps, y0 in zip(HOP_EPS, onto):
+            row = {"eps": eps, "y0": y0.tolist(),
+                   **_ball_row(model, model.default_params().replace(a=1.9, eps=eps), y0, HOP_T1, HOP_T1 / 2,
+                               radius)}
+            hop.append(row)
+            print(f"hop ball r {radius:g} eps {eps:g}: needs mu {row['reduced'].get('required_friction')}, "
+                  f"min N {row['reduced'].get('min_normal_force')}; mujoco air "
+                  f"{row['mujoco']['airborne_time']:.2f} s slip {row['mujoco']['slip_max']:.1e}", flush=True)
+    return {"a": 1.9, "ball_radii": list(BALL_RADII), "t1": T1, "window": WINDOW, "hop_t1": HOP_T1,
+            "hop_window": HOP_T1 / 2, "settle_reduced": T1, "cycles": cycles, "hop": hop}
+
+
 def run_part(part, out: Path, n_kicks=48):
     start = time.perf_counter()
     result = {"slow": part_slow, "switch": part_switch, "two_rod": part_two_rod, "small": part_small,
-              "hop": part_hop, "rod_mass": part_rod_mass, "kicks": lambda: part_kicks(n_kicks),
-              "kicks_eps1.5": lambda: part_kicks(n_kicks, 1.5),
-              "kicks_eps1.263": lambda: part_kicks(n_kicks, 1.263, FOLLOW_AT_1263)}[part]()
+              "hop": part_hop, "rod_mass": part_rod_mass, "ball_radius": part_ball_radius,
+              **{name: (lambda eps=eps: part_kicks(n_kicks, eps, MAX_FOLLOW.get(eps)))
+                 for name, eps in KICK_PARTS.items()}}[part]()
     result.update(part=part, persist_tolerance=PERSIST_TOLERANCE, elapsed=time.perf_counter() - start,
                   load_average_at_end=list(os.getloadavg()))
     out.mkdir(parents=True, exist_ok=True)
