@@ -37,7 +37,7 @@ from jax.custom_derivatives import SymbolicZero
 from .._exported import filter_jit
 from ..flow import flow_map
 from .floquet import monodromy_from_jacobian
-from .shooting import orbit_states, return_residual
+from .shooting import return_residual
 
 #: a corrector iterate Z with |Z_i − Z_pred,i| > TRUST_RADIUS · (1 + |Z_pred,i|) for some i is
 #: diverging: it is not integrated (`_within_trust`)
@@ -320,20 +320,6 @@ def info(kind: CurveType, model, opts, fields, Z, args):
     return _info(kind, model, opts, fields, Z, args)
 
 
-@filter_jit
-def evaluate(kind: CurveType, model, opts, fields, n_samples: int, Z, args):
-    """What the tracer needs at a corrected point, in one compiled call: the Jacobian DH(Z)
-    (for the tangent), `info`'s matrices (the test functions and the next borders), and
-    whether any of `n_samples` states over the orbit's period leaves the model's domain.
-    Each is the same computation as `jacobian`, `info` and `shooting.orbit_samples_outside`;
-    together they are dispatched once and share their inputs."""
-    J = jax.jacfwd(lambda Z: kind.residual(model, opts, fields, Z, args))(Z)
-    u, lam, _ = kind.split(Z, args.T_fixed)
-    p = args.params.with_value(fields[0], lam[0]).with_value(fields[1], lam[1])
-    samples = orbit_states(model, opts, n_samples, u[:model.dim], u[-1], p)
-    return J, _info(kind, model, opts, fields, Z, args), jnp.any(model.outside_domain(samples.T, p))
-
-
 def _within_trust(H, Z, Z_pred):
     """H(Z), or a constant residual of 1e10 without evaluating H where Z is outside the trust
     region around Z_pred (|Z_i − Z_pred,i| > TRUST_RADIUS · (1 + |Z_pred,i|) for some i, or Z
@@ -344,21 +330,57 @@ def _within_trust(H, Z, Z_pred):
     return jax.lax.cond(far, lambda Z: jnp.full(Z.size - 1, 1e10, dtype=Z.dtype), H, Z)
 
 
-@filter_jit
-def correct(kind: CurveType, model, opts, fields, chord: bool, Z_pred, tangent, args):
-    """Chord (or Newton) iterations on [H(Z); ⟨tangent, Z − Z_pred⟩] from Z_pred:
-    (Z, converged, the last residual, iterations)."""
-    def fn(Z, args):
+def _corrector_system(kind: CurveType, model, opts, fields, Z_pred, tangent, args):
+    """Z ↦ [H(Z); ⟨tangent, Z − Z_pred⟩], H not integrated outside the trust region."""
+    def fn(Z):
         H = _within_trust(lambda Z: kind.residual(model, opts, fields, Z, args), Z, Z_pred)
         return jnp.concatenate([H, jnp.dot(tangent, Z - Z_pred)[None]])
 
-    if chord:  # the Jacobian (second derivatives of the flow) once per correction, at Z_pred
-        solver = optx.Chord(rtol=opts.newton_tol, atol=opts.newton_tol)
-        max_steps = 3 * opts.max_newton
-    else:
-        solver = optx.Newton(rtol=opts.newton_tol, atol=opts.newton_tol)
-        max_steps = opts.max_newton
-    sol = optx.root_find(fn, solver, Z_pred, args, max_steps=max_steps, throw=False)
+    return fn
+
+
+def _converged(Z, step, f, tol):
+    """The Cauchy test of a Newton-type iteration: the last step within tol·(1 + |Z|) and the
+    residual before it within tol, entry by entry (max-norm), as optimistix tests it."""
+    return (jnp.max(jnp.abs(step) / (tol + tol * jnp.abs(Z))) < 1.0) & (jnp.max(jnp.abs(f)) < tol)
+
+
+@filter_jit
+def chord(kind: CurveType, model, opts, fields, Z_pred, tangent, J, args):
+    """Chord iterations on [H(Z); ⟨tangent, Z − Z_pred⟩] = 0 from Z_pred, with the one matrix
+    [J; tangentᵀ] (J = DH(Z_pred), from `jacobian`) factorised once: (Z, converged, the residual
+    before the last step, iterations), at most 3 · max_newton of them.
+
+    The Jacobian is a separate compiled call, not part of this loop, so that the tracer's
+    corrector and its tangent (`jacobian` at the corrected point) share one compiled
+    second-derivative program; a chord iteration costs one evaluation of H."""
+    fn = _corrector_system(kind, model, opts, fields, Z_pred, tangent, args)
+    lu = jax.scipy.linalg.lu_factor(jnp.concatenate([J, tangent[None]]))
+    tol = opts.newton_tol
+
+    def unfinished(carry):
+        Z, step, f, n = carry
+        return ~_converged(Z, step, f, tol) & (n < 3 * opts.max_newton)
+
+    def iteration(carry):
+        Z, _, _, n = carry
+        f = fn(Z)
+        step = jax.scipy.linalg.lu_solve(lu, f)
+        return Z - step, step, f, n + 1
+
+    far = jnp.full_like(Z_pred, jnp.inf)
+    Z, step, f, n = jax.lax.while_loop(unfinished, iteration, (Z_pred, far, far, jnp.int32(0)))
+    ok = _converged(Z, step, f, tol) & jnp.all(jnp.isfinite(Z))
+    return Z, ok, jnp.max(jnp.abs(f)), n
+
+
+@filter_jit
+def correct(kind: CurveType, model, opts, fields, Z_pred, tangent, args):
+    """Newton iterations on [H(Z); ⟨tangent, Z − Z_pred⟩] from Z_pred, a Jacobian at each:
+    (Z, converged, the residual before the last step, iterations)."""
+    fn = _corrector_system(kind, model, opts, fields, Z_pred, tangent, args)
+    solver = optx.Newton(rtol=opts.newton_tol, atol=opts.newton_tol)
+    sol = optx.root_find(lambda Z, _: fn(Z), solver, Z_pred, None, max_steps=opts.max_newton, throw=False)
     # the residual the termination test saw, at the iterate before the last step: evaluating
     # fn once more at the result would cost a tenth of the correction, and no caller needs it
     residual = jnp.max(jnp.abs(sol.state.f))

@@ -36,14 +36,11 @@ from . import augmented
 from .augmented import CURVE_CLASSES, CurveArgs, CurveType, Fold
 from .floquet import multipliers_of
 from .shooting import (PeriodicOrbit, ShootingOptions, angle_shift, device_params, orbit_sampled_velocity,
-                       vector_field_at)
+                       orbit_samples_outside, vector_field_at)
 from .special import SpecialPoint, is_torus
 
 #: the special points a curve can start from (a branch point's curve is not supported)
 CURVE_TYPES = ("fold", "period_doubling", "torus", "branch_point", "period_blowup", "reversal")
-
-#: states over a curve point's period tested against the model's domain
-OUTSIDE_SAMPLES = 32
 
 #: the flow-map accuracy of two-parameter work: re-verification at 1e-11 agrees to < 1e-6 (docs/cycles.md)
 CURVE_SHOOTING = ShootingOptions(rtol=1e-9, atol=1e-9, max_newton=8)
@@ -149,8 +146,12 @@ class _Curve(Problem):
                          self.T_fixed)
 
     def correct(self, Z_from, Z_pred, normal):
-        Z, ok, _, steps = augmented.correct(self.kind, self.model, self.sh, self.fields, self.opts.chord,
-                                            jnp.asarray(Z_pred), jnp.asarray(normal), self.args())
+        Z_pred, normal, args = jnp.asarray(Z_pred), jnp.asarray(normal), self.args()
+        if self.opts.chord:
+            J = augmented.jacobian(self.kind, self.model, self.sh, self.fields, Z_pred, args)
+            Z, ok, _, steps = augmented.chord(self.kind, self.model, self.sh, self.fields, Z_pred, normal, J, args)
+        else:
+            Z, ok, _, steps = augmented.correct(self.kind, self.model, self.sh, self.fields, Z_pred, normal, args)
         return np.asarray(Z), bool(ok), int(steps)
 
     def jacobian(self, Z):
@@ -158,12 +159,8 @@ class _Curve(Problem):
                                              self.args()))
 
     def tangent(self, Z, previous):
-        """The unit tangent at Z, and what `advance` needs of Z (`info`'s matrices, whether the
-        orbit leaves the domain) from the same compiled call as the Jacobian."""
-        J, info, outside = augmented.evaluate(self.kind, self.model, self.sh, self.fields, OUTSIDE_SAMPLES,
-                                              jnp.asarray(Z), self.args())
-        t, _ = ext.tangent_from(np.asarray(J), previous)
-        return t, (info, bool(outside))
+        t, _ = ext.tangent_from(self.jacobian(Z), previous)
+        return t, None
 
     def valid(self, Z, t):
         return self.period(Z) > 0 and bool(np.all(np.isfinite(t)))
@@ -200,6 +197,12 @@ class _Curve(Problem):
                                                itertools.combinations(range(mu.size), 2)])))
         return out, fl
 
+    def outside(self, Z):
+        u = np.asarray(self.kind.split(Z, np.float64(self.T_fixed))[0])  # numpy: no dispatch per slice
+        orbit = PeriodicOrbit(u[:self.model.dim], float(u[-1]), 0, u[:-1].reshape(-1, self.model.dim), True, 0.0,
+                              0, None)
+        return orbit_samples_outside(self.model, self.params_at(Z), orbit, 32, self.sh)[1]
+
     def begin(self, Z0, box, max_period) -> None:
         """Set up a direction from Z0: borders and phase reference at Z0, its test functions."""
         info0 = self.info(Z0)
@@ -212,8 +215,8 @@ class _Curve(Problem):
         self.max_period = max_period
 
     def advance(self, current, Z, t, extra, ds, step_tangent, on_bound) -> Advance:
-        info, outside = extra
-        if outside:
+        info = self.info(Z)
+        if self.outside(Z):
             return Advance(Z, stop_before="left_domain")
         tests, fl = self.tests(Z, info)
         lam_old, lam_new = self.lam(current), self.lam(Z)

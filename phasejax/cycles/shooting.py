@@ -267,13 +267,9 @@ def orbit_from_u(model, params, u, winding, converged, residual, n_newton) -> Pe
                          converged=converged, residual=residual, n_newton=n_newton, params=params)
 
 
-def orbit_states(model, opts: ShootingOptions, n: int, state, period, params):
-    """n states evenly spaced in time over one period from `state`, (n, dim): traceable, for
-    compiled functions that sample an orbit beside other work."""
+@filter_jit
+def _samples(model, opts: ShootingOptions, n: int, state, period, params):
     return flow_map(model, params, state, period, fractions=jnp.arange(n) / n, **opts.flow)
-
-
-_samples = filter_jit(orbit_states)
 
 
 def orbit_samples(model: AbstractModel, params, orbit: PeriodicOrbit, n: int = 128,
