@@ -64,9 +64,10 @@ next initial condition of the queue (an index counter; the parameters travel
 with it), so no lane waits for another and memory is lanes × ring plus one
 record per initial condition. When the queue is empty and fewer than a
 quarter of the lanes are busy, the loop hands its lanes back and the driver
-moves the busy ones into a quarter as many lanes (down to `MIN_LANES`), so the
-last trajectories (those that never settle run to `max_time`) do not keep
-thousands of idle lanes stepping.
+moves the busy ones into a quarter as many lanes (down to `MIN_LANES`; a loop
+of fewer than `SHRINK_FROM` lanes keeps its lanes), so the last trajectories
+(those that never settle run to `max_time`) do not keep thousands of idle
+lanes stepping.
 """
 
 from __future__ import annotations
@@ -874,6 +875,10 @@ def _kernel(layout: _Layout, carry, queue_y, queue_params, queue_index, n_queue,
 # -- the driver: queue chunks, record buffers, shrinking lanes --------------------
 
 MIN_LANES = 64  # below this, idle lanes cost less than compiling a smaller loop
+#: a loop of fewer lanes keeps them to the end: the tail in a quarter as many saved less than
+#: compiling that loop costs (quick.yaml's 128 lanes: 59.5 s with an empty compilation cache
+#: against 67.9 s moving into 64, and 35.7 against 37.2 s warm; docs/performance.md)
+SHRINK_FROM = 256
 GENERATIONS = 8  # trajectories a lane runs one after the other, at least (where the batch allows)
 
 
@@ -1004,7 +1009,7 @@ def stream_search(model: AbstractModel, params, y0: np.ndarray, settings: Stream
     # drain: no more initial conditions; shrink the lanes as they empty
     no_queue = (empty[0], empty[1], empty[2], np.zeros(n_dev, np.int32))
     while True:
-        stop_below = lanes // 4 if lanes > MIN_LANES else 0
+        stop_below = lanes // 4 if lanes >= SHRINK_FROM else 0
         carry, out, written, _ = run(carry, *no_queue, buffer(lanes), np.int32(stop_below), knobs)
         collect(jax.device_get(out), jax.device_get(written))
         if progress is not None:
