@@ -454,11 +454,12 @@ def reversal_points(model: AbstractModel, params, branch: Branch, shooting: Shoo
 
 def special_point_curves(model: AbstractModel, params, branch: Branch, second: str, bounds2, bounds1=None, *,
                          types=CURVE_TYPES, options: CurveOptions = DEFAULT_CURVE_OPTIONS,
-                         progress=None, margin=None) -> list[SpecialCurve]:
+                         progress=None, margin=None, keep=None) -> list[SpecialCurve]:
     """One `SpecialCurve` per special point of `branch` of the given types (and per
-    period_blowup end); a failure gives a curve whose stop_reason says why.
-    `progress(curve)` is called after each curve; `margin` (the branch's `rolling_margin`
-    at options.shooting, if the caller has it) saves sampling the orbits again."""
+    period_blowup end) for which `keep(point)` is true (every one without `keep`); a failure
+    gives a curve whose stop_reason says why. `progress(curve)` is called after each curve;
+    `margin` (the branch's `rolling_margin` at options.shooting, if the caller has it) saves
+    sampling the orbits again."""
     params = params.validate()
     if second not in params.field_names() or second == branch.param:
         raise ParameterError("second", second, f"a parameter field other than {branch.param}")
@@ -467,6 +468,8 @@ def special_point_curves(model: AbstractModel, params, branch: Branch, second: s
         points += blowup_points(branch)
     if "reversal" in types:
         points += reversal_points(model, params, branch, options.shooting, margin=margin)
+    if keep is not None:
+        points = [sp for sp in points if keep(sp)]
     curves = []
     value2 = float(getattr(params, second))
     for sp in points:

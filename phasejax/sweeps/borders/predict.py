@@ -198,35 +198,37 @@ def is_duplicate(seg: StableSegment, segments: list, curves: list, first: str, s
     return False
 
 
+def _end_score(X, kind: str, edge, beyond) -> float | None:
+    """How near a special point (its vector X, its type `kind`) lies to the end of a stable run
+    between branch points `edge` (stable) and `beyond` (unstable; None at a branch end, where
+    only a period-blowup point at the edge itself counts); None where it is not between them."""
+    if X is None:
+        return None
+    if beyond is None:
+        score = np.linalg.norm(X - edge.X) if kind == "period_blowup" else np.inf
+        return score if score < 1e-9 else None
+    score = np.linalg.norm(X - edge.X) + np.linalg.norm(X - beyond.X)
+    return score if score <= 1.5 * np.linalg.norm(beyond.X - edge.X) + 1e-9 else None
+
+
 def _end_curve(curves: list, offset: int, edge, beyond) -> int | None:
     """The curve continued from the special point between branch points `edge` (stable) and
     `beyond` (unstable; None at a branch end, where a period-blowup curve may start)."""
     best, best_score = None, np.inf
     for c, curve in enumerate(curves):
-        X = getattr(curve.origin, "X", None)
-        if X is None:
-            continue
-        if beyond is None:
-            score = np.linalg.norm(X - edge.X) if curve.type == "period_blowup" else np.inf
-            ok = score < 1e-9
-        else:
-            gap = np.linalg.norm(beyond.X - edge.X)
-            score = np.linalg.norm(X - edge.X) + np.linalg.norm(X - beyond.X)
-            ok = score <= 1.5 * gap + 1e-9
-        if ok and score < best_score:
+        score = _end_score(getattr(curve.origin, "X", None), curve.type, edge, beyond)
+        if score is not None and score < best_score:
             best, best_score = offset + c, score
     return best
 
 
-def stable_segments(branch, curves: list, offset: int, label: str, at: float, bounds,
-                    margin=None) -> list[StableSegment]:
+def stable_runs(branch, margin=None) -> list[tuple[int, int]]:
     """The maximal runs of stable points of `branch` that roll (rolling margin > 0, where
-    `margin` is given: `cycles.curves.rolling_margin`), each with the curves through its two
-    ends: `curves` are the branch's curves, numbered from `offset` in the list they join."""
+    `margin` is given: `cycles.curves.rolling_margin`), as (first, last) point indices."""
     points = branch.points
     stable = [bool(p.stable) and (margin is None or not np.isfinite(margin[k]) or margin[k] > 0)
               for k, p in enumerate(points)]
-    out, k = [], 0
+    runs, k = [], 0
     while k < len(points):
         if not stable[k]:
             k += 1
@@ -234,6 +236,35 @@ def stable_segments(branch, curves: list, offset: int, label: str, at: float, bo
         end = k
         while end + 1 < len(points) and stable[end + 1]:
             end += 1
+        runs.append((k, end))
+        k = end + 1
+    return runs
+
+
+def _run_ends(branch, runs):
+    """(edge, beyond) branch points at both ends of each run; beyond None at a branch end."""
+    points = branch.points
+    for k, end in runs:
+        for edge, beyond in ((k, k - 1), (end, end + 1)):
+            yield points[edge], points[beyond] if 0 <= beyond < len(points) else None
+
+
+def may_end_a_run(point, branch, runs) -> bool:
+    """Whether the special point `point` (with ``X`` and ``type``) is one that `stable_segments`
+    could take as an end of one of `runs` (`stable_runs`): the curves of the others bound no
+    stable segment of the branch, so a border needs no curve through them."""
+    X = getattr(point, "X", None)
+    return any(_end_score(X, point.type, edge, beyond) is not None for edge, beyond in _run_ends(branch, runs))
+
+
+def stable_segments(branch, curves: list, offset: int, label: str, at: float, bounds,
+                    margin=None) -> list[StableSegment]:
+    """The maximal runs of stable points of `branch` that roll (`stable_runs`), each with the
+    curves through its two ends: `curves` are the branch's curves, numbered from `offset` in the
+    list they join."""
+    points = branch.points
+    out = []
+    for k, end in stable_runs(branch, margin):
         pieces = []
         for edge, beyond in ((k, k - 1), (end, end + 1)):
             inside = 0 <= beyond < len(points)
@@ -243,7 +274,6 @@ def stable_segments(branch, curves: list, offset: int, label: str, at: float, bo
         (lo, c_lo), (hi, c_hi) = sorted(pieces, key=lambda piece: piece[0])
         if hi > lo:
             out.append((StableSegment(label, at, (lo, hi), (c_lo, c_hi), (k, end)), pieces[0][1], pieces[1][1]))
-        k = end + 1
     return stability_passed_on(out, curves, offset)
 
 

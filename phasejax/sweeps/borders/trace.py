@@ -42,7 +42,7 @@ from ...cycles import ContinuationOptions, ShootingOptions, continue_orbit, shoo
 from ...cycles.curves import CurveOptions, rolling_margin
 from ...errors import ParameterError, check_value
 from .certified_map import CertifiedMap
-from .predict import StableSegment, is_duplicate, predicted_regions, stable_segments
+from .predict import StableSegment, is_duplicate, may_end_a_run, predicted_regions, stable_runs, stable_segments
 
 #: a mode's p:q label, as the job schema allows it
 LABEL = re.compile(r"^[1-9][0-9]*:[1-9][0-9]*$")
@@ -176,8 +176,16 @@ def trace_borders(model, base_params, certified_map: CertifiedMap, options: Bord
                 log(f"borders: {where}: its branch's stable parts are known already")
                 continue
             types = ("reversal",)  # a back-and-forth start: what it adds is where the cycle stops rolling
+        runs = stable_runs(branch, margin[0])
+
+        def bounds_a_segment(point):  # a curve through any other point bounds nothing the prediction uses
+            reversal = point.type == "reversal" and None not in (point.stable_before, point.stable_after) \
+                and point.stable_before != point.stable_after
+            return reversal or may_end_a_run(point, branch, runs)
+
         found = special_point_curves(model, params, branch, second, second_range, first_range,
-                                     options=curve_options, margin=margin, **({"types": types} if types else {}))
+                                     options=curve_options, margin=margin, keep=bounds_a_segment,
+                                     **({"types": types} if types else {}))
         found = [reversal_labelled(c, cmap, i) for c in found]
         new = [label_from_map(seg, branch, cmap, i, k)
                for k, seg in enumerate(stable_segments(branch, found, len(curves), label, at, first_range,
