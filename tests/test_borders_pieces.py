@@ -236,3 +236,28 @@ def test_the_adapter_writes_the_tracers_curves_and_prediction_as_the_store_varia
         {"type": "torus", "label": None, "stable_label": "1:1", "rolling_side": None, "stop_reason": "max_steps",
          "bounds_stability": False, "origin": {"eps": 0.25}}]
     assert json.loads(attrs["segments"]) == [{"label": "1:1", "a": 1.9, "eps": [0.15, 0.25], "curves": [0, 1]}]
+
+
+def test_only_special_points_at_a_stable_runs_end_may_bound_a_segment():
+    """A branch stable on points 1–2 and 5 (of 0–6): the special points between 0 and 1, 2 and
+    3, 4 and 5, 5 and 6 can end a stable segment; one between the unstable 3 and 4 cannot, nor a
+    point off the chord; at a stable branch end only a period blowup at its very point."""
+    from phasejax.sweeps.borders.predict import may_end_a_run, stable_runs
+
+    stable = [False, True, True, False, False, True, False]
+    point = lambda k, s: types.SimpleNamespace(X=np.array([float(k), 0.0]), stable=s)  # noqa: E731
+    branch = types.SimpleNamespace(points=[point(k, s) for k, s in enumerate(stable)])
+    runs = stable_runs(branch)
+    assert runs == [(1, 2), (5, 5)]
+    special = lambda x, kind="fold", y=0.0: types.SimpleNamespace(X=np.array([x, y]), type=kind)  # noqa: E731
+    assert [may_end_a_run(special(x), branch, runs) for x in (0.5, 2.5, 3.5, 4.5, 5.5)] == [True] * 2 + [False] + \
+        [True] * 2
+    assert not may_end_a_run(special(2.5, y=1.0), branch, runs)  # far off the chord between points 2 and 3
+    assert not may_end_a_run(special(9.0, "period_blowup"), branch, runs)  # nowhere near a run
+    stable[-1] = True
+    branch = types.SimpleNamespace(points=[point(k, s) for k, s in enumerate(stable)])
+    runs = stable_runs(branch)
+    assert may_end_a_run(special(6.0, "period_blowup"), branch, runs)
+    assert not may_end_a_run(special(6.0, "fold"), branch, runs)  # a branch end bounds by its blowup only
+    # the rolling margin takes a stable point that does not roll out of its run
+    assert stable_runs(branch, margin=np.array([1, 1, -1, 1, 1, 1, 1.0])) == [(1, 1), (5, 6)]
