@@ -25,5 +25,5 @@ mapping:
 # borders of the n_r regions by continuation (docs/jobs.md, "Borders"), compared with the map cell by cell
 borders:
   modes: auto
-  max_branches: 12
+  max_branches: 13   # 2149 of 2199 calm cells agree; 12: 2057, 16: 1852 (docs/jobs.md, "Borders")
   curve_steps: 60
