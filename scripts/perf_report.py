@@ -17,10 +17,12 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import os
 import pathlib
 import re
 import subprocess
 import sys
+import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -28,13 +30,21 @@ PAGE = ROOT / "docs" / "performance.md"
 RESULTS = ROOT / "docs" / "figures" / "perf"
 
 
+#: a command's prefix that runs it with an empty compilation cache, as on a new machine
+EMPTY_CACHE = "PHASEJAX_CACHE_DIR=$(mktemp -d)"
+#: the phase-diagram table's rows
+PHASE_DIAGRAM_ROWS = ("quick_job", "quick_job_empty_cache", "fig2_rows", "fig2_job")
+
 # name: (table, full command, quick command or None); a command is what a reader types
 MEASUREMENTS = {
     "w1": ("w1", "phasejax bench --json", "phasejax bench --quick --json"),
     "quick_job": ("phase_diagram", "phasejax bench --phase-diagram configs/quick.yaml --json",
                   "phasejax bench --phase-diagram configs/quick.yaml --rows 4 --json"),
+    "quick_job_empty_cache": ("phase_diagram",
+                       f"{EMPTY_CACHE} phasejax bench --phase-diagram configs/quick.yaml --json", None),
     "fig2_rows": ("phase_diagram", "phasejax bench --phase-diagram configs/fig2_phase_diagram.yaml --rows 5 --json",
                   None),
+    "fig2_job": ("phase_diagram", "phasejax bench --phase-diagram configs/fig2_phase_diagram.yaml --json", None),
     "stream": ("stream", "python scripts/stream_step_cost.py --json",
                "python scripts/stream_step_cost.py --n 2048 --seconds 100 --repeats 2 --json"),
     "engine": ("engine", "python scripts/perf_report.py --measure engine", None),
@@ -133,7 +143,17 @@ OWN = {"engine": _engine, "accuracy": _accuracy, "memory": _memory}
 
 # -- running and saving ------------------------------------------------------------------
 
-def _argv(command: str) -> list[str]:
+def _argv(command: str) -> tuple[list[str], dict]:
+    """The argument vector of a command, and its environment (the `EMPTY_CACHE` prefix: a new
+    empty folder as the compilation cache)."""
+    env = dict(os.environ)
+    if command.startswith(EMPTY_CACHE + " "):
+        env["PHASEJAX_CACHE_DIR"] = tempfile.mkdtemp(prefix="phasejax-cache-")
+        command = command[len(EMPTY_CACHE) + 1:]
+    return _words(command), env
+
+
+def _words(command: str) -> list[str]:
     words = command.split()
     if words[0] == "phasejax":
         return [sys.executable, "-m", "phasejax", *words[1:], "--quiet"]
@@ -157,12 +177,12 @@ def run_measurement(name: str, quick: bool, results: pathlib.Path, pendulum: int
     _, full, cheap = MEASUREMENTS[name]
     command = cheap if quick and cheap else full
     command = command.format(n=pendulum)
-    argv = _argv(command)
+    argv, env = _argv(command)
     if name == "pendulum" and peer_python:
         argv += ["--peer-python", peer_python]
     print(f"perf_report: {command} ...", file=sys.stderr, flush=True)
     start = time.perf_counter()
-    done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True)
+    done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, env=env)
     wall = time.perf_counter() - start
     if done.returncode != 0:
         print(f"perf_report: {name} failed ({done.returncode}): {done.stderr.strip()[-800:]}", file=sys.stderr)
@@ -237,13 +257,15 @@ def _phase_diagram(records: dict) -> list[str]:
              "ratio without borders | command |",
              "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
     notes = []
-    for name in ("quick_job", "fig2_rows"):
+    for name in PHASE_DIAGRAM_ROWS:
         record = records.get(name)
         if record is None:
             notes.append(_missing(name))
             continue
         r = record["result"]
         what = "the whole job" if r["whole_job"] else f"{r['rows_measured']} of {r['rows']} rows"
+        if record["command"].startswith(EMPTY_CACHE):
+            what += ", empty compilation cache"
         runs = " / ".join(f"{w:.3g}" for w in r["numba_rk4"]["runs_s"])
         lines.append(f"| {r['job']} | {what} | {r['phase_diagram_wall_s']:.1f} | "
                      f"{r['phase_diagram_wall_extrapolated_s']:.1f} | {_fmt(r['borders_s'], 4)} | "
@@ -316,7 +338,7 @@ RENDER = {"w1": _w1, "stream": _stream, "pendulum": _pendulum, "engine": _engine
 
 def render(table: str, results: pathlib.Path) -> str:
     if table == "phase_diagram":
-        return "\n".join(_phase_diagram({n: _load(results, n) for n in ("quick_job", "fig2_rows")}))
+        return "\n".join(_phase_diagram({n: _load(results, n) for n in PHASE_DIAGRAM_ROWS}))
     record = _load(results, table)
     if record is None:
         return _missing(table)
