@@ -12,11 +12,13 @@ but its arguments (no store, no job). For each rolling mode (a p:q label) of
    periodic orbit (`cycles.shoot`);
 2. **branch**: continued in the map's column parameter (ε) over the map's
    range (`cycles.continue_orbit`), special points located;
-3. **curves**: every special point of the branch continued in the row
-   parameter (a) over the map's range (`cycles.special_point_curves`): fold,
-   period-doubling, torus, period-blowup and reversal curves (a branch
-   whose stable parts are known already from a back-and-forth start: its
-   reversal curves only);
+3. **curves**: every special point of the branch that can end one of its
+   stable runs (`predict.may_end_a_run`), and every reversal that bounds a
+   stable rolling part, continued in the row parameter (a) over the map's
+   range (`cycles.special_point_curves`): fold, period-doubling, torus,
+   period-blowup and reversal curves (a branch whose stable parts are known
+   already from a back-and-forth start: its reversal curves only); a curve
+   through any other point bounds no region;
 4. **segments**: the branch's runs of stable rolling points with the curves at
    their ends (`predict.stable_segments`), each labelled with the p:q the map
    gives its cycle (`label_from_map`); a segment whose interval a known region
