@@ -1,7 +1,8 @@
 # A coarse phase diagram of the one-rod barrel: the README's main-job command.
 #   phasejax run configs/quick.yaml
 # 20 x 20 cells x 48 random initial conditions (+ up to 8 seeded from neighbours);
-# about 2.5 min on 2 cores with an empty compilation cache (docs/performance.md). Writes results/quick/quick.zarr and the figures.
+# about 2.5 min on 2 cores with an empty compilation cache (docs/performance.md).
+# Writes results/quick/quick.zarr and the figures.
 kind: phase_diagram
 name: quick
 model: barrel1
