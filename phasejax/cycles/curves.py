@@ -278,10 +278,16 @@ def _failed(kind, label, fields, origin, reason, bounds_stability, stable_label,
                         origin_values={fields[0]: float(origin.value), fields[1]: float(value2)})
 
 
-def _stability(branch: Branch, point: SpecialPoint):
+def bounds_stability(point: SpecialPoint) -> bool:
+    """Whether the branch changes stability at `point` (its neighbours on the branch differ in
+    `stable`): a curve through it bounds the region where the branch's cycle is stable."""
     before, after = point.stable_before, point.stable_after
-    bounds = before is not None and after is not None and before != after
-    return bool(bounds), (branch.label if bounds else None)
+    return bool(before is not None and after is not None and before != after)
+
+
+def _stability(branch: Branch, point: SpecialPoint):
+    bounds = bounds_stability(point)
+    return bounds, (branch.label if bounds else None)
 
 
 def continue_special_point(model: AbstractModel, params, branch: Branch, point: SpecialPoint, second: str, bounds2,

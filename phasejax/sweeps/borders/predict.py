@@ -241,12 +241,12 @@ def stable_runs(branch, margin=None) -> list[tuple[int, int]]:
     return runs
 
 
-def _run_ends(branch, runs):
-    """(edge, beyond) branch points at both ends of each run; beyond None at a branch end."""
-    points = branch.points
-    for k, end in runs:
-        for edge, beyond in ((k, k - 1), (end, end + 1)):
-            yield points[edge], points[beyond] if 0 <= beyond < len(points) else None
+def _run_ends(points, run) -> tuple[tuple, tuple]:
+    """The (edge, beyond) branch points at the first and the last end of `run` (first, last
+    index): edge the run's stable point, beyond its unstable neighbour (None at a branch end)."""
+    k, end = run
+    return tuple((points[edge], points[beyond] if 0 <= beyond < len(points) else None)
+                 for edge, beyond in ((k, k - 1), (end, end + 1)))
 
 
 def may_end_a_run(point, branch, runs) -> bool:
@@ -254,7 +254,8 @@ def may_end_a_run(point, branch, runs) -> bool:
     could take as an end of one of `runs` (`stable_runs`): the curves of the others bound no
     stable segment of the branch, so a border needs no curve through them."""
     X = getattr(point, "X", None)
-    return any(_end_score(X, point.type, edge, beyond) is not None for edge, beyond in _run_ends(branch, runs))
+    return any(_end_score(X, point.type, edge, beyond) is not None
+               for run in runs for edge, beyond in _run_ends(branch.points, run))
 
 
 def stable_segments(branch, curves: list, offset: int, label: str, at: float, bounds,
@@ -262,18 +263,16 @@ def stable_segments(branch, curves: list, offset: int, label: str, at: float, bo
     """The maximal runs of stable points of `branch` that roll (`stable_runs`), each with the
     curves through its two ends: `curves` are the branch's curves, numbered from `offset` in the
     list they join."""
-    points = branch.points
     out = []
-    for k, end in stable_runs(branch, margin):
+    for run in stable_runs(branch, margin):
         pieces = []
-        for edge, beyond in ((k, k - 1), (end, end + 1)):
-            inside = 0 <= beyond < len(points)
-            curve = _end_curve(curves, offset, points[edge], points[beyond] if inside else None)
-            value = curves[curve - offset].origin.value if curve is not None else points[edge].value
+        for edge, beyond in _run_ends(branch.points, run):
+            curve = _end_curve(curves, offset, edge, beyond)
+            value = curves[curve - offset].origin.value if curve is not None else edge.value
             pieces.append((float(value), curve))
         (lo, c_lo), (hi, c_hi) = sorted(pieces, key=lambda piece: piece[0])
         if hi > lo:
-            out.append((StableSegment(label, at, (lo, hi), (c_lo, c_hi), (k, end)), pieces[0][1], pieces[1][1]))
+            out.append((StableSegment(label, at, (lo, hi), (c_lo, c_hi), run), pieces[0][1], pieces[1][1]))
     return stability_passed_on(out, curves, offset)
 
 

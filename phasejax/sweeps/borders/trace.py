@@ -41,7 +41,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ...cycles import ContinuationOptions, ShootingOptions, continue_orbit, shoot, special_point_curves
-from ...cycles.curves import CurveOptions, rolling_margin
+from ...cycles.curves import CurveOptions, bounds_stability, rolling_margin
 from ...errors import ParameterError, check_value
 from .certified_map import CertifiedMap
 from .predict import StableSegment, is_duplicate, may_end_a_run, predicted_regions, stable_runs, stable_segments
@@ -181,9 +181,7 @@ def trace_borders(model, base_params, certified_map: CertifiedMap, options: Bord
         runs = stable_runs(branch, margin[0])
 
         def bounds_a_segment(point):  # a curve through any other point bounds nothing the prediction uses
-            reversal = point.type == "reversal" and None not in (point.stable_before, point.stable_after) \
-                and point.stable_before != point.stable_after
-            return reversal or may_end_a_run(point, branch, runs)
+            return (point.type == "reversal" and bounds_stability(point)) or may_end_a_run(point, branch, runs)
 
         found = special_point_curves(model, params, branch, second, second_range, first_range,
                                      options=curve_options, margin=margin, keep=bounds_a_segment,
