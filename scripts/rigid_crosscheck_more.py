@@ -385,33 +385,47 @@ def _matched_row(model, params, y0, t1, window, options):
     return {"M": float(matched.M), "inertia_factor": float(matched.inertia_factor), "mujoco": mj, "reduced": reduced}
 
 
-def part_rod_mass():
-    model = get_model("barrel1")
-    params = model.default_params().replace(a=1.9, eps=0.25)
+def _cycle_rows(model, params, values, row_of, describe):
+    """The 1:1 and 1:3 of ε = 0.25, each run T1 s from its cycle as `row_of(model, params, state,
+    T1, WINDOW, value)` for each of `values`; one printed line per cycle (`describe(run)` each)."""
     cycles = []
     for label in ("1:1", "1:3"):
         mode = _mode("barrel1", 0.25, label)
         row = {"label": label, "state": mode["state"], "cycle_mean_velocity": mode["mean_velocity"],
-               "runs": [_rod_row(model, params, mode["state"], T1, WINDOW, m) for m in (0.0,) + ROD_MASSES]}
+               "runs": [row_of(model, params, mode["state"], T1, WINDOW, value) for value in values]}
         cycles.append(row)
-        print(f"{label}: " + "; ".join(
-            f"rod {r['rod_mass']:g} kg: mujoco {r['mujoco'].get('mean_velocity_revolutions')} (air "
-            f"{r['mujoco']['airborne_time']:.2f} s, slip {r['mujoco']['slip_max']:.1e}), reduced "
-            f"{r['reduced'].get('mean_velocity_revolutions')}" for r in row["runs"]), flush=True)
+        print(f"{label}: " + "; ".join(describe(r) for r in row["runs"]), flush=True)
+    return cycles
+
+
+def _hop_rows(model, values, options_of, row_of, name):
+    """The hop-onset runs of one departure at each of its `values`: the 1:1 of ε = 0.25 settled
+    for T1 s at each of HOP_EPS in the reduced model of the barrel `options_of(value)` makes
+    (`equivalent_params`), then `row_of(model, params, y0, HOP_T1, HOP_T1 / 2, value)` from there."""
     state = np.asarray(_mode("barrel1", 0.25, "1:1")["state"])
     hop = []
-    for rod_mass in ROD_MASSES:
+    for value in values:
         matched = equivalent_params(model, model.default_params().replace(a=1.9, eps=np.asarray(HOP_EPS)),
-                                    RigidOptions(rod_mass=rod_mass))
+                                    options_of(value))
         onto = np.asarray(flow.integrate(model, matched, state, T1, solver=SOLVER).final_state)
         for eps, y0 in zip(HOP_EPS, onto):
             row = {"eps": eps, "y0": y0.tolist(),
-                   **_rod_row(model, model.default_params().replace(a=1.9, eps=eps), y0, HOP_T1, HOP_T1 / 2,
-                              rod_mass)}
+                   **row_of(model, model.default_params().replace(a=1.9, eps=eps), y0, HOP_T1, HOP_T1 / 2, value)}
             hop.append(row)
-            print(f"hop rod {rod_mass:g} eps {eps:g}: needs mu {row['reduced'].get('required_friction')}, "
+            print(f"hop {name} {value:g} eps {eps:g}: needs mu {row['reduced'].get('required_friction')}, "
                   f"min N {row['reduced'].get('min_normal_force')}; mujoco air "
                   f"{row['mujoco']['airborne_time']:.2f} s slip {row['mujoco']['slip_max']:.1e}", flush=True)
+    return hop
+
+
+def part_rod_mass():
+    model = get_model("barrel1")
+    params = model.default_params().replace(a=1.9, eps=0.25)
+    cycles = _cycle_rows(model, params, (0.0,) + ROD_MASSES, _rod_row, lambda r: (
+        f"rod {r['rod_mass']:g} kg: mujoco {r['mujoco'].get('mean_velocity_revolutions')} (air "
+        f"{r['mujoco']['airborne_time']:.2f} s, slip {r['mujoco']['slip_max']:.1e}), reduced "
+        f"{r['reduced'].get('mean_velocity_revolutions')}"))
+    hop = _hop_rows(model, ROD_MASSES, lambda m: RigidOptions(rod_mass=m), _rod_row, "rod")
     return {"a": 1.9, "rod_masses": list(ROD_MASSES), "t1": T1, "window": WINDOW, "hop_t1": HOP_T1,
             "hop_window": HOP_T1 / 2, "settle_reduced": T1, "cycles": cycles, "hop": hop}
 
@@ -430,31 +444,11 @@ def _ball_row(model, params, y0, t1, window, radius):
 def part_ball_radius():
     model = get_model("barrel1")
     params = model.default_params().replace(a=1.9, eps=0.25)
-    cycles = []
-    for label in ("1:1", "1:3"):
-        mode = _mode("barrel1", 0.25, label)
-        row = {"label": label, "state": mode["state"], "cycle_mean_velocity": mode["mean_velocity"],
-               "runs": [_ball_row(model, params, mode["state"], T1, WINDOW, r) for r in (0.0,) + BALL_RADII]}
-        cycles.append(row)
-        print(f"{label}: " + "; ".join(
-            f"ball r {r['ball_radius']:g} m: mujoco {r['mujoco'].get('mean_velocity_revolutions')} (air "
-            f"{r['mujoco']['airborne_time']:.2f} s, at the stops {r['mujoco']['end_stop_time']:g} s, |x| <= "
-            f"{r['mujoco'].get('x_abs_max')}), reduced {r['reduced'].get('mean_velocity_revolutions')}"
-            for r in row["runs"]), flush=True)
-    state = np.asarray(_mode("barrel1", 0.25, "1:1")["state"])
-    hop = []
-    for radius in BALL_RADII:
-        matched = equivalent_params(model, model.default_params().replace(a=1.9, eps=np.asarray(HOP_EPS)),
-                                    _ball_options(radius))
-        onto = np.asarray(flow.integrate(model, matched, state, T1, solver=SOLVER).final_state)
-        for eps, y0 in zip(HOP_EPS, onto):
-            row = {"eps": eps, "y0": y0.tolist(),
-                   **_ball_row(model, model.default_params().replace(a=1.9, eps=eps), y0, HOP_T1, HOP_T1 / 2,
-                               radius)}
-            hop.append(row)
-            print(f"hop ball r {radius:g} eps {eps:g}: needs mu {row['reduced'].get('required_friction')}, "
-                  f"min N {row['reduced'].get('min_normal_force')}; mujoco air "
-                  f"{row['mujoco']['airborne_time']:.2f} s slip {row['mujoco']['slip_max']:.1e}", flush=True)
+    cycles = _cycle_rows(model, params, (0.0,) + BALL_RADII, _ball_row, lambda r: (
+        f"ball r {r['ball_radius']:g} m: mujoco {r['mujoco'].get('mean_velocity_revolutions')} (air "
+        f"{r['mujoco']['airborne_time']:.2f} s, at the stops {r['mujoco']['end_stop_time']:g} s, |x| <= "
+        f"{r['mujoco'].get('x_abs_max')}), reduced {r['reduced'].get('mean_velocity_revolutions')}"))
+    hop = _hop_rows(model, BALL_RADII, _ball_options, _ball_row, "ball r")
     return {"a": 1.9, "ball_radii": list(BALL_RADII), "t1": T1, "window": WINDOW, "hop_t1": HOP_T1,
             "hop_window": HOP_T1 / 2, "settle_reduced": T1, "cycles": cycles, "hop": hop}
 
